@@ -30,3 +30,15 @@ def paper_spec():
     from boomtool.io.mapping import spec_from_mapping
 
     return spec_from_mapping(yaml.safe_load(PAPER.read_text()), str(PAPER))
+
+
+def console_script(name: str) -> str:
+    """Path of an installed console script next to the running interpreter (not from PATH)."""
+    import shutil
+    import sys
+
+    beside = Path(sys.executable).parent / name
+    if beside.exists():
+        return str(beside)
+    found = shutil.which(name)
+    return found if found else name

@@ -10,6 +10,8 @@ import pytest
 
 import boomtool
 
+from .conftest import console_script
+
 CORE_MODULES = ["boomtool.spec", "boomtool.kinematics", "boomtool.schedule", "boomtool.control",
                 "boomtool.simulate", "boomtool.cycles", "boomtool.summary", "boomtool.units",
                 "boomtool.errors", "boomtool.lift", "boomtool.fit", "boomtool.hydraulics",
@@ -38,7 +40,9 @@ def test_core_module_source_has_no_file_io(module):
 
 
 def test_installed_entry_point_reports_the_version():
-    out = subprocess.run(["boomtool", "--version"], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [console_script("boomtool"), "--version"], capture_output=True, text=True, check=True
+    )
     assert out.stdout.strip() == f"boomtool, version {boomtool.__version__}"
 
 

@@ -9,7 +9,6 @@ import dataclasses
 import importlib
 import math
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -32,6 +31,8 @@ from boomtool.export.tables import (
     bilinear_lookup,
 )
 from boomtool.io.mapping import spec_from_mapping
+
+from .conftest import console_script
 
 ROOT = Path(__file__).resolve().parent.parent
 FORWARDER = ROOT / "booms" / "paper-forwarder.yaml"
@@ -212,7 +213,7 @@ def test_st_from_hostile_spec_name(spec):
 
 # ---------------------------------------------------------------- A2L
 
-A2LTOOL = shutil.which("a2ltool")
+A2LTOOL = console_script("a2ltool") if Path(console_script("a2ltool")).exists() else None
 
 
 def _a2ltool_check(path: Path) -> subprocess.CompletedProcess:
