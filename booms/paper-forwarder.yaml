@@ -3,7 +3,8 @@
 # Joint limits, speed limits, the one-circle schedule and the A-B-C cycle are the paper's.
 # RECONSTRUCTED, not from the paper: the link lengths d0, d1, d2 (the paper does not give them;
 # these reproduce its table of segment times, see shared/notes/paper-errata.md), the d3 tracking
-# gain (the paper leaves the return to the schedule open), d3max = 1.4 m (printed "14 m"), and the
+# gain and its limit (the paper leaves the return to the schedule open), d3max = 1.4 m
+# (printed "14 m"), and the
 # whole lift section (typical figures for a 8-9 t·m forwarder crane, for the fit).
 #
 # Units are in the keys: _m, _deg, _rad_per_s, _bar, _mm, _kg, _n. SI inside boomtool.
@@ -36,6 +37,7 @@ joints:
     speed_m_per_s: 0.42
 control:
   tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3) (reconstructed)
+  tracking_share_fraction: 5   # |k (d3_schedule − d3)| <= 5 × tip speed (reconstructed)
 schedule:                   # the paper's simulation: one circle, r1 = r2 = r_c
   type: circles
   z_c_m: 0.65

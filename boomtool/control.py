@@ -33,7 +33,7 @@ for the computation, raises the ``singular`` flag and still returns bounded, fin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
 from boomtool.schedule import Schedule
@@ -52,6 +52,8 @@ NULL_EPS = 1e-12
 PARALLEL_EPS = 1e-12
 #: A joint counts as at its speed limit above this fraction of it [1].
 AT_LIMIT = 1.0 - 1e-9
+#: Relative slack within which rounding does not make the (s, λ) problem infeasible [1].
+FEASIBLE_EPS = 1e-12
 
 
 @dataclass(frozen=True)
@@ -121,12 +123,17 @@ class Controller:
     tracking_gain: float
     mode: SaturationMode = "exact"
     pump: PumpModel | None = None
+    accel: tuple[float, float, float, float] = (math.inf,) * 4
+    dt: float = 1e-3
+    tracking_share: float = 1.0
+    tip_accel: float = math.inf
+    tip_jerk: float = math.inf
 
     @classmethod
     def from_spec(cls, spec: BoomSpec, schedule: Schedule, mode: SaturationMode = "exact",
-                  use_pump: bool = True) -> Controller:
+                  use_pump: bool = True, dt: float = 1e-3) -> Controller:
         """Constants from a spec; the pump limit applies when the spec has hydraulics and
-        ``use_pump`` is True."""
+        ``use_pump`` is True; dt: the control period [s] the acceleration limits refer to."""
         joints = [spec.joints[name] for name in JOINT_NAMES]
         return cls(
             column_height=spec.geometry.column_height,
@@ -141,7 +148,17 @@ class Controller:
             tracking_gain=spec.control.tracking_gain,
             mode=mode,
             pump=PumpModel.from_spec(spec) if use_pump else None,
+            accel=tuple(math.inf if j.accel_max is None else j.accel_max for j in joints),
+            dt=dt,
+            tracking_share=spec.control.tracking_share,
+            tip_accel=math.inf if spec.control.tip_accel is None else spec.control.tip_accel,
+            tip_jerk=math.inf if spec.control.tip_jerk is None else spec.control.tip_jerk,
         )
+
+    @property
+    def accel_limited(self) -> bool:
+        """True when some joint has an acceleration limit."""
+        return any(math.isfinite(a) for a in self.accel)
 
 
 class StepResult(NamedTuple):
@@ -152,6 +169,10 @@ class StepResult(NamedTuple):
     a position limit zeroed the direction the law asked for. singular: the jib is within
     ``SINGULAR_SIN`` of stretched or folded. d3_schedule: the schedule's d3 here [m].
     pump_limited: the shared pump's flow, not a joint, set the scale.
+    accel_limited: some joint's speed changed by its acceleration limit × dt in this step.
+    deviated: the acceleration bounds left no speeds that move the tip along the command
+        (a reversal, a corner): the step took the least-squares tip velocity instead
+        (see :func:`box_least_squares`), so the tip leaves the commanded line.
     """
 
     joint_speed: tuple[float, float, float, float]
@@ -161,16 +182,48 @@ class StepResult(NamedTuple):
     singular: bool
     d3_schedule: float
     pump_limited: bool = False
+    accel_limited: bool = False
+    deviated: bool = False
+
+
+@dataclass
+class StepState:
+    """What the control step remembers between calls (one per crane; updated in place by
+    :func:`control_step`). speed: joint speeds of the previous step [rad/s, m/s] (joint order);
+    tip: the ramped tip command (ṙ, ż, tangential r·θ̇0) [m/s]; tip_rate: its rate of change
+    [m/s²] (for the jerk limit). A fresh state is a crane at rest."""
+
+    speed: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+    tip: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    tip_rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float, float]:
-    """(lo, hi) speed bounds of joint ``index`` at position q[index]: lo ≤ 0 ≤ hi."""
+    """(lo, hi) speed bounds of joint ``index`` at position q[index]: lo ≤ 0 ≤ hi. With an
+    acceleration limit the bound near a position limit is the braking speed
+    (:func:`braking_speed`), else the linear braking zone."""
     pos = q[index]
-    width = ctrl.braking_zone[index]
     to_upper = ctrl.upper[index] - pos
     to_lower = pos - ctrl.lower[index]
+    accel = ctrl.accel[index]
+    if accel < math.inf:
+        step = accel * ctrl.dt
+        return (-min(ctrl.speed_neg[index], braking_speed(to_lower, accel, step)),
+                min(ctrl.speed_pos[index], braking_speed(to_upper, accel, step)))
+    width = ctrl.braking_zone[index]
     return (-ctrl.speed_neg[index] * _taper(to_lower, width),
             ctrl.speed_pos[index] * _taper(to_upper, width))
+
+
+def braking_speed(distance: float, accel: float, step: float) -> float:
+    """Largest speed [rad/s | m/s] from which a joint ``distance`` from its limit still stops
+    there when each step of the control period dt may lower the speed by ``step`` = a·dt and
+    moves the joint by dt × its new speed: v (v + a dt) = 2 a d, i.e.
+    v = (−a dt + √((a dt)² + 8 a d)) / 2, just below √(2 a d). If v is the bound at one step,
+    v − a dt is exactly the bound at the next, so braking at the limit stays feasible."""
+    if distance <= 0.0:
+        return 0.0
+    return 0.5 * (math.sqrt(step * step + 8.0 * accel * distance) - step)
 
 
 def _taper(distance: float, width: float) -> float:
@@ -239,20 +292,41 @@ def exact_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float
     strict: keep the redundancy law first: λ = λ_pref (or the nearest λ feasible at s = 0), and
     the largest s for that λ; the tip slows down rather than the law giving way.
     """
+    s, lam, _ = line_saturation(p, n, lo, hi, lambda_pref, 0.0, s_max, half_planes, strict)
+    return s, lam
+
+
+def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float, ...],
+                    hi: tuple[float, ...], lambda_pref: float, s_min: float = 0.0,
+                    s_max: float = 1.0,
+                    half_planes: list[tuple[float, float, float]] | None = None,
+                    strict: bool = False) -> tuple[float, float, bool]:
+    """:func:`exact_saturation` for boxes that need not contain 0 (the acceleration limits):
+    the largest s ∈ [s_min, s_max] with some λ inside the boxes and half-planes, then the λ
+    nearest ``lambda_pref``. Returns (s, λ, feasible); when no s in [s_min, s_max] is feasible
+    the result is (s_min, 0, False). Each (lower, upper) line pair bounds s from above or from
+    below (by the sign of its slope difference), or, when parallel, needs a_lo ≤ a_hi.
+    strict requires boxes containing 0 (see :func:`exact_saturation`)."""
     lower: list[tuple[float, float]] = []
     upper: list[tuple[float, float]] = []
     s_best = s_max
+    s_low = s_min
+    feasible = True
     for i in range(len(p)):
         pi, ni = p[i], n[i]
         if -NULL_EPS <= ni <= NULL_EPS:
             if pi > 0.0:
-                bound = hi[i] / pi
+                top, bottom = hi[i] / pi, lo[i] / pi
             elif pi < 0.0:
-                bound = lo[i] / pi
+                top, bottom = lo[i] / pi, hi[i] / pi
             else:
+                if lo[i] > 0.0 or hi[i] < 0.0:
+                    feasible = False
                 continue
-            if bound < s_best:
-                s_best = bound
+            if top < s_best:
+                s_best = top
+            if bottom > s_low:
+                s_low = bottom
             continue
         b = -pi / ni
         if ni > 0.0:
@@ -265,6 +339,10 @@ def exact_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float
         if -NULL_EPS <= beta <= NULL_EPS:
             if alpha > 0.0 and gamma / alpha < s_best:
                 s_best = gamma / alpha
+            elif alpha < 0.0 and gamma / alpha > s_low:
+                s_low = gamma / alpha
+            elif alpha == 0.0 and gamma < 0.0:
+                feasible = False
         elif beta > 0.0:
             upper.append((gamma / beta, -alpha / beta))
         else:
@@ -280,18 +358,26 @@ def exact_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float
         for a, b in upper:  # λ ≤ a + b s
             if b < 0.0 and (a - lam) / -b < s_best:
                 s_best = (a - lam) / -b
-        return max(s_best, 0.0), lam
+        return max(s_best, 0.0), lam, True
     for a_lo, b_lo in lower:
         for a_hi, b_hi in upper:
             slope = b_lo - b_hi
-            # parallel lines (equal slopes up to rounding) never cross: a_lo <= a_hi holds at
-            # s = 0 and so for every s
-            if slope > PARALLEL_EPS * (1.0 + abs(b_lo) + abs(b_hi)):
+            tol = PARALLEL_EPS * (1.0 + abs(b_lo) + abs(b_hi))
+            if slope > tol:
                 crossing = (a_hi - a_lo) / slope
                 if crossing < s_best:
                     s_best = crossing
-    if s_best < 0.0:
-        s_best = 0.0
+            elif slope < -tol:
+                crossing = (a_hi - a_lo) / slope
+                if crossing > s_low:
+                    s_low = crossing
+            elif a_lo > a_hi + FEASIBLE_EPS * (1.0 + abs(a_lo) + abs(a_hi)):
+                # parallel lines never cross: the pair holds for every s or for none
+                feasible = False
+    if not feasible or s_low > s_best + FEASIBLE_EPS * (1.0 + abs(s_best)):
+        return s_min, 0.0, False
+    if s_best < s_low:  # only by rounding
+        s_best = s_low
     lam_lo, lam_hi = -math.inf, math.inf
     for a, b in lower:
         line = a + b * s_best
@@ -311,7 +397,53 @@ def exact_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float
         lam = lambda_pref
     if not math.isfinite(lam):
         lam = 0.0
-    return s_best, lam
+    return s_best, lam, True
+
+
+def box_least_squares(jac: tuple[tuple[float, ...], tuple[float, ...]],
+                      target: tuple[float, float], lo: tuple[float, ...],
+                      hi: tuple[float, ...]) -> tuple[float, float, float]:
+    """argmin ‖J v − target‖² over the box lo ≤ v ≤ hi (three planar joints, J 2×3 as two
+    rows): the tip velocity nearest the command that the speed and acceleration bounds allow.
+
+    The objective is convex, so its minimum over the box is on a face (one joint at a bound,
+    the other two solving J v = target exactly, a 2×2 system) or, when no face has an exact
+    solution inside the box, on an edge (two joints at bounds, the third the 1-D least squares
+    clipped to its range, which covers the vertices). Exact solutions end the search."""
+    best = (min(max(0.0, lo[0]), hi[0]), min(max(0.0, lo[1]), hi[1]),
+            min(max(0.0, lo[2]), hi[2]))
+    tr, tz = target
+    best_err = math.inf
+    for free in range(3):
+        i, j = [k for k in range(3) if k != free]
+        cr, cz = jac[0][free], jac[1][free]
+        norm = cr * cr + cz * cz
+        # face: joint `free` at a bound, i and j exact
+        det = jac[0][i] * jac[1][j] - jac[0][j] * jac[1][i]
+        if abs(det) > 1e-12:
+            for bound in (lo[free], hi[free]):
+                rr, rz = tr - cr * bound, tz - cz * bound
+                vi = (rr * jac[1][j] - jac[0][j] * rz) / det
+                vj = (jac[0][i] * rz - rr * jac[1][i]) / det
+                if lo[i] <= vi <= hi[i] and lo[j] <= vj <= hi[j]:
+                    out = [0.0, 0.0, 0.0]
+                    out[free], out[i], out[j] = bound, vi, vj
+                    return (out[0], out[1], out[2])
+        # edges: i and j at bounds, `free` by 1-D least squares
+        for bi in (lo[i], hi[i]):
+            for bj in (lo[j], hi[j]):
+                rr = tr - jac[0][i] * bi - jac[0][j] * bj
+                rz = tz - jac[1][i] * bi - jac[1][j] * bj
+                v = (cr * rr + cz * rz) / norm if norm > 0.0 else 0.0
+                v = min(max(v, lo[free]), hi[free])
+                er, ez = rr - cr * v, rz - cz * v
+                err = er * er + ez * ez
+                if err < best_err:
+                    best_err = err
+                    out = [0.0, 0.0, 0.0]
+                    out[free], out[i], out[j] = v, bi, bj
+                    best = (out[0], out[1], out[2])
+    return best
 
 
 def pump_half_planes(p: tuple[float, ...], n: tuple[float, ...], disp_pos: tuple[float, ...],
@@ -396,48 +528,143 @@ def _uniform(q: tuple[float, ...], alpha: float) -> tuple[float, float, float]:
 
 
 def control_step(ctrl: Controller, q: tuple[float, float, float, float], r_dot: float,
-                 z_dot: float, slew_rate: float = 0.0, couple_slew: bool = False) -> StepResult:
+                 z_dot: float, slew_rate: float = 0.0, couple_slew: bool = False,
+                 state: StepState | None = None) -> StepResult:
     """Joint speeds for a tip-velocity command at joint state q = (θ0, θ1, θ2, d3).
 
     r_dot, z_dot: commanded tip velocity in the slewing plane [m/s]; slew_rate: commanded θ̇0
     [rad/s]. couple_slew: True for the Cartesian joystick mode (eqs. 5-7), where slewing belongs
     to the tip velocity and is scaled with it so the 3-D velocity stays parallel to the command;
     False for the cylindrical mode, where θ̇0 is clipped on its own.
+
+    state: the step's memory (:class:`StepState`, updated in place). With it the tip command
+    first follows the tip ramp (``ctrl.tip_accel``, ``ctrl.tip_jerk``) and every joint's speed
+    changes by at most its acceleration limit × ``ctrl.dt`` from the previous step. Without it
+    the step is memoryless (no ramp, no acceleration limit).
+
+    Stop on release: the d3 tracking speed u = k (d3_schedule − d3) is limited to
+    ±tracking_share × the commanded tip speed, so a zero command (after the ramp) gives
+    λ_pref = 0, p = 0 and exactly zero joint speeds (from rest; with acceleration limits the
+    joints first brake to zero at their limits).
     """
     reach = ctrl.jib_length + q[3]
     r = ctrl.boom_length * math.sin(q[1]) + reach * math.sin(q[1] + q[2])
     z = ctrl.column_height + ctrl.boom_length * math.cos(q[1]) + reach * math.cos(q[1] + q[2])
+    if state is not None and (ctrl.tip_accel < math.inf or ctrl.tip_jerk < math.inf):
+        r_dot, z_dot, slew_rate = ramp_command(ctrl, state, r, r_dot, z_dot, slew_rate)
     d3_sched, f, g = ctrl.schedule.evaluate_scalar(r, z)
     p, n, n3, singular = planar_law(ctrl, q, r_dot, z_dot, f, g)
-    lambda_pref = ctrl.tracking_gain * (d3_sched - q[3]) / n3
+    tangential = r * slew_rate
+    cap = ctrl.tracking_share * math.sqrt(r_dot * r_dot + z_dot * z_dot
+                                          + tangential * tangential)
+    track = ctrl.tracking_gain * (d3_sched - q[3])
+    if track > cap:
+        track = cap
+    elif track < -cap:
+        track = -cap
+    lambda_pref = track / n3
     return saturate(ctrl, q, p, n, lambda_pref, r_dot, z_dot, slew_rate, couple_slew, singular,
-                    d3_sched)
+                    d3_sched, state=state)
+
+
+def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float, z_dot: float,
+                 slew_rate: float) -> tuple[float, float, float]:
+    """The tip command after the ramp: the vector (ṙ, ż, r·θ̇0) [m/s] moves towards the new
+    command with an acceleration of at most ``ctrl.tip_accel`` whose change per step is at most
+    ``ctrl.tip_jerk``·dt, braking its acceleration in time (|a| ≤ √(2 j |Δv|)) so it does not
+    overshoot. Updates ``state.tip`` and ``state.tip_rate``; returns (ṙ, ż, θ̇0)."""
+    dt = ctrl.dt
+    rad = max(radius, 0.05)
+    goal = (r_dot, z_dot, slew_rate * rad)
+    tip, rate = state.tip, state.tip_rate
+    d = [goal[i] - tip[i] for i in range(3)]
+    gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    want = min(ctrl.tip_accel, gap / dt, math.sqrt(2.0 * ctrl.tip_jerk * gap))
+    desired = [d[i] / gap * want if gap > 0.0 else 0.0 for i in range(3)]
+    if ctrl.tip_jerk < math.inf:
+        c = [desired[i] - rate[i] for i in range(3)]
+        size = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
+        limit = ctrl.tip_jerk * dt
+        if size > limit:
+            desired = [rate[i] + c[i] * limit / size for i in range(3)]
+    for i in range(3):
+        rate[i] = desired[i]
+        tip[i] += desired[i] * dt
+    if gap <= ctrl.tip_accel * dt and ctrl.tip_jerk == math.inf:
+        tip[:] = list(goal)  # land exactly on the goal (a zero command gives exactly zero)
+    return tip[0], tip[1], tip[2] / rad
+
+
+def shape_deflection(value: float, dead_band: float, expo: float) -> float:
+    """Joystick deflection in [−1, 1] after the dead band and the response curve: 0 inside
+    ±dead_band, else x = (|v| − dead_band)/(1 − dead_band) mapped to (1 − expo)·x + expo·x³,
+    with the sign of v; |v| > 1 counts as 1, NaN as 0."""
+    if not math.isfinite(value) and not math.isinf(value):
+        return 0.0
+    mag = min(abs(value), 1.0)
+    if mag <= dead_band:
+        return 0.0
+    x = (mag - dead_band) / (1.0 - dead_band)
+    out = (1.0 - expo) * x + expo * x * x * x
+    return out if value > 0.0 else -out
+
+
+def _accel_box(lo: float, hi: float, prev: float, step: float) -> tuple[float, float]:
+    """The speed box intersected with [prev − a·dt, prev + a·dt]; if the speed box has moved
+    further than a·dt (only by rounding with the braking speed), its nearest side wins."""
+    a, b = max(lo, prev - step), min(hi, prev + step)
+    if a <= b:
+        return a, b
+    return (hi, hi) if prev > hi else (lo, lo)
 
 
 def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, float],
              n: tuple[float, float, float], lambda_pref: float, r_dot: float, z_dot: float,
              slew_rate: float, couple_slew: bool, singular: bool,
-             d3_sched: float, strict: bool = False) -> StepResult:
+             d3_sched: float, strict: bool = False, state: StepState | None = None) -> StepResult:
     """Joint speeds q̇ = s·p + λ·n (p a particular solution for the tip command, n the null
     vector, λ_pref the redundancy law's choice) within the speed boxes, position limits and the
     pump, by ``ctrl.mode``. Shared by the schedule law and the other strategies; pass
-    n = (0, 0, 0) to keep q̇ ∥ p (uniform scaling); strict: see :func:`exact_saturation`."""
-    boxes = (speed_box(ctrl, q, 0), speed_box(ctrl, q, 1), speed_box(ctrl, q, 2),
-             speed_box(ctrl, q, 3))
+    n = (0, 0, 0) to keep q̇ ∥ p (uniform scaling); strict: see :func:`exact_saturation`.
+
+    state: with it, each box is also limited to the previous speed ± a·dt (joints with an
+    acceleration limit), the largest feasible s is taken as before (:func:`line_saturation`),
+    and when no s ∈ [0, 1] is feasible the planar speeds minimise the tip-velocity error
+    ‖J q̇ − ẋ‖² over the boxes (:func:`box_least_squares`; ``deviated``), then shrink towards
+    the boxes' smallest speeds if the pump needs it. ``state.speed`` is updated."""
+    boxes = [speed_box(ctrl, q, 0), speed_box(ctrl, q, 1), speed_box(ctrl, q, 2),
+             speed_box(ctrl, q, 3)]
+    speed_boxes = tuple(boxes)
+    limited = state is not None and ctrl.accel_limited
+    if limited:
+        for i in range(4):
+            if ctrl.accel[i] < math.inf:
+                boxes[i] = _accel_box(boxes[i][0], boxes[i][1], state.speed[i],
+                                      ctrl.accel[i] * ctrl.dt)
     lo = (boxes[1][0], boxes[2][0], boxes[3][0])
     hi = (boxes[1][1], boxes[2][1], boxes[3][1])
     slew_lo, slew_hi = boxes[0]
-    slew_cap = 1.0
-    if couple_slew and slew_rate != 0.0:
-        slew_cap = min(1.0, (slew_hi if slew_rate > 0.0 else slew_lo) / slew_rate)
+    slew_cap, slew_min = 1.0, 0.0
+    slew_ok = True
+    if couple_slew:
+        if slew_rate > 0.0:
+            slew_cap = min(1.0, slew_hi / slew_rate)
+            slew_min = max(0.0, slew_lo / slew_rate)
+        elif slew_rate < 0.0:
+            slew_cap = min(1.0, slew_lo / slew_rate)
+            slew_min = max(0.0, slew_hi / slew_rate)
+        else:
+            slew_ok = slew_lo <= 0.0 <= slew_hi
     wanted = (p[0] + lambda_pref * n[0], p[1] + lambda_pref * n[1], p[2] + lambda_pref * n[2])
     slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
     planes = None
     pump_limited = False
+    deviated = False
+    dpos = dneg = None
+    flow = slew_term = 0.0
     if ctrl.pump is not None:
         dpos, dneg = ctrl.pump.displacement(q)
         flow = ctrl.pump.flow
-        slew_term = 0.0
         if couple_slew:
             slew_term = dpos[0] * slew_rate if slew_rate > 0.0 else -dneg[0] * slew_rate
         else:  # the slew motor takes its share first; never more than the whole pump
@@ -447,24 +674,33 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                 slew_flow = flow
             flow -= slew_flow
         planes = pump_half_planes(p, n, dpos[1:], dneg[1:], flow, slew_term)
+    planar: list[float]
     if ctrl.mode == "exact":
-        scale, lam = exact_saturation(p, n, lo, hi, lambda_pref, s_max=slew_cap,
-                                      half_planes=planes, strict=strict)
-        planar = [scale * p[i] + lam * n[i] for i in range(3)]
-        for i in range(3):  # remove rounding excursions of the order of 1e-16
-            if planar[i] > hi[i]:
-                planar[i] = hi[i]
-            elif planar[i] < lo[i]:
-                planar[i] = lo[i]
-        if planes is not None and scale < slew_cap - 1e-12:
-            # the pump set the scale if its flow is used up at the solution
-            used = scale * slew_term
-            for i in range(3):
-                v = planar[i]
-                used += dpos[i + 1] * v if v > 0.0 else -dneg[i + 1] * v
-            pump_limited = used >= flow * (1.0 - 1e-9)
+        if limited:
+            scale, lam, ok = line_saturation(p, n, lo, hi, lambda_pref, slew_min, slew_cap,
+                                             planes, strict)
+            ok = ok and slew_ok
+        else:
+            scale, lam = exact_saturation(p, n, lo, hi, lambda_pref, s_max=slew_cap,
+                                          half_planes=planes, strict=strict)
+            ok = True
+        if ok:
+            planar = [scale * p[i] + lam * n[i] for i in range(3)]
+            for i in range(3):  # remove rounding excursions of the order of 1e-16
+                if planar[i] > hi[i]:
+                    planar[i] = hi[i]
+                elif planar[i] < lo[i]:
+                    planar[i] = lo[i]
+            if planes is not None and scale < slew_cap - 1e-12:
+                # the pump set the scale if its flow is used up at the solution
+                used = scale * slew_term
+                for i in range(3):
+                    v = planar[i]
+                    used += dpos[i + 1] * v if v > 0.0 else -dneg[i + 1] * v
+                pump_limited = used >= flow * (1.0 - 1e-9)
     else:
         planar, scale = paper_saturation(jacobian_rows(ctrl, q), r_dot, z_dot, wanted, lo, hi)
+        planar = list(planar)
         if scale > slew_cap:
             planar = [v * slew_cap / scale for v in planar]
             scale = slew_cap
@@ -477,16 +713,59 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                 planar = [v * flow / used for v in planar]
                 scale *= flow / used
                 pump_limited = True
-    slew = scale * slew_rate if couple_slew else slew_fixed
+        ok = not limited or all(lo[i] <= planar[i] <= hi[i] for i in range(3))
+    if not ok:
+        planar, pump_limited = _nearest_feasible(ctrl, q, r_dot, z_dot, lo, hi, dpos, dneg,
+                                                 flow, couple_slew * slew_term)
+        deviated = True
+        scale = 0.0
+        slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
+    slew = scale * slew_rate if (couple_slew and not deviated) else slew_fixed
     speeds = (slew, planar[0], planar[1], planar[2])
     if not (math.isfinite(slew) and math.isfinite(planar[0]) and math.isfinite(planar[1])
             and math.isfinite(planar[2]) and math.isfinite(scale)):
         speeds, scale, singular = (0.0, 0.0, 0.0, 0.0), 0.0, True
-    saturated = (_at_limit(speeds[0], boxes[0]), _at_limit(speeds[1], boxes[1]),
-                 _at_limit(speeds[2], boxes[2]), _at_limit(speeds[3], boxes[3]))
-    blocked = (_blocked(slew_rate, boxes[0]), _blocked(wanted[0], boxes[1]),
-               _blocked(wanted[1], boxes[2]), _blocked(wanted[2], boxes[3]))
-    return StepResult(speeds, scale, saturated, blocked, singular, d3_sched, pump_limited)
+    saturated = (_at_limit(speeds[0], speed_boxes[0]), _at_limit(speeds[1], speed_boxes[1]),
+                 _at_limit(speeds[2], speed_boxes[2]), _at_limit(speeds[3], speed_boxes[3]))
+    blocked = (_blocked(slew_rate, speed_boxes[0]), _blocked(wanted[0], speed_boxes[1]),
+               _blocked(wanted[1], speed_boxes[2]), _blocked(wanted[2], speed_boxes[3]))
+    accel_hit = False
+    if state is not None:
+        if limited:
+            for i in range(4):
+                step = ctrl.accel[i] * ctrl.dt
+                if abs(speeds[i] - state.speed[i]) >= step * AT_LIMIT:
+                    accel_hit = True
+        state.speed[:] = speeds
+    return StepResult(speeds, scale, saturated, blocked, singular, d3_sched, pump_limited,
+                      accel_hit, deviated)
+
+
+def _nearest_feasible(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: float,
+                      lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg, flow: float,
+                      slew_term: float) -> tuple[list[float], bool]:
+    """Planar speeds when no scale of the command is feasible: the least-squares tip velocity
+    (:func:`box_least_squares`), shrunk towards each box's smallest speed if the pump cannot
+    feed it (flow is linear along that segment). Returns (speeds, pump_limited)."""
+    planar = list(box_least_squares(jacobian_rows(ctrl, q), (r_dot, z_dot), lo, hi))
+    if dpos is None:
+        return planar, False
+    least = [min(max(0.0, lo[i]), hi[i]) for i in range(3)]
+
+    def used(v: list[float]) -> float:
+        total = slew_term
+        for i in range(3):
+            total += dpos[i + 1] * v[i] if v[i] > 0.0 else -dneg[i + 1] * v[i]
+        return total
+
+    full, floor = used(planar), used(least)
+    if full <= flow:
+        return planar, False
+    if floor >= flow:  # the pump cannot even feed the slowest speeds the bounds allow
+        factor = flow / floor if floor > 0.0 else 0.0
+        return [v * factor for v in least], True
+    sigma = (flow - floor) / (full - floor)
+    return [least[i] + sigma * (planar[i] - least[i]) for i in range(3)], True
 
 
 def _blocked(wanted: float, box: tuple[float, float]) -> bool:

@@ -410,6 +410,16 @@ def control() -> Schema:
     return obj("Controller settings.", [
         quantity("tracking_gain", "gain", "k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3); "
                  "default 20", required=False, sign="nonnegative"),
+        quantity("tracking_share", "fraction", "Limit of the d3 tracking speed per unit of "
+                 "commanded tip speed; default 1", required=False, sign="nonnegative"),
+        quantity("dead_band", "fraction", "Joystick dead band, fraction of full deflection; "
+                 "default 0", required=False, sign="nonnegative", si_range=(0.0, 0.999999)),
+        quantity("expo", "fraction", "Joystick curve (1 − e) x + e x³; default 0 (linear)",
+                 required=False, sign="nonnegative", si_range=(0.0, 1.0)),
+        quantity("tip_accel", "accel", "Ramp of the commanded tip velocity: acceleration "
+                 "limit; default none", required=False, sign="positive"),
+        quantity("tip_jerk", "jerk", "Ramp of the commanded tip velocity: jerk limit; "
+                 "default none", required=False, sign="positive"),
     ])
 
 

@@ -190,9 +190,24 @@ class Cycle:
 
 @dataclass(frozen=True)
 class ControlSpec:
-    """Controller settings: d3 tracking gain k [1/s] in ḋ3 = f ṙ + g ż + k (d3_sched − d3)."""
+    """Controller settings.
+
+    tracking_gain: k [1/s] in ḋ3 = f ṙ + g ż + u, u = k (d3_sched − d3) limited to
+        ±tracking_share·|commanded tip speed| (so u = 0 with the joystick released).
+    tracking_share: that limit per unit of commanded tip speed [m/s per m/s].
+    dead_band: joystick deflection (fraction of full travel, 0 .. <1) that commands nothing.
+    expo: response curve, output = (1 − expo)·x + expo·x³ of the deflection x beyond the dead
+        band (0 = linear, 1 = cubic).
+    tip_accel, tip_jerk: limits of the ramp that the commanded tip velocity follows [m/s², m/s³];
+        None = no ramp.
+    """
 
     tracking_gain: float = 20.0
+    tracking_share: float = 1.0
+    dead_band: float = 0.0
+    expo: float = 0.0
+    tip_accel: float | None = None
+    tip_jerk: float | None = None
 
 
 @dataclass(frozen=True)

@@ -210,8 +210,10 @@ def test_unsaturated_step_is_the_law_with_tracking(ctrl_exact):
     r = ctrl_exact.boom_length * math.sin(0.9) + (ctrl_exact.jib_length + 0.3) * math.sin(2.9)
     assert res.d3_schedule == 0.0 and r < 3.5 + 3.5
     assert res.scale == 1.0
-    assert res.joint_speed[3] == pytest.approx(ctrl_exact.tracking_gain * (0.0 - 0.3)) or (
-        res.saturated[3])
+    # k (d3_sched − d3) = −6 m/s, limited to tracking_share × |command| = 0.05 m/s
+    assert res.joint_speed[3] == pytest.approx(-ctrl_exact.tracking_share * 0.05)
+    slow = control_step(ctrl_exact, (0.0, 0.9, 2.0, 0.001), 0.05, 0.0)
+    assert slow.joint_speed[3] == pytest.approx(ctrl_exact.tracking_gain * -0.001)
 
 
 def test_position_limit_blocks_the_direction_through_it(ctrl_exact):

@@ -298,7 +298,8 @@ PAIRS = {"speed_pos": "speed_neg", "speed_neg": "speed_pos",
 GROUPS = {"speed": ("speed", "speed_pos", "speed_neg"),
           "torque": ("torque", "torque_pos", "torque_neg")}
 #: SI sample values for quantities the base mapping does not contain.
-SAMPLES = {"accel": 1.5, "zero_offset": 0.01, "gravity": 9.8}
+SAMPLES = {"accel": 1.5, "zero_offset": 0.01, "gravity": 9.8, "tracking_share": 2.0,
+           "dead_band": 0.05, "expo": 0.3, "tip_accel": 1.2, "tip_jerk": 4.0}
 
 
 def _si_value(section: dict, base: str, dimension: str):

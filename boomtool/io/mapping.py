@@ -632,6 +632,45 @@ def check_cycles_reachable(reader: Reader, spec_geometry: Geometry,
 
 # ----------------------------------------------------------------------------- whole spec
 
+#: control: quantity -> (dimension, rule); rule "nonnegative", "positive" or "fraction" (0 .. <1)
+CONTROL_FIELDS = {"tracking_gain": ("gain", "nonnegative"),
+                  "tracking_share": ("fraction", "nonnegative"),
+                  "dead_band": ("fraction", "fraction"), "expo": ("fraction", "unit"),
+                  "tip_accel": ("accel", "positive"), "tip_jerk": ("jerk", "positive")}
+
+
+def read_control(reader: Reader, data: Mapping, path: str) -> ControlSpec:
+    """The ``control`` section; absent fields keep ControlSpec's defaults."""
+    allowed: set[str] = set()
+    for base, (dim, _) in CONTROL_FIELDS.items():
+        allowed |= quantity_keys(base, dim)
+    reader.check_keys(data, path, allowed)
+    defaults = ControlSpec()
+    values = {}
+    for base, (dim, rule) in CONTROL_FIELDS.items():
+        value = reader.quantity(data, base, dim, path, default=getattr(defaults, base),
+                                positive=rule == "positive", nonnegative=rule != "positive")
+        if value is not None and rule == "fraction" and value >= 1.0:
+            reader.problem(f"{path}.{base}", value, "must be below 1 (100 %)")
+            value = None
+        if value is not None and rule == "unit" and value > 1.0:
+            reader.problem(f"{path}.{base}", value, "must be at most 1 (100 %)")
+            value = None
+        if value is not None:
+            values[base] = value
+    return ControlSpec(**values)
+
+
+def control_to_mapping(control: ControlSpec) -> dict[str, float]:
+    """The ``control`` section in preferred units (unset ramps left out)."""
+    out = {}
+    for base, (dim, _) in CONTROL_FIELDS.items():
+        value = getattr(control, base)
+        if value is not None:
+            out[f"{base}_{units.PREFERRED[dim]}"] = _q(value, dim)
+    return out
+
+
 TOP_KEYS = {"boomtool_spec", "metadata", "geometry", "joints", "lift", "schedule", "cycles",
             "control", "hydraulics"}
 
@@ -737,11 +776,7 @@ def spec_from_mapping(
     control = ControlSpec()
     control_data = reader.section(data, "control", "", required=False)
     if control_data is not None:
-        reader.check_keys(control_data, "control", quantity_keys("tracking_gain", "gain"))
-        gain = reader.quantity(control_data, "tracking_gain", "gain", "control",
-                               default=control.tracking_gain, nonnegative=True)
-        if gain is not None:
-            control = ControlSpec(tracking_gain=gain)
+        control = read_control(reader, control_data, "control")
     hydraulics = None
     hyd_data = reader.section(data, "hydraulics", "", required=False)
     if hyd_data is not None:
@@ -834,7 +869,7 @@ def spec_to_mapping(spec: BoomSpec) -> dict:
                      "boom_length_m": _q(spec.geometry.boom_length, "length"),
                      "jib_length_m": _q(spec.geometry.jib_length, "length")},
         "joints": {name: joint_to_mapping(spec.joints[name]) for name in JOINT_NAMES},
-        "control": {"tracking_gain_per_s": _q(spec.control.tracking_gain, "gain")},
+        "control": control_to_mapping(spec.control),
     }
     if spec.lift is not None:
         out["lift"] = lift_to_mapping(spec.lift)
