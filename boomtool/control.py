@@ -217,13 +217,18 @@ def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float
 
 def braking_speed(distance: float, accel: float, step: float) -> float:
     """Largest speed [rad/s | m/s] from which a joint ``distance`` from its limit still stops
-    there when each step of the control period dt may lower the speed by ``step`` = a·dt and
-    moves the joint by dt × its new speed: v (v + a dt) = 2 a d, i.e.
-    v = (−a dt + √((a dt)² + 8 a d)) / 2, just below √(2 a d). If v is the bound at one step,
-    v − a dt is exactly the bound at the next, so braking at the limit stays feasible."""
+    before it when each step of the control period dt lowers the speed by at most ``step`` =
+    a·dt and moves the joint by dt × its new speed (≈ √(2 a d), slightly below).
+
+    From speed v the joint covers D(v) = dt·Σ_j max(v − j·a·dt, 0), piecewise linear in v with
+    D(m·a·dt) = a·dt²·m(m+1)/2; v is D's inverse at ``distance``. Since D(v) = dt·v + D(v − a·dt),
+    a joint at its bound can brake by a·dt and be within the next step's bound."""
     if distance <= 0.0:
         return 0.0
-    return 0.5 * (math.sqrt(step * step + 8.0 * accel * distance) - step)
+    dt = step / accel
+    unit = step * dt  # a·dt²
+    m = math.floor(0.5 * (math.sqrt(1.0 + 8.0 * distance / unit) - 1.0))
+    return (distance / dt + 0.5 * step * m * (m + 1)) / (m + 1)
 
 
 def _taper(distance: float, width: float) -> float:
@@ -374,7 +379,7 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
             elif a_lo > a_hi + FEASIBLE_EPS * (1.0 + abs(a_lo) + abs(a_hi)):
                 # parallel lines never cross: the pair holds for every s or for none
                 feasible = False
-    if not feasible or s_low > s_best + FEASIBLE_EPS * (1.0 + abs(s_best)):
+    if not feasible or not s_low <= s_best + FEASIBLE_EPS * (1.0 + min(abs(s_best), 1e300)):
         return s_min, 0.0, False
     if s_best < s_low:  # only by rounding
         s_best = s_low
@@ -572,14 +577,17 @@ def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float
     """The tip command after the ramp: the vector (ṙ, ż, r·θ̇0) [m/s] moves towards the new
     command with an acceleration of at most ``ctrl.tip_accel`` whose change per step is at most
     ``ctrl.tip_jerk``·dt, braking its acceleration in time (|a| ≤ √(2 j |Δv|)) so it does not
-    overshoot. Updates ``state.tip`` and ``state.tip_rate``; returns (ṙ, ż, θ̇0)."""
+    overshoot (:func:`braking_speed` applied to the velocity gap). Updates ``state.tip`` and
+    ``state.tip_rate``; returns (ṙ, ż, θ̇0)."""
     dt = ctrl.dt
     rad = max(radius, 0.05)
     goal = (r_dot, z_dot, slew_rate * rad)
     tip, rate = state.tip, state.tip_rate
     d = [goal[i] - tip[i] for i in range(3)]
     gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    want = min(ctrl.tip_accel, gap / dt, math.sqrt(2.0 * ctrl.tip_jerk * gap))
+    want = min(ctrl.tip_accel, gap / dt)
+    if ctrl.tip_jerk < math.inf:  # brake the acceleration in time: the braking speed of gap
+        want = min(want, braking_speed(gap, ctrl.tip_jerk, ctrl.tip_jerk * dt))
     desired = [d[i] / gap * want if gap > 0.0 else 0.0 for i in range(3)]
     if ctrl.tip_jerk < math.inf:
         c = [desired[i] - rate[i] for i in range(3)]
@@ -702,8 +710,9 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
         planar, scale = paper_saturation(jacobian_rows(ctrl, q), r_dot, z_dot, wanted, lo, hi)
         planar = list(planar)
         if scale > slew_cap:
-            planar = [v * slew_cap / scale for v in planar]
-            scale = slew_cap
+            cap = max(slew_cap, 0.0)
+            planar = [v * cap / scale for v in planar] if scale > 0.0 else planar
+            scale = cap
         if ctrl.pump is not None:  # the paper has no pump: scale the result down uniformly
             used = couple_slew * scale * slew_term
             for i in range(3):
@@ -713,13 +722,27 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                 planar = [v * flow / used for v in planar]
                 scale *= flow / used
                 pump_limited = True
-        ok = not limited or all(lo[i] <= planar[i] <= hi[i] for i in range(3))
+        ok = not limited or (all(lo[i] <= planar[i] <= hi[i] for i in range(3)) and slew_ok
+                             and (not couple_slew or slew_min <= scale <= slew_cap))
     if not ok:
-        planar, pump_limited = _nearest_feasible(ctrl, q, r_dot, z_dot, lo, hi, dpos, dneg,
-                                                 flow, couple_slew * slew_term)
+        released = r_dot == 0.0 and z_dot == 0.0 and slew_rate == 0.0
+        if released:  # brake all joints in proportion: the tip stops along its path
+            prev = state.speed
+            steps = max(abs(prev[i]) / (ctrl.accel[i] * ctrl.dt) for i in range(4))
+            keep = max(0.0, 1.0 - 1.0 / steps) if steps > 0.0 else 0.0
+            planar = [min(max(keep * prev[i + 1], lo[i]), hi[i]) for i in range(3)]
+            slew_fixed = min(max(keep * prev[0], slew_lo), slew_hi)
+            planar, pump_limited = _pump_shrink(planar, lo, hi, dpos, dneg, flow, 0.0)
+        else:
+            if couple_slew:  # the slew leaves the tip command: clipped on its own
+                slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
+            slew_flow = 0.0
+            if couple_slew and dpos is not None:
+                slew_flow = dpos[0] * slew_fixed if slew_fixed > 0.0 else -dneg[0] * slew_fixed
+            planar, pump_limited = _nearest_feasible(ctrl, q, r_dot, z_dot, lo, hi, dpos, dneg,
+                                                     flow, slew_flow)
         deviated = True
         scale = 0.0
-        slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
     slew = scale * slew_rate if (couple_slew and not deviated) else slew_fixed
     speeds = (slew, planar[0], planar[1], planar[2])
     if not (math.isfinite(slew) and math.isfinite(planar[0]) and math.isfinite(planar[1])
@@ -745,9 +768,15 @@ def _nearest_feasible(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_do
                       lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg, flow: float,
                       slew_term: float) -> tuple[list[float], bool]:
     """Planar speeds when no scale of the command is feasible: the least-squares tip velocity
-    (:func:`box_least_squares`), shrunk towards each box's smallest speed if the pump cannot
-    feed it (flow is linear along that segment). Returns (speeds, pump_limited)."""
+    (:func:`box_least_squares`), then :func:`_pump_shrink`. Returns (speeds, pump_limited)."""
     planar = list(box_least_squares(jacobian_rows(ctrl, q), (r_dot, z_dot), lo, hi))
+    return _pump_shrink(planar, lo, hi, dpos, dneg, flow, slew_term)
+
+
+def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg,
+                 flow: float, slew_term: float) -> tuple[list[float], bool]:
+    """``planar`` moved towards each box's smallest speed until the pump can feed it (the
+    flow is linear along that segment). Returns (speeds, pump_limited)."""
     if dpos is None:
         return planar, False
     least = [min(max(0.0, lo[i]), hi[i]) for i in range(3)]

@@ -19,7 +19,7 @@ from typing import Protocol
 
 import numpy as np
 
-from boomtool.control import Controller, SaturationMode, StepResult, control_step
+from boomtool.control import Controller, SaturationMode, StepResult, StepState, control_step
 from boomtool.errors import SimulationError
 from boomtool.kinematics import inverse_planar
 from boomtool.schedule import Schedule, make_schedule
@@ -33,6 +33,9 @@ PATH_FEEDBACK_GAIN = 20.0
 SATURATION_REPORT_S = 0.030
 #: A segment is abandoned when it takes this many times its ideal time (+ 5 s).
 TIMEOUT_FACTOR = 10.0
+#: Along-track acceleration of the cycle's speed profile when the boom has acceleration limits
+#: and the spec no tip ramp (control.tip_accel) [m/s²]: every segment starts and ends at rest.
+APPROACH_ACCEL = 1.0
 
 SERIES_COLUMNS: tuple[str, ...] = (
     "t_s", "segment", "theta_slew_rad", "theta_boom_rad", "theta_jib_rad", "d3_m",
@@ -41,14 +44,25 @@ SERIES_COLUMNS: tuple[str, ...] = (
     "scale", "r_m", "z_m", "d3_schedule_m", "path_error_m",
     "sat_slew", "sat_boom", "sat_jib", "sat_extension", "singular",
     "cmd_r_dot_m_per_s", "cmd_z_dot_m_per_s", "cmd_slew_rate_rad_per_s", "cmd_couple_slew",
+    "accel_slew_rad_per_s2", "accel_boom_rad_per_s2", "accel_jib_rad_per_s2",
+    "accel_extension_m_per_s2", "accel_limited", "deviated",
 )
+#: Columns holding flags (0/1) or indices, written as integers.
+FLAG_COLUMNS: frozenset[str] = frozenset(
+    {"segment", "singular", "cmd_couple_slew", "accel_limited", "deviated"}
+    | {c for c in SERIES_COLUMNS if c.startswith("sat_")})
 
 
 @dataclass(frozen=True)
 class SegmentResult:
     """Figures of one segment. Points are (r, z) [m] (and the slew angle [rad] for 3-D cycles);
     times [s]; saturated_s: seconds each joint spent at its speed limit; limit_margin: smallest
-    distance to a position limit over the segment, per joint [rad | m]."""
+    distance to a position limit over the segment, per joint [rad | m]. max_accel, max_jerk:
+    largest |Δq̇|/dt and |Δq̈|/dt per joint [rad/s², m/s² | rad/s³, m/s³] (from the first step
+    of the segment on, against the speeds the previous segment ended with); accel_limited_s:
+    time some joint was at its acceleration limit; deviated_s: time the step left the
+    commanded line (:attr:`boomtool.control.StepResult.deviated`); overshoot_m: largest
+    distance the tip passed beyond the segment's end along the segment [m]."""
 
     index: int
     start: tuple[float, float]
@@ -63,6 +77,11 @@ class SegmentResult:
     singular_s: float
     max_speed_ratio: float
     pump_limited_s: float = 0.0
+    max_accel: dict[str, float] = field(default_factory=dict)
+    max_jerk: dict[str, float] = field(default_factory=dict)
+    accel_limited_s: float = 0.0
+    deviated_s: float = 0.0
+    overshoot_m: float = 0.0
 
     @property
     def saturated(self) -> list[str]:
@@ -130,12 +149,13 @@ class ScheduleStrategy:
 
     def __init__(self, ctrl: Controller):
         self.ctrl = ctrl
+        self.state = StepState()
 
     def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
         return None
 
     def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
-        return control_step(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew)
+        return control_step(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew, self.state)
 
 
 def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
@@ -155,7 +175,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
         if spec.schedule is None:
             raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
         schedule = make_schedule(spec.schedule)
-    ctrl = Controller.from_spec(spec, schedule, mode)
+    ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     chooser = (strategy or ScheduleStrategy)(ctrl)
     slews = cycle.slew or (0.0,) * len(cycle.waypoints)
     three_d = cycle.slew is not None
@@ -167,13 +187,15 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
+    motion = _Motion()
     for index in range(len(cycle.waypoints) - 1):
         a = _point(cycle.waypoints[index], slews[index], three_d)
         b = _point(cycle.waypoints[index + 1], slews[index + 1], three_d)
         label = (f"cycle {cycle.name} segment {index + 1} "
                  f"({_fmt(cycle.waypoints[index])} -> {_fmt(cycle.waypoints[index + 1])})")
         chooser.begin_segment(index, a, b)
-        seg, t = _run_segment(ctrl, chooser, q, a, b, speed, dt, t, index, three_d, rows, label)
+        seg, t = _run_segment(ctrl, chooser, q, a, b, speed, dt, t, index, three_d, rows, label,
+                              motion)
         segments.append(seg)
     return CycleResult(cycle.name, speed, tuple(segments), np.array(rows, dtype=float))
 
@@ -201,10 +223,23 @@ def _point(rz: tuple[float, float], slew: float, three_d: bool) -> tuple[float, 
     return (r, 0.0, z)
 
 
+@dataclass
+class _Motion:
+    """Joint speeds and accelerations of the last step, carried across segments."""
+
+    speed: list[float] = field(default_factory=lambda: [0.0] * 4)
+    accel: list[float] = field(default_factory=lambda: [0.0] * 4)
+
+
 def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, b: tuple,
                  speed: float, dt: float, t: float, index: int, three_d: bool,
-                 rows: list[tuple], label: str) -> tuple[SegmentResult, float]:
-    """Drive the tip from a to b; q is updated in place. Returns the segment figures and time."""
+                 rows: list[tuple], label: str, motion: _Motion) -> tuple[SegmentResult, float]:
+    """Drive the tip from a to b; q is updated in place. Returns the segment figures and time.
+
+    Without acceleration limits the along-track command is the cycle speed (cut to the rest of
+    the segment in the last step), as in the paper. With them it is a profile that starts and
+    ends at rest: it changes by at most a_t·dt per step and stays below √(2 a_t · rest), a_t the
+    spec's tip ramp or ``APPROACH_ACCEL``; past the end it turns back."""
     d1, d2, d0 = ctrl.boom_length, ctrl.jib_length, ctrl.column_height
     lower, upper = ctrl.lower, ctrl.upper
     ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
@@ -218,6 +253,11 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     pump_s = 0.0
     steps = 0
     stalled = 0
+    profiled = ctrl.accel_limited
+    a_tip = ctrl.tip_accel if ctrl.tip_accel < math.inf else APPROACH_ACCEL
+    v_along = 0.0
+    max_acc, max_jerk = [0.0] * 4, [0.0] * 4
+    accel_s = deviated_s = overshoot = 0.0
     while True:
         s1 = math.sin(q[1])
         reach = d2 + q[3]
@@ -234,12 +274,20 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         to_end = math.sqrt((b[0] - x) ** 2 + (b[1] - y) ** 2 + (b[2] - z) ** 2)
         if path_error > max_path:
             max_path = path_error
+        if along - length > overshoot:
+            overshoot = along - length
         if to_end <= END_TOLERANCE:
             break
         if steps >= max_steps:
             raise SimulationError(f"{label}: not completed within {max_steps * dt:.1f} s "
                                   f"(ideal {ideal:.2f} s); the tip is {to_end:.3f} m short")
-        v = min(speed, max(length - along, 0.0) / dt)
+        if profiled:
+            rest = length - along
+            goal = math.copysign(min(speed, math.sqrt(2.0 * a_tip * abs(rest))), rest)
+            v_along += min(max(goal - v_along, -a_tip * dt), a_tip * dt)
+            v = v_along
+        else:
+            v = min(speed, max(length - along, 0.0) / dt)
         k = PATH_FEEDBACK_GAIN
         cx, cy, cz = v * ux - k * px, v * uy - k * py, v * uz - k * pz
         if three_d:
@@ -252,8 +300,22 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
             res = chooser.step(tuple(q), cx, cz, 0.0, False, along)
             command = (cx, cz, 0.0, 0)
         speeds = res.joint_speed
+        acc = [(speeds[i] - motion.speed[i]) / dt for i in range(4)]
+        for i in range(4):
+            if abs(acc[i]) > max_acc[i]:
+                max_acc[i] = abs(acc[i])
+            jerk = abs(acc[i] - motion.accel[i]) / dt
+            if jerk > max_jerk[i]:
+                max_jerk[i] = jerk
+        motion.speed[:] = speeds
+        motion.accel[:] = acc
+        if res.accel_limited:
+            accel_s += dt
+        if res.deviated:
+            deviated_s += dt
         rows.append((t, index, q[0], q[1], q[2], q[3], *speeds, res.scale, r, z,
-                     res.d3_schedule, path_error, *res.saturated, res.singular, *command))
+                     res.d3_schedule, path_error, *res.saturated, res.singular, *command,
+                     *acc, res.accel_limited, res.deviated))
         if res.scale < min_scale:
             min_scale = res.scale
         err = abs(res.d3_schedule - q[3])
@@ -300,5 +362,10 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         singular_s=singular_s,
         max_speed_ratio=max_ratio,
         pump_limited_s=pump_s,
+        max_accel=dict(zip(JOINT_NAMES, max_acc, strict=True)),
+        max_jerk=dict(zip(JOINT_NAMES, max_jerk, strict=True)),
+        accel_limited_s=accel_s,
+        deviated_s=deviated_s,
+        overshoot_m=overshoot,
     )
     return seg, t

@@ -6,7 +6,7 @@ import csv
 import io
 import math
 
-from boomtool.simulate import SERIES_COLUMNS, CycleResult, SimResult
+from boomtool.simulate import FLAG_COLUMNS, SERIES_COLUMNS, CycleResult, SimResult
 from boomtool.spec import JOINT_NAMES
 
 
@@ -32,6 +32,11 @@ def sim_to_json(result: SimResult) -> dict:
                         "saturated_s": {j: _num(seg.saturated_s[j]) for j in JOINT_NAMES},
                         "min_scale": _num(seg.min_scale),
                         "max_path_error_m": _num(seg.max_path_error_m, 9),
+                        "overshoot_m": _num(seg.overshoot_m, 9),
+                        "max_accel": {j: _num(seg.max_accel.get(j, 0.0)) for j in JOINT_NAMES},
+                        "max_jerk": {j: _num(seg.max_jerk.get(j, 0.0), 3) for j in JOINT_NAMES},
+                        "accel_limited_s": _num(seg.accel_limited_s),
+                        "deviated_s": _num(seg.deviated_s),
                     }
                     for seg in cycle.segments
                 ],
@@ -62,7 +67,7 @@ def series_to_csv(result: SimResult) -> str:
         for row in cycle.series:
             cells = [cycle.name]
             for name, value in zip(SERIES_COLUMNS, row, strict=True):
-                if name in ("segment", "singular", "cmd_couple_slew") or name.startswith("sat_"):
+                if name in FLAG_COLUMNS:
                     cells.append(str(int(value)))
                 else:
                     cells.append(f"{value:.9g}")
@@ -91,6 +96,10 @@ def format_cycle_table(cycle: CycleResult) -> str:
         parts = [f"{j} {seg.saturated_s[j]:.2f}" for j in seg.saturated]
         if seg.pump_limited_s > 0.030:
             parts.append(f"pump {seg.pump_limited_s:.2f}")
+        if seg.accel_limited_s > 0.030:
+            parts.append(f"accel {seg.accel_limited_s:.2f}")
+        if seg.deviated_s > 0.0:
+            parts.append(f"off-line {seg.deviated_s:.3f}")
         sat = ", ".join(parts) or "-"
         lines.append(f"  {name:<28} {seg.time_s:8.3f} {seg.ideal_time_s:8.3f} {slower:+6.1f}% "
                      f"{seg.min_scale:9.3f} {seg.max_path_error_m * 1e3:11.3f} "

@@ -1,0 +1,76 @@
+# The paper's forwarder crane (booms/paper-forwarder.yaml) with joint acceleration limits.
+#
+# Everything else is the paper boom's (see that file for what is reconstructed). The acceleration
+# limits are typical figures for a forwarder crane (full speed in 0.4-0.6 s; see
+# shared/notes/crane-motion.md), NOT from the paper: the control step rate-limits every joint,
+# brakes to each position limit (v <= sqrt(2 a d)) and the cycle starts and ends each segment at
+# rest, so the paper's table times do not apply here.
+#
+# Units are in the keys: _m, _deg, _rad_per_s, _bar, _mm, _kg, _n. SI inside boomtool.
+boomtool_spec: 1
+metadata:
+  name: paper-forwarder-accel
+  manufacturer: Cranab (as studied by Löfgren)
+  variant: "850, reconstructed, with acceleration limits"
+  notes: d0, d1, d2, tracking gain and lift data reconstructed; see the header comment.
+geometry:
+  column_height_m: 1.6    # d0: main boom joint above the slewing base (reconstructed)
+  boom_length_m: 3.7      # d1 (reconstructed)
+  jib_length_m: 3.24      # d2: jib up to the extension's zero (reconstructed)
+joints:
+  slew:
+    lower_deg: -190
+    upper_deg: 190
+    speed_deg_per_s: 40
+    accel_deg_per_s2: 60
+  boom:                   # θ1 from the vertical
+    lower_deg: 8
+    upper_deg: 123
+    speed_rad_per_s: 0.88
+    accel_rad_per_s2: 1.5
+  jib:                    # θ2 relative to the main boom
+    lower_deg: 2
+    upper_deg: 178
+    speed_rad_per_s: 1.23
+    accel_rad_per_s2: 2.0
+  extension:              # d3
+    lower_m: 0.0
+    upper_m: 1.4
+    speed_m_per_s: 0.42
+    accel_m_per_s2: 1.0
+control:
+  tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3) (reconstructed)
+  tracking_share_fraction: 5   # |k (d3_schedule − d3)| <= 5 × tip speed (reconstructed)
+schedule:                   # the paper's simulation: one circle, r1 = r2 = r_c
+  type: circles
+  z_c_m: 0.65
+  upper: {r_centre_m: 3.5, rho_min_m: 3.5, rho_max_m: 4.9}
+  lower: {r_centre_m: 3.5, rho_min_m: 3.5, rho_max_m: 4.9}
+lift:
+  actuators:
+    boom:
+      cylinder:             # under the main boom, base low on the column
+        base_m: [-0.95, 0.30]     # column frame (u up, v outward), from the boom joint
+        rod_end_m: [0.95, 0.28]   # boom frame (u along the boom, v its underside), from the joint
+        bore_mm: 110
+        rod_mm: 63
+        relief_pressure_bar: 240
+    jib:
+      # The jib's 176° range needs a linkage, which two pins cannot describe: a torque curve
+      # from a notional 100/56 mm cylinder at 240 bar (188 kN push, 129 kN pull) through a
+      # linkage lever of 0.22-0.40 m. Pushing (folding the jib out, the negative direction)
+      # holds the load.
+      torque_curve:
+        position_deg: [0, 45, 90, 135, 180]
+        torque_neg_nm: [47000, 67700, 75200, 63900, 41400]
+        torque_pos_nm: [32300, 46400, 51600, 43900, 28400]
+  extension_force_n: 16000
+  links:
+    boom: {mass_kg: 420, com_m: 1.85}
+    jib: {mass_kg: 260, com_m: 1.60}
+    extension: {mass_kg: 95, com_m: 2.7}
+  tool_mass_kg: 180         # rotator and grapple
+cycles:
+  - name: paper-abc
+    speed_m_per_s: 1.0
+    waypoints_m: [[1.5, 1.0], [5.5, 1.0], [5.5, -3.0], [1.5, 1.0]]

@@ -1,0 +1,370 @@
+"""Motion a crane can follow (issue 11): stop on release, joint acceleration limits, braking to
+the position limits, the tip ramp and the joystick curve, in the Python control step."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog, lsq_linear
+
+from boomtool.control import (
+    Controller,
+    StepState,
+    box_least_squares,
+    braking_speed,
+    control_step,
+    jacobian_rows,
+    line_saturation,
+    pump_half_planes,
+    shape_deflection,
+    speed_box,
+)
+from boomtool.hydraulics import joint_displacement, joint_flow
+from boomtool.io.loader import load_spec
+from boomtool.kinematics import forward_planar, jacobian_3d
+from boomtool.schedule import make_schedule
+from boomtool.simulate import simulate
+
+from .conftest import BOOMS
+
+ACCEL_BOOM = BOOMS / "paper-forwarder-accel.yaml"
+TRUCK = BOOMS / "truck-loader.yaml"
+DT = 1e-3
+TOL = 1e-9
+
+
+def _ctrl(spec, mode="exact", accel=None) -> Controller:
+    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), mode, dt=DT)
+    if accel is not None:
+        ctrl = dataclasses.replace(ctrl, accel=accel)
+    return ctrl
+
+
+@pytest.fixture(scope="module")
+def specs(paper_spec):
+    truck = load_spec(TRUCK)
+    return {"paper": paper_spec, "accel": load_spec(ACCEL_BOOM), "truck": truck}
+
+
+@pytest.fixture(scope="module")
+def ctrls(specs):
+    """Controllers with acceleration limits: the accel boom, and the truck (pump) with limits
+    added, in both saturation modes."""
+    truck_accel = (0.8, 1.5, 2.0, 1.0)
+    out = {}
+    for mode in ("exact", "paper"):
+        out[("accel", mode)] = _ctrl(specs["accel"], mode)
+        out[("truck", mode)] = _ctrl(specs["truck"], mode, truck_accel)
+        out[("paper", mode)] = _ctrl(specs["paper"], mode)
+    return out
+
+
+def _random_q(ctrl: Controller, u: list[float]) -> tuple[float, float, float, float]:
+    return tuple(ctrl.lower[i] + u[i] * (ctrl.upper[i] - ctrl.lower[i]) for i in range(4))
+
+
+unit = st.floats(0.0, 1.0)
+units4 = st.lists(unit, min_size=4, max_size=4)
+signed4 = st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4)
+cmd = st.floats(-2.5, 2.5)
+
+
+# ---------------------------------------------------------------- stop on release
+
+@settings(max_examples=400, deadline=None)
+@given(boom=st.sampled_from(["paper", "accel", "truck"]), mode=st.sampled_from(["exact", "paper"]),
+       u=units4, couple=st.booleans(), fresh=st.booleans())
+def test_zero_command_gives_exactly_zero_speeds(ctrls, boom, mode, u, couple, fresh):
+    ctrl = ctrls[(boom, mode)]
+    q = _random_q(ctrl, u)
+    state = StepState() if fresh else None
+    res = control_step(ctrl, q, 0.0, 0.0, 0.0, couple, state)
+    assert res.joint_speed == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_zero_command_far_off_schedule_does_not_move(ctrls):
+    """The issue's case: d3 far from its schedule near a stretched jib; nothing moves."""
+    ctrl = ctrls[("paper", "exact")]
+    q = (0.0, math.radians(60), math.radians(15), 1.3)
+    moving = control_step(ctrl, q, 1e-3, 0.0)
+    assert abs(moving.joint_speed[3]) <= ctrl.tracking_share * 1e-3 + 1e-12
+    assert control_step(ctrl, q, 0.0, 0.0).joint_speed == (0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("boom", ["accel", "truck"])
+def test_release_brakes_to_exactly_zero(ctrls, boom):
+    """After motion, a released joystick brakes every joint at no more than its limit and
+    reaches exactly zero speeds, which then stay zero."""
+    ctrl = ctrls[(boom, "exact")]
+    rng = np.random.default_rng(3)
+    for trial in range(40):
+        state = StepState()
+        q = list(_random_q(ctrl, list(rng.uniform(0.25, 0.75, 4))))
+        heading = rng.uniform(0, 2 * math.pi)
+        vr, vz, slew = math.cos(heading), math.sin(heading), rng.uniform(-0.5, 0.5)
+        for _ in range(400):  # get moving
+            res = control_step(ctrl, tuple(q), vr, vz, slew, bool(trial % 2), state)
+            q = [q[i] + DT * res.joint_speed[i] for i in range(4)]
+        bound = max(abs(state.speed[i]) / (ctrl.accel[i] * DT) for i in range(4))
+        zero_at = None
+        for k in range(int(3 * bound) + 50):
+            before = list(state.speed)
+            res = control_step(ctrl, tuple(q), 0.0, 0.0, 0.0, bool(trial % 2), state)
+            for i in range(4):
+                assert abs(res.joint_speed[i] - before[i]) <= ctrl.accel[i] * DT * (1 + TOL)
+            q = [q[i] + DT * res.joint_speed[i] for i in range(4)]
+            if res.joint_speed == (0.0, 0.0, 0.0, 0.0):
+                zero_at = k if zero_at is None else zero_at
+            else:
+                assert zero_at is None, "moved again after stopping"
+        assert zero_at is not None and zero_at <= 2 * bound + 2, (zero_at, bound)
+
+
+# ---------------------------------------------------------------- acceleration limits
+
+def _flow(spec, q, speeds) -> float:
+    pos, neg = joint_displacement(spec, np.array(q))
+    return float(joint_flow(pos, neg, np.array(speeds)))
+
+
+def _geometry(ctrl):
+    from boomtool.spec import Geometry
+
+    return Geometry(ctrl.column_height, ctrl.boom_length, ctrl.jib_length)
+
+
+def _check_step(ctrl, spec, q, prev, res, rd, zd, slew, couple) -> None:
+    """Every invariant of one step with acceleration limits."""
+    for i in range(4):
+        lo, hi = speed_box(ctrl, q, i)
+        v = res.joint_speed[i]
+        assert lo - TOL <= v <= hi + TOL, (i, lo, v, hi)
+        assert abs(v - prev[i]) <= ctrl.accel[i] * DT * (1 + TOL) + 1e-12, (i, v, prev[i])
+    if spec.hydraulics is not None:
+        assert _flow(spec, q, res.joint_speed) <= spec.hydraulics.pump_flow * (1 + 1e-9) + 1e-12
+    if not res.deviated and not res.singular and ctrl.mode == "exact":
+        assert 0.0 <= res.scale <= 1.0
+        if couple:
+            r = forward_planar(_geometry(ctrl), q[1], q[2], q[3])[0]
+            tip = jacobian_3d(_geometry(ctrl), *q) @ np.array(res.joint_speed)
+            want = np.array([rd * math.cos(q[0]) - r * slew * math.sin(q[0]),
+                             rd * math.sin(q[0]) + r * slew * math.cos(q[0]), zd])
+            np.testing.assert_allclose(tip, res.scale * want, atol=1e-7)
+        else:
+            jac = np.array(jacobian_rows(ctrl, q))
+            np.testing.assert_allclose(jac @ np.array(res.joint_speed[1:]),
+                                       res.scale * np.array([rd, zd]), atol=1e-8)
+
+
+@settings(max_examples=600, deadline=None)
+@given(boom=st.sampled_from(["accel", "truck"]), mode=st.sampled_from(["exact", "paper"]),
+       u=units4, w=signed4, rd=cmd, zd=cmd, slew=st.floats(-1.0, 1.0), couple=st.booleans())
+def test_step_never_exceeds_speed_accel_or_pump(ctrls, specs, boom, mode, u, w, rd, zd, slew,
+                                                couple):
+    ctrl = ctrls[(boom, mode)]
+    q = _random_q(ctrl, u)
+    prev = []
+    for i in range(4):  # a previous speed inside the speed box here
+        lo, hi = speed_box(ctrl, q, i)
+        prev.append(w[i] * (hi if w[i] > 0 else -lo))
+    spec = specs[boom]
+    if spec.hydraulics is not None:  # a previous step the pump could feed
+        used = _flow(spec, q, prev)
+        if used > spec.hydraulics.pump_flow:
+            prev = [v * spec.hydraulics.pump_flow / used for v in prev]
+    state = StepState(speed=list(prev))
+    res = control_step(ctrl, q, rd, zd, slew, couple, state)
+    assert list(state.speed) == list(res.joint_speed)
+    _check_step(ctrl, spec, q, prev, res, rd, zd, slew, couple)
+
+
+def _lp_scale(p, n, lo, hi, planes):
+    a_ub = [list(row) for row in np.vstack([np.column_stack([p, n]), -np.column_stack([p, n])])]
+    b_ub = list(np.concatenate([hi, -np.asarray(lo)]))
+    for alpha, beta, gamma in planes or ():
+        a_ub.append([alpha, beta])
+        b_ub.append(gamma)
+    res = linprog([-1.0, 0.0], A_ub=a_ub, b_ub=b_ub, bounds=[(0, 1), (None, None)],
+                  method="highs")
+    return res.x[0] if res.status == 0 else None
+
+
+def _coarse(lo: float, hi: float, small: float = 1e-6):
+    return st.floats(lo, hi).map(lambda x: 0.0 if abs(x) < small else x)
+
+
+@settings(max_examples=400, deadline=None)
+@given(p=st.lists(_coarse(-5, 5), min_size=3, max_size=3),
+       n=st.lists(_coarse(-1, 1, small=1e-3), min_size=3, max_size=3).filter(
+           lambda v: np.linalg.norm(v) > 0.1),
+       centre=st.lists(_coarse(-1.5, 1.5), min_size=3, max_size=3),
+       width=st.lists(st.floats(1e-3, 1.0), min_size=3, max_size=3),
+       pump=st.booleans(), lam_pref=st.floats(-3, 3))
+def test_line_saturation_matches_linprog_for_boxes_without_zero(p, n, centre, width, pump,
+                                                                 lam_pref):
+    """Acceleration boxes need not contain 0: the largest feasible s (or infeasibility)
+    agrees with linprog, with and without pump half-planes."""
+    n = list(np.array(n) / np.linalg.norm(n))
+    lo = [c - w for c, w in zip(centre, width, strict=True)]
+    hi = [c + w for c, w in zip(centre, width, strict=True)]
+    planes = pump_half_planes(p, n, (1.0, 0.8, 0.5), (0.7, 0.6, 0.3), 2.0) if pump else None
+    s, lam, ok = line_saturation(p, n, lo, hi, lam_pref, 0.0, 1.0, planes)
+    s_lp = _lp_scale(p, n, lo, hi, planes)
+    if s_lp is None:
+        assert not ok
+        return
+    if not ok:  # linprog's tolerance (1e-7) may accept a marginally infeasible problem
+        assert _lp_scale(p, n, [x + 1e-6 for x in lo], [x - 1e-6 for x in hi], planes) is None
+        return
+    assert s == pytest.approx(s_lp, abs=1e-6)
+    qdot = s * np.array(p) + lam * np.array(n)
+    assert np.all(qdot <= np.array(hi) + 1e-9) and np.all(qdot >= np.array(lo) - 1e-9)
+
+
+@settings(max_examples=400, deadline=None)
+@given(jac=st.lists(st.floats(-5, 5), min_size=6, max_size=6),
+       target=st.lists(st.floats(-3, 3), min_size=2, max_size=2),
+       centre=st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
+       width=st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3))
+def test_box_least_squares_is_the_constrained_optimum(jac, target, centre, width):
+    rows = (tuple(jac[:3]), tuple(jac[3:]))
+    lo = [c - w for c, w in zip(centre, width, strict=True)]
+    hi = [c + w for c, w in zip(centre, width, strict=True)]
+    v = np.array(box_least_squares(rows, tuple(target), lo, hi))
+    assert np.all(v >= np.array(lo) - 1e-12) and np.all(v <= np.array(hi) + 1e-12)
+    a = np.array(rows)
+    ours = np.sum((a @ v - np.array(target)) ** 2)
+    free = [i for i in range(3) if hi[i] > lo[i]]
+    if not free:
+        return
+    fixed = np.array([lo[i] if i not in free else 0.0 for i in range(3)])
+    ref = lsq_linear(a[:, free], np.array(target) - a @ fixed,
+                     bounds=([lo[i] for i in free], [hi[i] for i in free]),
+                     method="bvls", tol=1e-14)
+    assert ours <= 2.0 * ref.cost + 1e-9
+
+
+def test_braking_speed_stops_exactly_at_the_limit():
+    a, dt = 1.5, DT
+    for d in (0.0, 1e-4, 0.01, 0.3, 2.0):
+        v = braking_speed(d, a, a * dt)
+        assert v <= math.sqrt(2 * a * d) + 1e-15
+        # braking at a·dt per step from v covers exactly d
+        travelled, speed = 0.0, v
+        while speed > 1e-15:
+            travelled += dt * speed
+            speed = max(speed - a * dt, 0.0)
+        assert travelled <= d + 1e-12
+        if d > 0:
+            assert braking_speed(d - dt * v, a, a * dt) == pytest.approx(max(v - a * dt, 0.0),
+                                                                          abs=1e-12)
+
+
+def _sequences(ctrl: Controller, spec, count: int, length: int, seed: int) -> dict:
+    """Random joystick-like command sequences (piecewise constant with jumps and reversals)
+    through the step with integration; every invariant checked at every step."""
+    rng = np.random.default_rng(seed)
+    stats = {"steps": 0, "deviated": 0, "accel_limited": 0, "at_limit_zero": 0}
+    for k in range(count):
+        state = StepState()
+        q = list(_random_q(ctrl, list(rng.uniform(0.05, 0.95, 4))))
+        couple = bool(k % 2)
+        rd = zd = slew = 0.0
+        for _ in range(length):
+            if rng.random() < 0.02:  # a new joystick position, sometimes released
+                if rng.random() < 0.25:
+                    rd = zd = slew = 0.0
+                else:
+                    heading, mag = rng.uniform(0, 2 * math.pi), rng.uniform(0.0, 2.0)
+                    rd, zd = mag * math.cos(heading), mag * math.sin(heading)
+                    slew = rng.uniform(-0.6, 0.6)
+            prev = list(state.speed)
+            qt = tuple(q)
+            res = control_step(ctrl, qt, rd, zd, slew, couple, state)
+            _check_step(ctrl, spec, qt, prev, res, rd, zd, slew, couple)
+            stats["steps"] += 1
+            stats["deviated"] += res.deviated
+            stats["accel_limited"] += res.accel_limited
+            for i in range(4):
+                value = q[i] + DT * res.joint_speed[i]
+                # braking keeps every joint inside its limits without the integrator's clamp
+                assert ctrl.lower[i] - 1e-9 <= value <= ctrl.upper[i] + 1e-9
+                q[i] = min(max(value, ctrl.lower[i]), ctrl.upper[i])
+                if q[i] in (ctrl.lower[i], ctrl.upper[i]):
+                    assert abs(res.joint_speed[i]) <= ctrl.accel[i] * DT * (1 + TOL)
+                    stats["at_limit_zero"] += 1
+    return stats
+
+
+@pytest.mark.parametrize("boom", ["accel", "truck"])
+def test_command_sequences_respect_every_limit(ctrls, specs, boom):
+    stats = _sequences(ctrls[(boom, "exact")], specs[boom], count=6, length=1500, seed=11)
+    print(boom, stats)
+    assert stats["accel_limited"] > 0 and stats["deviated"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("boom", ["accel", "truck"])
+def test_command_sequences_1e5_steps(ctrls, specs, boom):
+    """10⁵ steps of random command sequences per boom (the issue's property-test size)."""
+    stats = _sequences(ctrls[(boom, "exact")], specs[boom], count=50, length=2000, seed=5)
+    print(boom, stats)
+    assert stats["steps"] == 100_000
+
+
+# ---------------------------------------------------------------- joystick curve and tip ramp
+
+def test_shape_deflection_dead_band_and_expo():
+    assert shape_deflection(0.04, 0.05, 0.3) == 0.0
+    assert shape_deflection(-0.05, 0.05, 0.3) == 0.0
+    assert shape_deflection(1.0, 0.05, 0.3) == pytest.approx(1.0)
+    assert shape_deflection(-2.0, 0.05, 0.3) == pytest.approx(-1.0)
+    assert shape_deflection(float("nan"), 0.05, 0.3) == 0.0
+    x = (0.5 - 0.05) / 0.95
+    assert shape_deflection(0.5, 0.05, 0.3) == pytest.approx(0.7 * x + 0.3 * x**3)
+    values = [shape_deflection(v, 0.05, 0.6) for v in np.linspace(-1, 1, 401)]
+    assert np.all(np.diff(values) >= 0.0)
+
+
+def test_tip_ramp_limits_acceleration_and_jerk(ctrls):
+    ctrl = dataclasses.replace(ctrls[("accel", "exact")], tip_accel=0.8, tip_jerk=4.0)
+    state = StepState()
+    q = (0.0, 1.0, 1.6, 0.5)
+    tips, rates = [], []
+    for k in range(3000):
+        goal = (1.0, 0.0) if k < 1500 else (0.0, 0.0)
+        control_step(ctrl, q, goal[0], goal[1], 0.0, False, state)
+        tips.append(list(state.tip))
+        rates.append(list(state.tip_rate))
+    tips, rates = np.array(tips), np.array(rates)
+    acc = np.linalg.norm(np.diff(tips, axis=0), axis=1) / DT
+    jerk = np.linalg.norm(np.diff(rates, axis=0), axis=1) / DT
+    assert acc.max() <= 0.8 * (1 + 1e-9)
+    assert jerk.max() <= 4.0 * (1 + 1e-6)
+    assert tips[1499, 0] == pytest.approx(1.0, abs=1e-6)  # reached the goal, no overshoot
+    assert tips[:, 0].max() <= 1.0 + 1e-9
+    assert np.all(tips[-1] == 0.0) or np.abs(tips[-1]).max() < 1e-9
+
+
+# ---------------------------------------------------------------- cycles
+
+def test_paper_cycle_with_acceleration_limits(specs):
+    """The paper cycle on the boom with acceleration limits: every joint within its limits,
+    the tip within 2 mm of the path, no waypoint overshoot beyond 1 mm."""
+    spec = specs["accel"]
+    run = simulate(spec).cycles[0]
+    limits = {n: spec.joints[n].accel_max for n in spec.joints}
+    for seg in run.segments:
+        print(seg.time_s, seg.max_accel, seg.accel_limited_s, seg.deviated_s,
+              seg.max_path_error_m, seg.overshoot_m)
+        for name, value in seg.max_accel.items():
+            assert value <= limits[name] * (1 + 1e-9)
+        assert seg.max_speed_ratio <= 1 + 1e-9
+        assert seg.max_path_error_m < 2e-3
+        assert seg.overshoot_m < 1e-3
+    assert run.time_s > simulate(specs["paper"]).cycles[0].time_s
