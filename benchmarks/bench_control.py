@@ -4,7 +4,10 @@ Run: python benchmarks/bench_control.py
 Prints µs per control step (exact and paper saturation) and for a naive step
 (np.linalg.pinv of the 2×3 Jacobian plus clipping each joint to its limit), and the wall time of
 the whole paper cycle A→B→C→A at dt = 1 ms. Targets (issue 3): ≤ 10 µs per step, ≤ 0.3 s per
-cycle on a 2-core machine. Best of several repeats, to damp a shared machine's noise.
+cycle on a 2-core machine; issue 11: ≤ 12 µs per step with acceleration limits active
+("exact + accel": the paper boom with limits, the state carried across random states so the
+limits bind, every 5th command a release). Best of several repeats, to damp a shared machine's
+noise.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boomtool.control import Controller, control_step
+from boomtool.control import Controller, StepState, control_step
 from boomtool.io.loader import load_spec
 from boomtool.kinematics import jacobian_planar
 from boomtool.schedule import make_schedule
@@ -66,8 +69,24 @@ def main() -> None:
         naive_step(spec, q, c[0], c[1])
 
     results["naive pinv+clip"] = per_call_us(run_naive)
+    # the step with acceleration limits active (issue 11): the paper boom with limits, one
+    # StepState carried from call to call across the random states, every 5th command released
+    accel_spec = load_spec(SPEC.parent / "paper-forwarder-accel.yaml")
+    ctrl = Controller.from_spec(accel_spec, make_schedule(accel_spec.schedule), "exact")
+    state = StepState()
+    count = iter(range(10**9))
+
+    def run_accel():
+        q, c = pick()
+        if next(count) % 5 == 0:
+            control_step(ctrl, q, 0.0, 0.0, 0.0, False, state)
+        else:
+            control_step(ctrl, q, c[0], c[1], 0.0, False, state)
+
+    results["exact + accel"] = per_call_us(run_accel)
     for name, us in results.items():
-        print(f"  {name:<16} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive)")
+        print(f"  {name:<16} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "
+              f"{us / results['exact']:.2f} x exact)")
     print("paper cycle A-B-C-A at dt = 1 ms, end to end (best of 3)")
     for mode in ("exact", "paper"):
         best = math.inf

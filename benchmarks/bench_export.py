@@ -3,7 +3,8 @@ and the interpolation error against the exact schedule at the default grid.
 
 Run: python benchmarks/bench_export.py
 Targets (issue 5): <= 20 ns per lookup, <= 200 ns per control step, tables <= 8 KiB with
-<= 5 mm error. Exports the paper boom (its own one-circle schedule, and the schedule fitted at a
+<= 5 mm error; issue 11: <= 200 ns per step with acceleration limits active (the line after
+the table). Exports the paper boom (its own one-circle schedule, and the schedule fitted at a
 1 m/s design speed) with the default options (5 mm, 64 KiB cap) and with an 8 KiB cap, float32
 and int16, with minimax (default) and sampled d3 node values; compiles a timing loop with -O2
 and reports the best of 5 runs. "bound" is the claimed d3 error bound (a priori for sampled
@@ -32,12 +33,14 @@ SPEC = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
 TIMING_FLOAT = r"""
 #define _POSIX_C_SOURCE 199309L
 #include "PREFIX.h"
+#include <stddef.h>
 #include <stdio.h>
 #include <time.h>
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec; }
 int main(void) {
-  const int n = 2000000; volatile float sink = 0.0f; double best_l = 1e9, best_s = 1e9;
+  const int n = 2000000; volatile float sink = 0.0f;
+  double best_l = 1e9, best_s = 1e9, best_m = 1e9;
   for (int rep = 0; rep < 5; rep++) {
     double t0 = now();
     for (int i = 0; i < n; i++) {
@@ -49,10 +52,20 @@ int main(void) {
     for (int i = 0; i < n / 10; i++) {
       PREFIX_state_t st = {{0.0f, 0.5f + 1.5f * (float)(i % 89) / 89.0f,
                             0.3f + 2.5f * (float)(i % 97) / 97.0f, 0.7f * (float)(i % 7) / 7.0f}};
-      PREFIX_command_t c = {1.0f, -0.5f, 0.0f, 0U}; PREFIX_output_t o;
-      PREFIX_control_step(&st, &c, &o); sink += o.speed[1] + o.scale; }
-    t1 = now(); if (t1 - t0 < best_s) best_s = t1 - t0; }
-  printf("%.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9); return sink > 1e30f; }
+      PREFIX_command_t c = {1.0f, -0.5f, 0.0f, 0U, 0.001f}; PREFIX_output_t o;
+      PREFIX_control_step(&st, &c, NULL, &o); sink += o.speed[1] + o.scale; }
+    t1 = now(); if (t1 - t0 < best_s) best_s = t1 - t0;
+    /* with memory: consecutive states differ, so acceleration limits bind (worst case) */
+    PREFIX_memory_t mem; PREFIX_memory_init(&mem); t0 = now();
+    for (int i = 0; i < n / 10; i++) {
+      PREFIX_state_t st = {{0.0f, 0.5f + 1.5f * (float)(i % 89) / 89.0f,
+                            0.3f + 2.5f * (float)(i % 97) / 97.0f, 0.7f * (float)(i % 7) / 7.0f}};
+      PREFIX_command_t c = {(i % 5 == 0) ? 0.0f : 1.0f, -0.5f, 0.0f, 0U, 0.001f};
+      PREFIX_output_t o;
+      PREFIX_control_step(&st, &c, &mem, &o); sink += o.speed[1] + o.scale; }
+    t1 = now(); if (t1 - t0 < best_m) best_m = t1 - t0; }
+  printf("%.2f %.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9,
+         best_m / (n / 10) * 1e9); return sink > 1e30f; }
 """
 
 TIMING_FIXED = r"""
@@ -117,7 +130,19 @@ def main() -> None:
                           f"{design:6.1f}s {times[0]:6.1f}ns {step}  "
                           f"{'met' if met else '-'}")
 
+    accel_step()
     solver_spread(spec)
+
+
+def accel_step() -> None:
+    """The control step of the paper boom with acceleration limits (booms/
+    paper-forwarder-accel.yaml): memoryless (as the table above) and with memory, every 5th
+    command a release, in the same run; target <= 200 ns with the limits active."""
+    spec = load_spec(SPEC.parent / "paper-forwarder-accel.yaml")
+    pkg = build_c_package(spec, ExportOptions(node_values="sampled"))
+    times = time_package(pkg, False)
+    print(f"control step with acceleration limits ({spec.name}, -O2, best of 5): memoryless "
+          f"{times[1]:.1f} ns, with memory {times[2]:.1f} ns ({times[2] / times[1]:.2f} x)")
 
 
 def solver_spread(spec) -> None:

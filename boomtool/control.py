@@ -732,15 +732,14 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             keep = max(0.0, 1.0 - 1.0 / steps) if steps > 0.0 else 0.0
             planar = [min(max(keep * prev[i + 1], lo[i]), hi[i]) for i in range(3)]
             slew_fixed = min(max(keep * prev[0], slew_lo), slew_hi)
-            planar, pump_limited = _pump_shrink(planar, lo, hi, dpos, dneg, flow, 0.0)
         else:
             if couple_slew:  # the slew leaves the tip command: clipped on its own
                 slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
-            slew_flow = 0.0
-            if couple_slew and dpos is not None:
-                slew_flow = dpos[0] * slew_fixed if slew_fixed > 0.0 else -dneg[0] * slew_fixed
-            planar, pump_limited = _nearest_feasible(ctrl, q, r_dot, z_dot, lo, hi, dpos, dneg,
-                                                     flow, slew_flow)
+            planar = list(box_least_squares(jacobian_rows(ctrl, q), (r_dot, z_dot), lo, hi))
+        slew_flow = 0.0
+        if couple_slew and dpos is not None:  # not yet taken from the pump's flow
+            slew_flow = dpos[0] * slew_fixed if slew_fixed > 0.0 else -dneg[0] * slew_fixed
+        planar, pump_limited = _pump_shrink(planar, lo, hi, dpos, dneg, flow, slew_flow)
         deviated = True
         scale = 0.0
     slew = scale * slew_rate if (couple_slew and not deviated) else slew_fixed
@@ -762,15 +761,6 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
         state.speed[:] = speeds
     return StepResult(speeds, scale, saturated, blocked, singular, d3_sched, pump_limited,
                       accel_hit, deviated)
-
-
-def _nearest_feasible(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: float,
-                      lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg, flow: float,
-                      slew_term: float) -> tuple[list[float], bool]:
-    """Planar speeds when no scale of the command is feasible: the least-squares tip velocity
-    (:func:`box_least_squares`), then :func:`_pump_shrink`. Returns (speeds, pump_limited)."""
-    planar = list(box_least_squares(jacobian_rows(ctrl, q), (r_dot, z_dot), lo, hi))
-    return _pump_shrink(planar, lo, hi, dpos, dneg, flow, slew_term)
 
 
 def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg,

@@ -230,4 +230,7 @@ def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str]:
         "singular_sin": c_float(control.SINGULAR_SIN), "creep": c_float(control.CREEP),
         "null_eps": c_float(1e-7), "parallel_eps": c_float(1e-6),
         "at_limit": c_float(1.0 - 1e-6),
+        "accel": many([0.0 if j.accel_max is None else j.accel_max for j in joints]),
+        "share": c_float(spec.control.tracking_share),
+        "feasible_eps": c_float(1e-6),
     }

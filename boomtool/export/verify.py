@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from boomtool.control import Controller, control_step
+from boomtool.control import Controller, StepState, control_step
 from boomtool.cycles import standard_cycles
 from boomtool.errors import ExportError, SimulationError
 from boomtool.export.c_code import CPackage
@@ -234,7 +234,8 @@ def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
             qi = tuple(float(v) for v in q[i])
             c = (float(np.float32(cmd[i, 0])), float(np.float32(cmd[i, 1])),
                  float(np.float32(cmd[i, 2])))
-            lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c)) + f" {int(cmd[i, 3])}")
+            lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c))
+                         + f" {int(cmd[i, 3])} {_fmt(ctrl.dt)}")
             res = control_step(ctrl, qi, c[0], c[1], c[2], couple_slew=bool(cmd[i, 3]))
             expected.append((*res.joint_speed, res.scale))
     n_cycle_steps = len(lines)
@@ -249,7 +250,7 @@ def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
         c = tuple(float(np.float32(v)) for v in (speed * np.cos(heading), speed * np.sin(heading),
                                                  rng.uniform(-1.0, 1.0)))
         couple = k % 2
-        lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c)) + f" {couple}")
+        lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c)) + f" {couple} {_fmt(ctrl.dt)}")
         res = control_step(ctrl, qi, c[0], c[1], c[2], couple_slew=bool(couple))
         expected.append((*res.joint_speed, res.scale))
     out = np.array([[float(v) for v in row[:5]] for row in run_harness(exe, lines)])
@@ -271,7 +272,98 @@ def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
                         float(err[rnd].max()), STEP_TOL, "of limit", len(lines) - n_cycle_steps))
     checks.append(Check("control step, 2000 random states: scale C vs Python",
                         float(scale_err[rnd].max()), STEP_TOL, "", len(lines) - n_cycle_steps))
+    if ctrl.accel_limited:
+        checks += verify_memory(exe, spec, pkg, ctrl)
     return checks
+
+
+def verify_memory(exe: Path, spec: BoomSpec, pkg: CPackage, ctrl: Controller) -> list[Check]:
+    """The step with memory (acceleration limits), back to back along whole cycles and random
+    command sequences: the harness keeps one memory (reset at each start) and so does the Python
+    step; both see the Python run's states and commands. Also checks the C never changes a speed
+    by more than its limit × dt (1e-4 relative slack for float32)."""
+    cols = {name: SERIES_COLUMNS.index(name) for name in SERIES_COLUMNS}
+    lines, expected, kinds = [], [], []
+    cycles_run = 0
+    for cycle in standard_cycles(spec):
+        try:
+            run = simulate_cycle(spec, cycle, "exact", schedule=ctrl.schedule, dt=ctrl.dt)
+        except SimulationError:
+            continue
+        cycles_run += 1
+        state = StepState()
+        lines.append("R")
+        kinds.append(cycles_run)
+        series = run.series
+        q = series[:, cols["theta_slew_rad"]:cols["d3_m"] + 1].astype(np.float32)
+        cmd = series[:, cols["cmd_r_dot_m_per_s"]:cols["cmd_couple_slew"] + 1]
+        for i in range(len(series)):
+            qi = tuple(float(v) for v in q[i])
+            c = tuple(float(np.float32(v)) for v in cmd[i, :3])
+            lines.append("M " + " ".join(_fmt(v) for v in (*qi, *c))
+                         + f" {int(cmd[i, 3])} {_fmt(ctrl.dt)}")
+            kinds.append(0)
+            res = control_step(ctrl, qi, c[0], c[1], c[2], bool(cmd[i, 3]), state)
+            expected.append((*res.joint_speed, res.scale))
+    _memory_sequences(ctrl, lines, expected, kinds)
+    answers = run_harness(exe, lines)
+    rows, jumps, prev = [], [], np.zeros(4)
+    for row, kind in zip(answers, kinds, strict=True):
+        if kind:  # a reset: the next step starts from rest
+            prev = np.zeros(4)
+            continue
+        speeds = np.array([float(v) for v in row[:5]])
+        rows.append(speeds)
+        jumps.append(np.abs(speeds[:4] - prev))
+        prev = speeds[:4]
+    if not rows:
+        return [Check("control step with memory on cycles", 1.0, 0.0, "no cycle ran", 0)]
+    out, exp = np.array(rows), np.array(expected)
+    limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
+                       for n in JOINT_NAMES])
+    err = np.abs(out[:, :4] - exp[:, :4]) / limits
+    has = np.isfinite(np.array(ctrl.accel))
+    step = np.array(ctrl.accel)[has] * ctrl.dt
+    excess = float(np.max(np.array(jumps)[:, has] / step - 1.0))
+    n = len(out)
+    return [Check(f"step with memory, {cycles_run} cycles + 6 random sequences: speeds C vs "
+                  "Python",
+                  float(err.max()), STEP_TOL, "of limit", n),
+            Check("step with memory: C acceleration over its limit",
+                  max(excess, 0.0), 1e-4, "rel", n)]
+
+
+def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],
+                      kinds: list[int], count: int = 6, length: int = 1500,
+                      seed: int = 2) -> None:
+    """Random joystick-like sequences (a new command every ~50 steps, a quarter of them a
+    release, both joystick modes) integrated by the Python step; appends harness lines
+    ("R", then "M" per step), the expected Python results and the line kinds."""
+    rng = np.random.default_rng(seed)
+    lower, upper = np.array(ctrl.lower), np.array(ctrl.upper)
+    for k in range(count):
+        state = StepState()
+        lines.append("R")
+        kinds.append(1)
+        q = lower + rng.uniform(0.1, 0.9, 4) * (upper - lower)
+        rd = zd = slew = 0.0
+        couple = k % 2
+        for _ in range(length):
+            if rng.random() < 0.02:
+                if rng.random() < 0.25:
+                    rd = zd = slew = 0.0
+                else:
+                    heading, mag = rng.uniform(0, 2 * np.pi), rng.uniform(0.0, 2.0)
+                    rd, zd = mag * np.cos(heading), mag * np.sin(heading)
+                    slew = rng.uniform(-0.6, 0.6)
+            qi = tuple(float(v) for v in q.astype(np.float32))
+            c = tuple(float(np.float32(v)) for v in (rd, zd, slew))
+            lines.append("M " + " ".join(_fmt(v) for v in (*qi, *c))
+                         + f" {couple} {_fmt(ctrl.dt)}")
+            kinds.append(0)
+            res = control_step(ctrl, qi, c[0], c[1], c[2], bool(couple), state)
+            expected.append((*res.joint_speed, res.scale))
+            q = np.clip(np.array(qi) + ctrl.dt * np.array(res.joint_speed), lower, upper)
 
 
 def verify_package(spec: BoomSpec, pkg: CPackage, out_dir: Path,

@@ -3,7 +3,7 @@
  *   boomtool export <spec> -o <dir>
  *
  * Boom:        golden-boom
- * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table
@@ -20,6 +20,7 @@
 #include "golden_boom.h"
 
 #include <math.h>
+#include <stddef.h>
 
 /* Grid constants (see the header comment). */
 static const float golden_boom_r0 = 0.0f;
@@ -120,6 +121,9 @@ static const float golden_boom_creep = 0.0199999996f;
 static const float golden_boom_null_eps = 1.00000001e-07f;
 static const float golden_boom_parallel_eps = 9.99999997e-07f;
 static const float golden_boom_at_limit = 0.999998987f;
+static const float golden_boom_accel[4] = { 0.0f, 0.0f, 0.0f, 0.0f };  /* 0: no acceleration limit */
+static const float golden_boom_share = 5.0f;  /* d3 tracking speed per tip speed [1] */
+static const float golden_boom_feasible_eps = 9.99999997e-07f;
 
 static float golden_boom_taper(float distance, float width)
 {
@@ -137,11 +141,52 @@ static float golden_boom_taper(float distance, float width)
     return out;
 }
 
-/* Speed box [lo, hi] of joint i at position q: tapered in the braking zone, 0 at a limit. */
-static void golden_boom_speed_box(uint32_t i, float q, float *lo, float *hi)
+/*
+ * Largest speed from which a joint `distance` from its limit still stops before it when each
+ * step of period dt lowers the speed by at most accel * dt (boomtool.control.braking_speed):
+ * the inverse of the piecewise-linear braking distance, just below sqrt(2 a d).
+ */
+static float golden_boom_braking_speed(float distance, float accel, float dt)
 {
-    *lo = -golden_boom_speed_neg[i] * golden_boom_taper(q - golden_boom_lower[i], golden_boom_braking[i]);
-    *hi = golden_boom_speed_pos[i] * golden_boom_taper(golden_boom_upper[i] - q, golden_boom_braking[i]);
+    float out = 0.0f;
+    if (distance > 0.0f) {
+        float step = accel * dt;
+        float m = floorf(0.5f * (sqrtf(1.0f + ((8.0f * distance) / (step * dt))) - 1.0f));
+        out = ((distance / dt) + (0.5f * step * m * (m + 1.0f))) / (m + 1.0f);
+    }
+    return out;
+}
+
+static float golden_boom_minf(float a, float b)
+{
+    return (a < b) ? a : b;
+}
+
+static float golden_boom_clampf(float v, float lo, float hi)
+{
+    float out = v;
+    if (out < lo) {
+        out = lo;
+    }
+    if (out > hi) {
+        out = hi;
+    }
+    return out;
+}
+
+/* Speed box [lo, hi] of joint i at position q: with an acceleration limit the braking speed
+ * towards each position limit, else tapered in the braking zone; 0 at a limit. */
+static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, float *hi)
+{
+    if ((golden_boom_accel[i] > 0.0f) && (dt > 0.0f)) {
+        *lo = -golden_boom_minf(golden_boom_speed_neg[i],
+                            golden_boom_braking_speed(q - golden_boom_lower[i], golden_boom_accel[i], dt));
+        *hi = golden_boom_minf(golden_boom_speed_pos[i],
+                           golden_boom_braking_speed(golden_boom_upper[i] - q, golden_boom_accel[i], dt));
+    } else {
+        *lo = -golden_boom_speed_neg[i] * golden_boom_taper(q - golden_boom_lower[i], golden_boom_braking[i]);
+        *hi = golden_boom_speed_pos[i] * golden_boom_taper(golden_boom_upper[i] - q, golden_boom_braking[i]);
+    }
 }
 
 static uint8_t golden_boom_bit(uint32_t i)
@@ -152,15 +197,17 @@ static uint8_t golden_boom_bit(uint32_t i)
 #define GOLDEN_BOOM_MAX_LINES 11U
 
 /*
- * Exact saturation: the largest s in [0, s_max] with some lambda such that
+ * Exact saturation: the largest s in [s_min, s_max] with some lambda such that
  * lo <= s p + lambda n <= hi for the three planar joints (and alpha s + beta lambda <= gamma for
  * each extra half-plane, the pump), then the lambda nearest lambda_pref. Every constraint is a
- * lower line lambda >= a + b s, an upper line lambda <= a + b s, or a bound on s; the optimum is
- * the smallest crossing of a lower and an upper line (closed form, see docs/control.md).
+ * lower line lambda >= a + b s, an upper line lambda <= a + b s, or a bound on s; each pair of
+ * a lower and an upper line bounds s from above or below (closed form, see docs/control.md).
+ * The boxes need not contain 0 (acceleration limits). Returns 0 if no s is feasible.
  */
-static void golden_boom_exact(const float p[3], const float n[3], const float lo[3],
-                          const float hi[3], const float planes[][3], uint32_t n_planes,
-                          float lambda_pref, float s_max, float *s_out, float *lambda_out)
+static uint8_t golden_boom_exact(const float p[3], const float n[3], const float lo[3],
+                             const float hi[3], const float planes[][3], uint32_t n_planes,
+                             float lambda_pref, float s_min, float s_max, float *s_out,
+                             float *lambda_out)
 {
     float lower[GOLDEN_BOOM_MAX_LINES][2];
     float upper[GOLDEN_BOOM_MAX_LINES][2];
@@ -170,21 +217,31 @@ static void golden_boom_exact(const float p[3], const float n[3], const float lo
     uint32_t a;
     uint32_t b;
     float s = s_max;
+    float s_low = s_min;
     float lam_lo = -INFINITY;
     float lam_hi = INFINITY;
     float lam;
+    uint8_t feasible = 1U;
     for (i = 0U; i < 3U; i++) {
         if (fabsf(n[i]) <= golden_boom_null_eps) {
-            float bound = s;
+            float top = s;
+            float bottom = s_low;
             if (p[i] > 0.0f) {
-                bound = hi[i] / p[i];
+                top = hi[i] / p[i];
+                bottom = lo[i] / p[i];
             } else if (p[i] < 0.0f) {
-                bound = lo[i] / p[i];
+                top = lo[i] / p[i];
+                bottom = hi[i] / p[i];
+            } else if ((lo[i] > 0.0f) || (hi[i] < 0.0f)) {
+                feasible = 0U;
             } else {
                 /* this joint does not limit s */
             }
-            if (bound < s) {
-                s = bound;
+            if (top < s) {
+                s = top;
+            }
+            if (bottom > s_low) {
+                s_low = bottom;
             }
         } else {
             float slope = -p[i] / n[i];
@@ -208,6 +265,12 @@ static void golden_boom_exact(const float p[3], const float n[3], const float lo
         if (fabsf(beta) <= golden_boom_null_eps) {
             if ((alpha > 0.0f) && ((gamma / alpha) < s)) {
                 s = gamma / alpha;
+            } else if ((alpha < 0.0f) && ((gamma / alpha) > s_low)) {
+                s_low = gamma / alpha;
+            } else if ((alpha == 0.0f) && (gamma < 0.0f)) {
+                feasible = 0U;
+            } else {
+                /* no bound on s */
             }
         } else if (beta > 0.0f) {
             upper[n_hi][0] = gamma / beta;
@@ -222,43 +285,122 @@ static void golden_boom_exact(const float p[3], const float n[3], const float lo
     for (a = 0U; a < n_lo; a++) {
         for (b = 0U; b < n_hi; b++) {
             float ds = lower[a][1] - upper[b][1];
-            if (ds > (golden_boom_parallel_eps * (1.0f + fabsf(lower[a][1]) + fabsf(upper[b][1])))) {
+            float tol = golden_boom_parallel_eps * (1.0f + fabsf(lower[a][1]) + fabsf(upper[b][1]));
+            if (ds > tol) {
                 float crossing = (upper[b][0] - lower[a][0]) / ds;
                 if (crossing < s) {
                     s = crossing;
                 }
+            } else if (ds < -tol) {
+                float crossing = (upper[b][0] - lower[a][0]) / ds;
+                if (crossing > s_low) {
+                    s_low = crossing;
+                }
+            } else if (lower[a][0] > (upper[b][0] + (golden_boom_feasible_eps *
+                       (1.0f + fabsf(lower[a][0]) + fabsf(upper[b][0]))))) {
+                feasible = 0U;
+            } else {
+                /* parallel lines that never cross */
             }
         }
     }
-    if (s < 0.0f) {
-        s = 0.0f;
-    }
-    for (a = 0U; a < n_lo; a++) {
-        float line = lower[a][0] + (lower[a][1] * s);
-        if (line > lam_lo) {
-            lam_lo = line;
-        }
-    }
-    for (b = 0U; b < n_hi; b++) {
-        float line = upper[b][0] + (upper[b][1] * s);
-        if (line < lam_hi) {
-            lam_hi = line;
-        }
-    }
-    if (lam_lo > lam_hi) {
-        lam = 0.5f * (lam_lo + lam_hi);
-    } else if (lambda_pref < lam_lo) {
-        lam = lam_lo;
-    } else if (lambda_pref > lam_hi) {
-        lam = lam_hi;
+    if ((feasible == 0U) ||
+        ((s_low <= (s + (golden_boom_feasible_eps * (1.0f + golden_boom_minf(fabsf(s), 1e30f))))) == 0)) {
+        *s_out = s_min;
+        *lambda_out = 0.0f;
+        feasible = 0U;
     } else {
-        lam = lambda_pref;
+        if (s < s_low) {
+            s = s_low;
+        }
+        for (a = 0U; a < n_lo; a++) {
+            float line = lower[a][0] + (lower[a][1] * s);
+            if (line > lam_lo) {
+                lam_lo = line;
+            }
+        }
+        for (b = 0U; b < n_hi; b++) {
+            float line = upper[b][0] + (upper[b][1] * s);
+            if (line < lam_hi) {
+                lam_hi = line;
+            }
+        }
+        if (lam_lo > lam_hi) {
+            lam = 0.5f * (lam_lo + lam_hi);
+        } else if (lambda_pref < lam_lo) {
+            lam = lam_lo;
+        } else if (lambda_pref > lam_hi) {
+            lam = lam_hi;
+        } else {
+            lam = lambda_pref;
+        }
+        if (isfinite(lam) == 0) {
+            lam = 0.0f;
+        }
+        *s_out = s;
+        *lambda_out = lam;
     }
-    if (isfinite(lam) == 0) {
-        lam = 0.0f;
+    return feasible;
+}
+
+/*
+ * argmin |J v - t|^2 over lo <= v <= hi (boomtool.control.box_least_squares): a face (one joint
+ * at a bound, the other two exact) or else an edge (two at bounds, the third by 1-D least
+ * squares, clipped); the first exact face ends the search.
+ */
+static void golden_boom_box_lsq(const float jac[2][3], float tr, float tz, const float lo[3],
+                            const float hi[3], float out[3])
+{
+    uint32_t free_j;
+    uint32_t e;
+    float best_err = INFINITY;
+    uint8_t done = 0U;
+    for (free_j = 0U; free_j < 3U; free_j++) {
+        out[free_j] = golden_boom_clampf(0.0f, lo[free_j], hi[free_j]);
     }
-    *s_out = s;
-    *lambda_out = lam;
+    for (free_j = 0U; (free_j < 3U) && (done == 0U); free_j++) {
+        uint32_t i = (free_j == 0U) ? 1U : 0U;
+        uint32_t j = (free_j == 2U) ? 1U : 2U;
+        float cr = jac[0][free_j];
+        float cz = jac[1][free_j];
+        float norm = (cr * cr) + (cz * cz);
+        float det = (jac[0][i] * jac[1][j]) - (jac[0][j] * jac[1][i]);
+        if (fabsf(det) > 1e-12f) {
+            for (e = 0U; (e < 2U) && (done == 0U); e++) {
+                float bound = (e == 0U) ? lo[free_j] : hi[free_j];
+                float rr = tr - (cr * bound);
+                float rz = tz - (cz * bound);
+                float vi = ((rr * jac[1][j]) - (jac[0][j] * rz)) / det;
+                float vj = ((jac[0][i] * rz) - (rr * jac[1][i])) / det;
+                if ((vi >= lo[i]) && (vi <= hi[i]) && (vj >= lo[j]) && (vj <= hi[j])) {
+                    out[free_j] = bound;
+                    out[i] = vi;
+                    out[j] = vj;
+                    done = 1U;
+                }
+            }
+        }
+        for (e = 0U; (e < 4U) && (done == 0U); e++) {
+            float bi = ((e & 2U) == 0U) ? lo[i] : hi[i];
+            float bj = ((e & 1U) == 0U) ? lo[j] : hi[j];
+            float rr = tr - (jac[0][i] * bi) - (jac[0][j] * bj);
+            float rz = tz - (jac[1][i] * bi) - (jac[1][j] * bj);
+            float v = (norm > 0.0f) ? (((cr * rr) + (cz * rz)) / norm) : 0.0f;
+            float er;
+            float ez;
+            float err;
+            v = golden_boom_clampf(v, lo[free_j], hi[free_j]);
+            er = rr - (cr * v);
+            ez = rz - (cz * v);
+            err = (er * er) + (ez * ez);
+            if (err < best_err) {
+                best_err = err;
+                out[free_j] = v;
+                out[i] = bi;
+                out[j] = bj;
+            }
+        }
+    }
 }
 
 
@@ -284,14 +426,28 @@ static uint8_t golden_boom_blocked_flag(float wanted, float lo, float hi)
     return out;
 }
 
+
 /*
  * One control step (mirrors boomtool.control.control_step in exact mode): the P-matrix law with
- * the d3 schedule and its tracking term, exact velocity saturation, position limits and braking
- * zones. Pure: reads only its arguments and the constants above. A NaN or infinite input gives
- * zero speeds and GOLDEN_BOOM_STEP_INPUT_INVALID.
+ * the d3 schedule and its tracking term (limited to share x the commanded tip speed, so a zero
+ * command gives zero speeds), exact velocity saturation, position limits, braking zones or
+ * braking speeds. mem: the step's memory (previous speeds; golden_boom_memory_init), updated; with it
+ * every joint with an acceleration limit changes its speed by at most accel * dt, and when no
+ * scale of the command is feasible the planar speeds minimise the tip-velocity error over the
+ * boxes (GOLDEN_BOOM_STEP_DEVIATED); NULL: memoryless (no acceleration limit). Reads only its
+ * arguments and the constants above. A NaN or infinite input gives zero speeds and
+ * GOLDEN_BOOM_STEP_INPUT_INVALID (mem unchanged).
  */
+void golden_boom_memory_init(golden_boom_memory_t *mem)
+{
+    uint32_t i;
+    for (i = 0U; i < 4U; i++) {
+        mem->speed[i] = 0.0f;
+    }
+}
+
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
-                          golden_boom_output_t *out)
+                          golden_boom_memory_t *mem, golden_boom_output_t *out)
 {
     const float *q = state->q;
     float reach = golden_boom_d2 + q[3];
@@ -305,23 +461,34 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     float z = golden_boom_d0 + (golden_boom_d1 * c1) + (reach * c12);
     float rd = cmd->r_dot;
     float zd = cmd->z_dot;
+    float dt = cmd->dt;
     float p[3];
     float n[3];
     float lo[4];
     float hi[4];
+    float box_lo[4];
+    float box_hi[4];
     float wanted[3];
     float planar[3];
     float den;
     float k;
     float norm;
     float lambda_pref;
+    float track;
+    float cap;
+    float tangential;
     float slew_cap = 1.0f;
+    float slew_min = 0.0f;
     float scale = 0.0f;
     float lam = 0.0f;
     float slew;
+    float slew_flow_fixed = 0.0f;
     float planes[8][3];
     uint32_t n_planes = 0U;
     uint8_t flags = 0U;
+    uint8_t ok = 1U;
+    uint8_t limited = 0U;
+    uint8_t deviated = 0U;
     uint32_t i;
     golden_boom_schedule_t sch;
 
@@ -329,7 +496,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     out->blocked = 0U;
     if ((isfinite(q[0]) == 0) || (isfinite(q[1]) == 0) || (isfinite(q[2]) == 0) ||
         (isfinite(q[3]) == 0) || (isfinite(rd) == 0) || (isfinite(zd) == 0) ||
-        (isfinite(cmd->slew_rate) == 0)) {
+        (isfinite(cmd->slew_rate) == 0) || (isfinite(dt) == 0)) {
         for (i = 0U; i < 4U; i++) {
             out->speed[i] = 0.0f;
         }
@@ -358,38 +525,92 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     n[1] = n[1] / norm;
     n[2] = n[2] / norm;
     for (i = 0U; i < 4U; i++) {
-        golden_boom_speed_box(i, q[i], &lo[i], &hi[i]);
+        golden_boom_speed_box(i, q[i], dt, &box_lo[i], &box_hi[i]);
+        lo[i] = box_lo[i];
+        hi[i] = box_hi[i];
+        if ((mem != NULL) && (golden_boom_accel[i] > 0.0f)) {
+            float step = golden_boom_accel[i] * dt;
+            float a = mem->speed[i] - step;
+            float b = mem->speed[i] + step;
+            limited = 1U;
+            lo[i] = (a > lo[i]) ? a : lo[i];
+            hi[i] = (b < hi[i]) ? b : hi[i];
+            if (lo[i] > hi[i]) {  /* only by rounding: the speed box wins */
+                float side = (mem->speed[i] > box_hi[i]) ? box_hi[i] : box_lo[i];
+                lo[i] = side;
+                hi[i] = side;
+            }
+        }
     }
-    lambda_pref = golden_boom_gain * (sch.d3 - q[3]) / n[2];
-    if ((cmd->couple_slew != 0U) && (cmd->slew_rate != 0.0f)) {
-        float cap = ((cmd->slew_rate > 0.0f) ? hi[0] : lo[0]) / cmd->slew_rate;
-        slew_cap = (cap < 1.0f) ? cap : 1.0f;
+    tangential = r * cmd->slew_rate;
+    cap = golden_boom_share * sqrtf((rd * rd) + (zd * zd) + (tangential * tangential));
+    track = golden_boom_clampf(golden_boom_gain * (sch.d3 - q[3]), -cap, cap);
+    lambda_pref = track / n[2];
+    if (cmd->couple_slew != 0U) {
+        if (cmd->slew_rate > 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, hi[0] / cmd->slew_rate);
+            slew_min = lo[0] / cmd->slew_rate;
+        } else if (cmd->slew_rate < 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, lo[0] / cmd->slew_rate);
+            slew_min = hi[0] / cmd->slew_rate;
+        } else if ((lo[0] > 0.0f) || (hi[0] < 0.0f)) {
+            ok = 0U;
+        } else {
+            /* no slew: no bound on s */
+        }
+        slew_min = (slew_min > 0.0f) ? slew_min : 0.0f;
     }
     for (i = 0U; i < 3U; i++) {
         wanted[i] = p[i] + (lambda_pref * n[i]);
     }
-    slew = cmd->slew_rate;
-    if (slew < lo[0]) {
-        slew = lo[0];
+    slew = golden_boom_clampf(cmd->slew_rate, lo[0], hi[0]);
+    if (golden_boom_exact(p, n, &lo[1], &hi[1], (const float (*)[3])planes, n_planes, lambda_pref,
+                      slew_min, slew_cap, &scale, &lam) == 0U) {
+        ok = 0U;
     }
-    if (slew > hi[0]) {
-        slew = hi[0];
-    }
-    golden_boom_exact(p, n, &lo[1], &hi[1], (const float (*)[3])planes, n_planes, lambda_pref,
-                  slew_cap, &scale, &lam);
-    for (i = 0U; i < 3U; i++) {
-        planar[i] = (scale * p[i]) + (lam * n[i]);
-        if (planar[i] > hi[i + 1U]) {
-            planar[i] = hi[i + 1U];
-        } else if (planar[i] < lo[i + 1U]) {
-            planar[i] = lo[i + 1U];
+    if ((ok == 0U) && (limited != 0U)) {
+        deviated = 1U;
+        scale = 0.0f;
+        if ((rd == 0.0f) && (zd == 0.0f) && (cmd->slew_rate == 0.0f)) {
+            /* released: brake all joints in proportion, the tip stops along its path */
+            float steps = 0.0f;
+            float keep = 0.0f;
+            for (i = 0U; i < 4U; i++) {
+                if (golden_boom_accel[i] > 0.0f) {
+                    float m = fabsf(mem->speed[i]) / (golden_boom_accel[i] * dt);
+                    steps = (m > steps) ? m : steps;
+                }
+            }
+            if (steps > 0.0f) {
+                keep = 1.0f - (1.0f / steps);
+                keep = (keep > 0.0f) ? keep : 0.0f;
+            }
+            for (i = 0U; i < 3U; i++) {
+                planar[i] = golden_boom_clampf(keep * mem->speed[i + 1U], lo[i + 1U], hi[i + 1U]);
+            }
+            slew = golden_boom_clampf(keep * mem->speed[0], lo[0], hi[0]);
         } else {
-            /* within the box */
+            float jac[2][3];
+            jac[0][0] = (golden_boom_d1 * c1) + (reach * c12);
+            jac[0][1] = reach * c12;
+            jac[0][2] = s12;
+            jac[1][0] = (-golden_boom_d1 * s1) - (reach * s12);
+            jac[1][1] = -reach * s12;
+            jac[1][2] = c12;
+            if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
+                slew = golden_boom_clampf(cmd->slew_rate, lo[0], hi[0]);
+            }
+            golden_boom_box_lsq((const float (*)[3])jac, rd, zd, &lo[1], &hi[1], planar);
+        }
+    } else {
+        for (i = 0U; i < 3U; i++) {
+            planar[i] = golden_boom_clampf((scale * p[i]) + (lam * n[i]), lo[i + 1U], hi[i + 1U]);
+        }
+        if (cmd->couple_slew != 0U) {
+            slew = scale * cmd->slew_rate;
         }
     }
-    if (cmd->couple_slew != 0U) {
-        slew = scale * cmd->slew_rate;
-    }
+    (void)slew_flow_fixed;
     out->speed[0] = slew;
     out->speed[1] = planar[0];
     out->speed[2] = planar[1];
@@ -407,17 +628,29 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
         }
     }
     for (i = 0U; i < 4U; i++) {
-        if (golden_boom_at_limit_flag(out->speed[i], lo[i], hi[i]) != 0U) {
+        if (golden_boom_at_limit_flag(out->speed[i], box_lo[i], box_hi[i]) != 0U) {
             out->saturated = (uint8_t)(out->saturated | golden_boom_bit(i));
         }
     }
-    if (golden_boom_blocked_flag(cmd->slew_rate, lo[0], hi[0]) != 0U) {
+    if (golden_boom_blocked_flag(cmd->slew_rate, box_lo[0], box_hi[0]) != 0U) {
         out->blocked = (uint8_t)(out->blocked | golden_boom_bit(0U));
     }
     for (i = 0U; i < 3U; i++) {
-        if (golden_boom_blocked_flag(wanted[i], lo[i + 1U], hi[i + 1U]) != 0U) {
+        if (golden_boom_blocked_flag(wanted[i], box_lo[i + 1U], box_hi[i + 1U]) != 0U) {
             out->blocked = (uint8_t)(out->blocked | golden_boom_bit(i + 1U));
         }
+    }
+    if (mem != NULL) {
+        for (i = 0U; i < 4U; i++) {
+            if ((golden_boom_accel[i] > 0.0f) &&
+                (fabsf(out->speed[i] - mem->speed[i]) >= (golden_boom_accel[i] * dt * golden_boom_at_limit))) {
+                flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_ACCEL_LIMITED);
+            }
+            mem->speed[i] = out->speed[i];
+        }
+    }
+    if (deviated != 0U) {
+        flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_DEVIATED);
     }
     out->d3_schedule = sch.d3;
     out->flags = flags;

@@ -3,7 +3,7 @@
  *   boomtool export <spec> -o <dir>
  *
  * Boom:        golden-boom
- * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table
@@ -32,6 +32,8 @@
 /* flags of a control step */
 #define GOLDEN_BOOM_STEP_SINGULAR 4U
 #define GOLDEN_BOOM_STEP_INPUT_INVALID 8U
+#define GOLDEN_BOOM_STEP_ACCEL_LIMITED 16U /* a joint changed its speed by accel * dt */
+#define GOLDEN_BOOM_STEP_DEVIATED 32U      /* no speeds along the command: least-squares tip */
 
 /* joint order in every array: slew, boom, jib, extension */
 #define GOLDEN_BOOM_SLEW 0U
@@ -66,7 +68,13 @@ typedef struct {
     float z_dot;         /* commanded tip speed along z [m/s] */
     float slew_rate;     /* commanded slew speed [rad/s] */
     uint8_t couple_slew; /* 1: Cartesian mode (slew scaled with the tip), 0: cylindrical */
+    float dt;            /* control period: time since the previous step [s] */
 } golden_boom_command_t;
+
+/* What the step remembers between calls, one per crane (golden_boom_memory_init: at rest). */
+typedef struct {
+    float speed[4];      /* joint speeds of the previous step: rad/s, rad/s, rad/s, m/s */
+} golden_boom_memory_t;
 
 typedef struct {
     float speed[4];      /* joint speeds: rad/s, rad/s, rad/s, m/s */
@@ -80,8 +88,10 @@ typedef struct {
 void golden_boom_prelookup(float r, float z, golden_boom_prelookup_t *out);
 float golden_boom_interp(const float table[], const golden_boom_prelookup_t *pl);
 void golden_boom_schedule(float r, float z, golden_boom_schedule_t *out);
+void golden_boom_memory_init(golden_boom_memory_t *mem);
+/* mem: NULL for a memoryless step (no acceleration limits), else updated */
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
-                          golden_boom_output_t *out);
+                          golden_boom_memory_t *mem, golden_boom_output_t *out);
 
 extern const float golden_boom_d3_table[GOLDEN_BOOM_CELLS];
 extern const float golden_boom_d3_dr_table[GOLDEN_BOOM_CELLS];

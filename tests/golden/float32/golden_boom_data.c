@@ -3,7 +3,7 @@
  *   boomtool export <spec> -o <dir>
  *
  * Boom:        golden-boom
- * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table

@@ -3,7 +3,7 @@
  *   boomtool export <spec> -o <dir> --fixed int16
  *
  * Boom:        golden-boom
- * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table
@@ -33,6 +33,8 @@
 /* flags of a control step */
 #define GOLDEN_BOOM_STEP_SINGULAR 4U
 #define GOLDEN_BOOM_STEP_INPUT_INVALID 8U
+#define GOLDEN_BOOM_STEP_ACCEL_LIMITED 16U /* a joint changed its speed by accel * dt */
+#define GOLDEN_BOOM_STEP_DEVIATED 32U      /* no speeds along the command: least-squares tip */
 
 /* joint order in every array: slew, boom, jib, extension */
 #define GOLDEN_BOOM_SLEW 0U
