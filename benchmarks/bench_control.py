@@ -5,8 +5,9 @@ Prints µs per control step (exact and paper saturation) and for a naive step
 (np.linalg.pinv of the 2×3 Jacobian plus clipping each joint to its limit), and the wall time of
 the whole paper cycle A→B→C→A at dt = 1 ms. Targets (issue 3): ≤ 10 µs per step, ≤ 0.3 s per
 cycle on a 2-core machine; issue 11: ≤ 12 µs per step with acceleration limits active
-("exact + accel": the paper boom with limits, the state carried across random states so the
-limits bind, every 5th command a release). Best of several repeats, to damp a shared machine's
+("accel, random": the paper boom with limits, the state carried across random states so the
+limits bind, every 5th command a release, mostly the least-squares fallback; "accel, cycle":
+that boom's paper cycle replayed step by step). Best of several repeats, to damp a shared machine's
 noise.
 """
 
@@ -23,7 +24,7 @@ from boomtool.control import Controller, StepState, control_step
 from boomtool.io.loader import load_spec
 from boomtool.kinematics import jacobian_planar
 from boomtool.schedule import make_schedule
-from boomtool.simulate import simulate
+from boomtool.simulate import SERIES_COLUMNS, simulate
 
 SPEC = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
 
@@ -83,10 +84,35 @@ def main() -> None:
         else:
             control_step(ctrl, q, c[0], c[1], 0.0, False, state)
 
-    results["exact + accel"] = per_call_us(run_accel)
+    results["accel, random"] = per_call_us(run_accel)
+    # ... and along the simulated paper cycle of that boom, the states and commands replayed in
+    # order with one state (the limits bind at every start, stop and corner)
+    run = simulate(accel_spec).cycles[0]
+    col = SERIES_COLUMNS.index
+    seq = [(tuple(float(v) for v in row[col("theta_slew_rad"):col("d3_m") + 1]),
+            float(row[col("cmd_r_dot_m_per_s")]), float(row[col("cmd_z_dot_m_per_s")]))
+           for row in run.series]
+    share = float(np.mean(run.column("accel_limited")))
+    cycle_state = StepState()
+    pos = iter(range(10**9))
+
+    def run_cycle():
+        q, rd, zd = seq[next(pos) % len(seq)]
+        control_step(ctrl, q, rd, zd, 0.0, False, cycle_state)
+
+    def run_cycle_memoryless():
+        q, rd, zd = seq[next(pos) % len(seq)]
+        control_step(ctrl, q, rd, zd, 0.0, False)
+
+    results["cycle, no state"] = per_call_us(run_cycle_memoryless)
+    results["accel, cycle"] = per_call_us(run_cycle)
+    print(f"  (accel, random: the state carried across random states, every 5th command a "
+          f"release; accel, cycle: the paper cycle replayed, {share:.0%} of its steps at an "
+          f"acceleration limit; cycle, no state: the same steps without acceleration limits)")
     for name, us in results.items():
+        base = results["cycle, no state"] if name == "accel, cycle" else results["exact"]
         print(f"  {name:<16} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "
-              f"{us / results['exact']:.2f} x exact)")
+              f"{us / base:.2f} x {'no state' if name == 'accel, cycle' else 'exact'})")
     print("paper cycle A-B-C-A at dt = 1 ms, end to end (best of 3)")
     for mode in ("exact", "paper"):
         best = math.inf

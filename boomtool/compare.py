@@ -21,6 +21,7 @@ from boomtool import bounds
 from boomtool.bounds import cycle_points
 from boomtool.errors import SimulationError
 from boomtool.fit import point_capacity_ratio
+from boomtool.schedule import make_schedule
 from boomtool.simulate import SERIES_COLUMNS, CycleResult, simulate_cycle
 from boomtool.spec import JOINT_NAMES, BoomSpec, Cycle
 from boomtool.strategies import factory
@@ -44,6 +45,7 @@ class StrategyResult:
     min_capacity_ratio: float
     travel: dict[str, float]
     failed: str = ""
+    ratio_to_accel_bound: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,7 @@ class CycleComparison:
     ideal_s: float
     strategies: tuple[StrategyResult, ...]
     floor: float = CAPACITY_FLOOR
+    accel_bound_s: float = float("nan")
 
 
 def capacity_along(spec: BoomSpec, run: CycleResult) -> float:
@@ -98,6 +101,7 @@ def compare_cycle(spec: BoomSpec, cycle: Cycle, speed: float | None = None,
                                                        capacity_fn=capacity_fn(spec))
     bound_s = free.time_s
     floor_s = floored.time_s if floored is not None else float("nan")
+    accel_s = accel_bound(spec, cycle, speed)
     ideal = sum(float(np.linalg.norm(np.subtract(b, a)))
                 for a, b in itertools.pairwise(points)) / speed
     results = []
@@ -123,8 +127,28 @@ def compare_cycle(spec: BoomSpec, cycle: Cycle, speed: float | None = None,
                                           str(exc)))
             continue
         results.append(StrategyResult(name, run.time_s, run.time_s / bound_s,
-                                      capacity_along(spec, run), travel(run)))
-    return CycleComparison(cycle.name, bound_s, floor_s, ideal, tuple(results), floor)
+                                      capacity_along(spec, run), travel(run),
+                                      ratio_to_accel_bound=run.time_s / accel_s))
+    return CycleComparison(cycle.name, bound_s, floor_s, ideal, tuple(results), floor, accel_s)
+
+
+def accel_bound(spec: BoomSpec, cycle: Cycle, speed: float) -> float:
+    """The acceleration-aware fixed-schedule bound of the cycle [s]: the sum over segments of
+    :attr:`boomtool.bounds.FixedScheduleBound.accel_time_s` (at rest at every waypoint, as the
+    simulator's profile with acceleration limits); NaN without acceleration limits or schedule.
+    A fixed-schedule figure: the controller lets d3 lag its schedule and may beat it."""
+    if spec.schedule is None or all(j.accel_max is None for j in spec.joints.values()):
+        return float("nan")
+    schedule = make_schedule(spec.schedule)
+    three_d, points, slews = cycle_points(cycle)
+    total = 0.0
+    for i in range(len(points) - 1):
+        seg = bounds.fixed_schedule_bound(spec, schedule, points[i], points[i + 1], speed,
+                                          three_d, 2001, slews[i])
+        if seg.accel_time_s is None:
+            return float("nan")
+        total += seg.accel_time_s
+    return total
 
 
 def comparison_to_json(boom: str, cycles: list[CycleComparison]) -> dict:
@@ -135,14 +159,18 @@ def comparison_to_json(boom: str, cycles: list[CycleComparison]) -> dict:
     return {"boom": boom, "cycles": [
         {"name": c.name, "bound_s": num(c.bound_s), "strategies": [
             {"name": s.name, "time_s": num(s.time_s), "ratio_to_bound": num(s.ratio_to_bound),
-             "min_capacity_ratio": num(s.min_capacity_ratio)} for s in c.strategies]}
+             "min_capacity_ratio": num(s.min_capacity_ratio),
+             "ratio_to_accel_bound": num(s.ratio_to_accel_bound)} for s in c.strategies],
+         "accel_bound_s": num(c.accel_bound_s)}
         for c in cycles]}
 
 
 def format_comparison(c: CycleComparison) -> str:
     lines = [f"cycle {c.name}: ideal {c.ideal_s:.3f} s, schedule-free bound {c.bound_s:.3f} s"
              + (f", with capacity >= {c.floor:.0%}: {c.floor_bound_s:.3f} s"
-                if np.isfinite(c.floor_bound_s) else ""),
+                if np.isfinite(c.floor_bound_s) else "")
+             + (f"; with acceleration limits (fixed schedule, at rest at the waypoints) "
+                f"{c.accel_bound_s:.3f} s" if np.isfinite(c.accel_bound_s) else ""),
              f"  {'strategy':<18} {'time s':>8} {'/ bound':>8} {'min capacity':>12} "
              f"{'travel deg (boom+jib)':>21} {'d3 travel m':>11}"]
     for s in c.strategies:
@@ -152,6 +180,8 @@ def format_comparison(c: CycleComparison) -> str:
         rev = np.degrees(s.travel["boom"] + s.travel["jib"])
         cap = f"{s.min_capacity_ratio:12.3f}" if np.isfinite(s.min_capacity_ratio) else (
             f"{'-':>12}")
+        accel = (f" {s.ratio_to_accel_bound:7.3f} x accel bound"
+                 if np.isfinite(s.ratio_to_accel_bound) else "")
         lines.append(f"  {s.name:<18} {s.time_s:8.3f} {s.ratio_to_bound:8.3f} {cap} "
-                     f"{rev:21.1f} {s.travel['extension']:11.3f}")
+                     f"{rev:21.1f} {s.travel['extension']:11.3f}{accel}")
     return "\n".join(lines)

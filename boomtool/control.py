@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal, NamedTuple
 
 from boomtool.schedule import Schedule
@@ -155,10 +156,26 @@ class Controller:
             tip_jerk=math.inf if spec.control.tip_jerk is None else spec.control.tip_jerk,
         )
 
-    @property
+    @cached_property
     def accel_limited(self) -> bool:
         """True when some joint has an acceleration limit."""
         return any(math.isfinite(a) for a in self.accel)
+
+    @cached_property
+    def braking_reach(self) -> tuple[tuple[float, float], ...]:
+        """Per joint, the distances [rad | m] beyond which the braking speed exceeds the speed
+        limit (towards the lower limit, towards the upper), i.e. the braking speed cannot bind;
+        (0, 0) without an acceleration limit. D(v) of :func:`braking_speed`."""
+        out = []
+        for i in range(4):
+            a = self.accel[i]
+            if a == math.inf:
+                out.append((0.0, 0.0))
+                continue
+            step = a * self.dt
+            out.append((_braking_distance(self.speed_neg[i], step, self.dt),
+                        _braking_distance(self.speed_pos[i], step, self.dt)))
+        return tuple(out)
 
 
 class StepResult(NamedTuple):
@@ -208,8 +225,12 @@ def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float
     accel = ctrl.accel[index]
     if accel < math.inf:
         step = accel * ctrl.dt
-        return (-min(ctrl.speed_neg[index], braking_speed(to_lower, accel, step)),
-                min(ctrl.speed_pos[index], braking_speed(to_upper, accel, step)))
+        reach_lo, reach_hi = ctrl.braking_reach[index]
+        lo = (-ctrl.speed_neg[index] if to_lower >= reach_lo
+              else -min(ctrl.speed_neg[index], braking_speed(to_lower, accel, step)))
+        hi = (ctrl.speed_pos[index] if to_upper >= reach_hi
+              else min(ctrl.speed_pos[index], braking_speed(to_upper, accel, step)))
+        return lo, hi
     width = ctrl.braking_zone[index]
     return (-ctrl.speed_neg[index] * _taper(to_lower, width),
             ctrl.speed_pos[index] * _taper(to_upper, width))
@@ -229,6 +250,12 @@ def braking_speed(distance: float, accel: float, step: float) -> float:
     unit = step * dt  # a·dt²
     m = math.floor(0.5 * (math.sqrt(1.0 + 8.0 * distance / unit) - 1.0))
     return (distance / dt + 0.5 * step * m * (m + 1)) / (m + 1)
+
+
+def _braking_distance(speed: float, step: float, dt: float) -> float:
+    """D(v) = dt·Σ_j max(v − j·step, 0): how far a joint at ``speed`` moves while braking."""
+    m = math.floor(speed / step)
+    return dt * ((m + 1) * speed - 0.5 * step * m * (m + 1))
 
 
 def _taper(distance: float, width: float) -> float:
@@ -312,8 +339,8 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
     the result is (s_min, 0, False). Each (lower, upper) line pair bounds s from above or from
     below (by the sign of its slope difference), or, when parallel, needs a_lo ≤ a_hi.
     strict requires boxes containing 0 (see :func:`exact_saturation`)."""
-    lower: list[tuple[float, float]] = []
-    upper: list[tuple[float, float]] = []
+    lower: list[tuple[float, float, float]] = []  # (a, b, 1 + |b|)
+    upper: list[tuple[float, float, float]] = []
     s_best = s_max
     s_low = s_min
     feasible = True
@@ -334,12 +361,13 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
                 s_low = bottom
             continue
         b = -pi / ni
+        size = 1.0 + abs(b)
         if ni > 0.0:
-            lower.append((lo[i] / ni, b))
-            upper.append((hi[i] / ni, b))
+            lower.append((lo[i] / ni, b, size))
+            upper.append((hi[i] / ni, b, size))
         else:
-            lower.append((hi[i] / ni, b))
-            upper.append((lo[i] / ni, b))
+            lower.append((hi[i] / ni, b, size))
+            upper.append((lo[i] / ni, b, size))
     for alpha, beta, gamma in half_planes or ():
         if -NULL_EPS <= beta <= NULL_EPS:
             if alpha > 0.0 and gamma / alpha < s_best:
@@ -349,25 +377,25 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
             elif alpha == 0.0 and gamma < 0.0:
                 feasible = False
         elif beta > 0.0:
-            upper.append((gamma / beta, -alpha / beta))
+            upper.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta)))
         else:
-            lower.append((gamma / beta, -alpha / beta))
+            lower.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta)))
     if strict:
         lam = lambda_pref
-        lam0_lo = max((a for a, _ in lower), default=-math.inf)
-        lam0_hi = min((a for a, _ in upper), default=math.inf)
+        lam0_lo = max((a for a, _, _ in lower), default=-math.inf)
+        lam0_hi = min((a for a, _, _ in upper), default=math.inf)
         lam = min(max(lam, lam0_lo), lam0_hi)
-        for a, b in lower:  # λ ≥ a + b s
+        for a, b, _ in lower:  # λ ≥ a + b s
             if b > 0.0 and (lam - a) / b < s_best:
                 s_best = (lam - a) / b
-        for a, b in upper:  # λ ≤ a + b s
+        for a, b, _ in upper:  # λ ≤ a + b s
             if b < 0.0 and (a - lam) / -b < s_best:
                 s_best = (a - lam) / -b
         return max(s_best, 0.0), lam, True
-    for a_lo, b_lo in lower:
-        for a_hi, b_hi in upper:
+    for a_lo, b_lo, m_lo in lower:
+        for a_hi, b_hi, m_hi in upper:
             slope = b_lo - b_hi
-            tol = PARALLEL_EPS * (1.0 + abs(b_lo) + abs(b_hi))
+            tol = PARALLEL_EPS * (m_lo + m_hi - 1.0)
             if slope > tol:
                 crossing = (a_hi - a_lo) / slope
                 if crossing < s_best:
@@ -384,11 +412,11 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
     if s_best < s_low:  # only by rounding
         s_best = s_low
     lam_lo, lam_hi = -math.inf, math.inf
-    for a, b in lower:
+    for a, b, _ in lower:
         line = a + b * s_best
         if line > lam_lo:
             lam_lo = line
-    for a, b in upper:
+    for a, b, _ in upper:
         line = a + b * s_best
         if line < lam_hi:
             lam_hi = line
