@@ -112,8 +112,11 @@ def convert(spec: Path, output: Path) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
               help="Write the full time series as CSV.")
+@click.option("--joystick", type=click.Path(path_type=Path), default=None,
+              help="Replay recorded joystick deflections (CSV: t_s and radial, vertical, slew "
+                   "or x, y, vertical) instead of the cycles, from the first cycle's start.")
 def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: float, mode: str,
-             as_json: bool, output: Path | None) -> None:
+             as_json: bool, output: Path | None, joystick: Path | None) -> None:
     """Run the tip-velocity control law on work cycles and report segment times."""
     from boomtool import simulate as sim
     from boomtool.cycles import resolve_cycle, standard_cycles
@@ -124,6 +127,9 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
     boom = load_spec(spec)
     cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
               else standard_cycles(boom))
+    if joystick is not None:
+        _simulate_joystick(boom, joystick, cycles[0], speed, dt, mode, as_json, output)
+        return
     result = sim.simulate(boom, cycles, mode=mode, speed=speed, dt=dt)
     if output is not None:
         write_atomic(output, series_to_csv(result))
@@ -134,6 +140,34 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
         click.echo(f"{result.boom}: {mode} saturation, dt = {dt * 1e3:g} ms")
         for cycle in result.cycles:
             click.echo(format_cycle_table(cycle))
+
+
+def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: float, mode: str,
+                       as_json: bool, output: Path | None) -> None:
+    """``simulate --joystick``: the trace replayed from the cycle's first waypoint."""
+    from boomtool import simulate as sim
+    from boomtool.io.files import write_atomic
+    from boomtool.io.joystick import read_joystick
+    from boomtool.io.results import format_cycle_table, series_to_csv, sim_to_json
+
+    trace = read_joystick(trace_path)
+    slew = cycle.slew[0] if cycle.slew else 0.0
+    res = sim.replay_joystick(boom, trace, cycle.waypoints[0], speed or cycle.speed, mode, dt,
+                              slew)
+    result = sim.SimResult(boom.name, mode, dt, (res.run,))
+    if output is not None:
+        write_atomic(output, series_to_csv(result))
+        click.echo(f"wrote {output}", err=True)
+    if as_json:
+        data = sim_to_json(result)
+        data["release_drift_m"] = round(res.release_drift_m, 9)
+        _emit_json(data)
+    else:
+        click.echo(f"{boom.name}: {trace_path.name} replayed ({trace.mode} joystick), {mode} "
+                   f"saturation, dt = {dt * 1e3:g} ms")
+        click.echo(format_cycle_table(res.run))
+        click.echo(f"  tip travel after release (braking, drift): "
+                   f"{res.release_drift_m * 1e3:.3f} mm")
 
 
 @cli.command()

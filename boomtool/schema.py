@@ -217,6 +217,15 @@ def _joint_fields(name: str) -> dict[str, Field]:
         "zero_offset": quantity("zero_offset", pos, "Position in boomtool's convention when the "
                                 "joint's sensor or URDF reads 0 (position = reading + "
                                 "zero_offset); default 0", required=False),
+        "valve_lag": quantity("valve_lag", "time", "Simulator plant: first-order lag time "
+                              "constant of the actuator; default 0 (ideal)", required=False,
+                              sign="nonnegative"),
+        "valve_dead_band": quantity("valve_dead_band", "fraction", "Simulator plant: commands "
+                                    "below this fraction of the speed limit give no motion; "
+                                    "default 0", required=False, sign="nonnegative",
+                                    si_range=(0.0, 0.999999)),
+        "valve_delay": quantity("valve_delay", "time", "Simulator plant: transport delay of the "
+                                "actuator; default 0", required=False, sign="nonnegative"),
     }
 
 

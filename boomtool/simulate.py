@@ -1,9 +1,12 @@
 """Simulation of boom-tip control on straight tip segments and multi-segment work cycles.
 
-Fixed step ``dt`` [s] with zero-order hold, as an ECU runs it: each step reads the joint state,
-computes the tip from forward kinematics, commands the tip along the segment at the cycle speed
-plus a proportional correction of the cross-track error (position feedback, so numerical drift
-cannot build up), calls :func:`boomtool.control.control_step` and integrates q += dt·q̇, clamping
+Fixed step ``dt`` [s] with zero-order hold, as an ECU runs it: each step reads the joint state
+(the measured positions: the controller sees nothing else), computes the tip from forward
+kinematics, commands the tip along the segment at the cycle speed plus a proportional correction
+of the cross-track error (position feedback, so numerical drift cannot build up), calls
+:func:`boomtool.control.control_step` (with one :class:`boomtool.control.StepState` per run),
+passes the commanded joint speeds through the actuators (:class:`Plant`: delay, dead band, lag
+from the spec's ``valve_*``; ideal without them) and integrates q += dt·q̇_achieved, clamping
 positions to their limits. A segment ends when the tip is within ``END_TOLERANCE`` of its end.
 
 Planar cycles move in the slewing plane at a fixed slew angle (the joystick's cylindrical mode).
@@ -12,6 +15,7 @@ Cycles with a slew angle per waypoint move along straight 3-D lines (the Cartesi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -176,6 +180,10 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
             raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
         schedule = make_schedule(spec.schedule)
     ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
+    approach = ctrl.tip_accel if ctrl.tip_accel < math.inf else APPROACH_ACCEL
+    # the cycle's own profile is the smooth command; the step's tip ramp (for operator input)
+    # would only lag the cross-track feedback
+    ctrl = dataclasses.replace(ctrl, tip_accel=math.inf, tip_jerk=math.inf)
     chooser = (strategy or ScheduleStrategy)(ctrl)
     slews = cycle.slew or (0.0,) * len(cycle.waypoints)
     three_d = cycle.slew is not None
@@ -187,7 +195,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
-    motion = _Motion()
+    motion = _Motion(plant=Plant(spec, dt))
     for index in range(len(cycle.waypoints) - 1):
         a = _point(cycle.waypoints[index], slews[index], three_d)
         b = _point(cycle.waypoints[index + 1], slews[index + 1], three_d)
@@ -195,7 +203,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
                  f"({_fmt(cycle.waypoints[index])} -> {_fmt(cycle.waypoints[index + 1])})")
         chooser.begin_segment(index, a, b)
         seg, t = _run_segment(ctrl, chooser, q, a, b, speed, dt, t, index, three_d, rows, label,
-                              motion)
+                              motion, approach)
         segments.append(seg)
     return CycleResult(cycle.name, speed, tuple(segments), np.array(rows, dtype=float))
 
@@ -223,23 +231,60 @@ def _point(rz: tuple[float, float], slew: float, three_d: bool) -> tuple[float, 
     return (r, 0.0, z)
 
 
+class Plant:
+    """The actuators between the commanded and the achieved joint speeds (per joint, from the
+    spec's ``valve_*``): a transport delay of round(delay/dt) steps, a dead band (commands below
+    dead_band × the speed limit in their direction give 0), then a first-order lag with time
+    constant τ (exact for a step held over dt: v += (1 − e^(−dt/τ)) (v_cmd − v)). Ideal joints
+    pass the command through unchanged."""
+
+    def __init__(self, spec: BoomSpec, dt: float):
+        joints = [spec.joints[n] for n in JOINT_NAMES]
+        self.ideal = all(j.valve_lag == 0.0 and j.valve_dead_band == 0.0 and j.valve_delay == 0.0
+                         for j in joints)
+        self.delay = [max(round(j.valve_delay / dt), 0) for j in joints]
+        self.queue: list[list[float]] = [[0.0] * d for d in self.delay]
+        self.band = [(j.valve_dead_band * j.speed_neg, j.valve_dead_band * j.speed_pos)
+                     for j in joints]
+        self.gain = [1.0 - math.exp(-dt / j.valve_lag) if j.valve_lag > 0.0 else 1.0
+                     for j in joints]
+        self.speed = [0.0] * 4
+
+    def step(self, command: tuple[float, ...]) -> tuple[float, ...]:
+        """Achieved joint speeds for this step's commanded ones."""
+        if self.ideal:
+            return command
+        for i in range(4):
+            v = command[i]
+            if self.delay[i]:
+                self.queue[i].append(v)
+                v = self.queue[i].pop(0)
+            if -self.band[i][0] < v < self.band[i][1]:
+                v = 0.0
+            self.speed[i] += self.gain[i] * (v - self.speed[i])
+        return tuple(self.speed)
+
+
 @dataclass
 class _Motion:
-    """Joint speeds and accelerations of the last step, carried across segments."""
+    """Joint speeds and accelerations of the last step and the plant, carried across
+    segments."""
 
     speed: list[float] = field(default_factory=lambda: [0.0] * 4)
     accel: list[float] = field(default_factory=lambda: [0.0] * 4)
+    plant: Plant | None = None
 
 
 def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, b: tuple,
                  speed: float, dt: float, t: float, index: int, three_d: bool,
-                 rows: list[tuple], label: str, motion: _Motion) -> tuple[SegmentResult, float]:
+                 rows: list[tuple], label: str, motion: _Motion,
+                 a_tip: float = APPROACH_ACCEL) -> tuple[SegmentResult, float]:
     """Drive the tip from a to b; q is updated in place. Returns the segment figures and time.
 
     Without acceleration limits the along-track command is the cycle speed (cut to the rest of
     the segment in the last step), as in the paper. With them it is a profile that starts and
-    ends at rest: it changes by at most a_t·dt per step and stays below √(2 a_t · rest), a_t the
-    spec's tip ramp or ``APPROACH_ACCEL``; past the end it turns back."""
+    ends at rest: it changes by at most a_t·dt per step and stays below √(2 a_t · rest), a_t
+    (``a_tip``) the spec's tip_accel or ``APPROACH_ACCEL``; past the end it turns back."""
     d1, d2, d0 = ctrl.boom_length, ctrl.jib_length, ctrl.column_height
     lower, upper = ctrl.lower, ctrl.upper
     ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
@@ -254,7 +299,6 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     steps = 0
     stalled = 0
     profiled = ctrl.accel_limited
-    a_tip = ctrl.tip_accel if ctrl.tip_accel < math.inf else APPROACH_ACCEL
     v_along = 0.0
     max_acc, max_jerk = [0.0] * 4, [0.0] * 4
     accel_s = deviated_s = overshoot = 0.0
@@ -325,6 +369,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
             singular_s += dt
         if res.pump_limited:
             pump_s += dt
+        achieved = motion.plant.step(speeds) if motion.plant is not None else speeds
         for i in range(4):
             if res.saturated[i]:
                 sat_time[i] += dt
@@ -332,7 +377,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
             ratio = abs(speeds[i]) / lim
             if ratio > max_ratio:
                 max_ratio = ratio
-            value = q[i] + dt * speeds[i]
+            value = q[i] + dt * achieved[i]
             if value < lower[i]:
                 value = lower[i]
             elif value > upper[i]:
@@ -369,3 +414,124 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         overshoot_m=overshoot,
     )
     return seg, t
+
+
+#: Joystick modes of a recorded trace and their deflection columns (see docs/simulate.md).
+JOYSTICK_MODES: dict[str, tuple[str, str, str]] = {
+    "cylindrical": ("radial", "vertical", "slew"),
+    "cartesian": ("x", "y", "vertical"),
+}
+
+
+@dataclass(frozen=True)
+class JoystickTrace:
+    """Recorded operator input: sample times t [s], shape (n,), strictly increasing from 0;
+    deflections in [−1, 1], shape (n, 3), in the columns of ``JOYSTICK_MODES[mode]``; held from
+    one sample to the next."""
+
+    mode: str
+    t: np.ndarray
+    deflection: np.ndarray
+
+
+@dataclass(frozen=True)
+class JoystickResult:
+    """A replayed trace: the run as one segment (start/end tip points, duration, figures) and
+    its series (``SERIES_COLUMNS``); release_drift_m: the largest distance the tip moved from
+    where it was when the joystick was released (every shaped deflection 0) [m]."""
+
+    run: CycleResult
+    release_drift_m: float
+
+
+def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, float],
+                    speed: float, mode: SaturationMode = "exact", dt: float = 1e-3,
+                    slew: float = 0.0) -> JoystickResult:
+    """Drive the boom with recorded joystick deflections from tip position ``start`` = (r, z)
+    [m] at slew angle ``slew`` [rad]. Each deflection goes through the spec's dead band and curve
+    (:func:`boomtool.control.shape_deflection`); full deflection commands ``speed`` [m/s] along
+    r/z/x/y and the slew's speed limit about the slew axis (cylindrical mode). Cartesian mode:
+    (x, y) in the base frame, converted by eqs. 6-7, slewing coupled to the tip."""
+    from boomtool.control import cartesian_to_cylindrical, shape_deflection
+
+    if spec.schedule is None:
+        raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
+    if trace.mode not in JOYSTICK_MODES:
+        raise SimulationError(f"unknown joystick mode {trace.mode!r}")
+    schedule = make_schedule(spec.schedule)
+    ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
+    state = StepState()
+    plant = Plant(spec, dt)
+    q = list(initial_state(spec, schedule, start[0], start[1], slew))
+    d1, d2, d0 = ctrl.boom_length, ctrl.jib_length, ctrl.column_height
+    cfg = spec.control
+    steps = round(float(trace.t[-1]) / dt) + 1
+    rows: list[tuple] = []
+    prev, prev_acc = [0.0] * 4, [0.0] * 4
+    max_acc, max_jerk, sat_time, margin = [0.0] * 4, [0.0] * 4, [0.0] * 4, [math.inf] * 4
+    accel_s = deviated_s = pump_s = singular_s = max_ratio = drift = 0.0
+    min_scale = 1.0
+    released_at: tuple[float, float, float] | None = None
+    k_sample = 0
+    slew_max = max(spec.joints["slew"].speed_pos, spec.joints["slew"].speed_neg)
+    first = last = (0.0, 0.0)
+    for step in range(steps):
+        t = step * dt
+        while k_sample + 1 < len(trace.t) and trace.t[k_sample + 1] <= t + 1e-12:
+            k_sample += 1
+        a, b, c = (shape_deflection(float(v), cfg.dead_band, cfg.expo)
+                   for v in trace.deflection[k_sample])
+        reach = d2 + q[3]
+        r = d1 * math.sin(q[1]) + reach * math.sin(q[1] + q[2])
+        z = d0 + d1 * math.cos(q[1]) + reach * math.cos(q[1] + q[2])
+        x, y = r * math.cos(q[0]), r * math.sin(q[0])
+        if step == 0:
+            first = (r, z)
+        last = (r, z)
+        if a == 0.0 and b == 0.0 and c == 0.0:
+            if released_at is None:
+                released_at = (x, y, z)
+            drift = max(drift, math.dist(released_at, (x, y, z)))
+        else:
+            released_at = None
+        if trace.mode == "cylindrical":
+            command = (a * speed, b * speed, c * slew_max, 0)
+        else:
+            r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, a * speed, b * speed)
+            command = (r_dot, c * speed, slew_rate, 1)
+        res = control_step(ctrl, tuple(q), command[0], command[1], command[2],
+                           bool(command[3]), state)
+        speeds = res.joint_speed
+        acc = [(speeds[i] - prev[i]) / dt for i in range(4)]
+        for i in range(4):
+            max_acc[i] = max(max_acc[i], abs(acc[i]))
+            max_jerk[i] = max(max_jerk[i], abs(acc[i] - prev_acc[i]) / dt)
+            if res.saturated[i]:
+                sat_time[i] += dt
+            lim = ctrl.speed_pos[i] if speeds[i] > 0 else ctrl.speed_neg[i]
+            max_ratio = max(max_ratio, abs(speeds[i]) / lim)
+        prev, prev_acc = list(speeds), acc
+        accel_s += dt * res.accel_limited
+        deviated_s += dt * res.deviated
+        pump_s += dt * res.pump_limited
+        singular_s += dt * res.singular
+        min_scale = min(min_scale, res.scale)
+        rows.append((t, 0, q[0], q[1], q[2], q[3], *speeds, res.scale, r, z, res.d3_schedule,
+                     0.0, *res.saturated, res.singular, *command, *acc, res.accel_limited,
+                     res.deviated))
+        achieved = plant.step(speeds)
+        for i in range(4):
+            q[i] = min(max(q[i] + dt * achieved[i], ctrl.lower[i]), ctrl.upper[i])
+            margin[i] = min(margin[i], q[i] - ctrl.lower[i], ctrl.upper[i] - q[i])
+    duration = steps * dt
+    seg = SegmentResult(
+        index=0, start=first, end=last, time_s=duration, ideal_time_s=duration,
+        saturated_s=dict(zip(JOINT_NAMES, sat_time, strict=True)), min_scale=min_scale,
+        max_path_error_m=0.0, max_schedule_error_m=0.0,
+        limit_margin=dict(zip(JOINT_NAMES, margin, strict=True)), singular_s=singular_s,
+        max_speed_ratio=max_ratio, pump_limited_s=pump_s,
+        max_accel=dict(zip(JOINT_NAMES, max_acc, strict=True)),
+        max_jerk=dict(zip(JOINT_NAMES, max_jerk, strict=True)),
+        accel_limited_s=accel_s, deviated_s=deviated_s)
+    run = CycleResult(f"joystick ({trace.mode})", speed, (seg,), np.array(rows, dtype=float))
+    return JoystickResult(run, drift)

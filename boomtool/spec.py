@@ -31,6 +31,9 @@ class JointSpec:
         [rad] or [m]; 0 disables the taper.
     zero_offset: position in boomtool's (the paper's) convention when the joint's own sensor or
         URDF reads 0: ``position = reading + zero_offset`` [rad] or [m].
+    valve_lag, valve_dead_band, valve_delay: the actuator's response in the simulator's plant
+        model: first-order lag time constant [s], dead band as a fraction of the speed limit
+        (commands below it give no motion) [1], transport delay [s]; 0 = ideal.
     """
 
     name: str
@@ -42,6 +45,9 @@ class JointSpec:
     accel_max: float | None = None
     braking_zone: float = 0.0
     zero_offset: float = 0.0
+    valve_lag: float = 0.0
+    valve_dead_band: float = 0.0
+    valve_delay: float = 0.0
 
     @property
     def symmetric(self) -> bool:

@@ -299,7 +299,8 @@ GROUPS = {"speed": ("speed", "speed_pos", "speed_neg"),
           "torque": ("torque", "torque_pos", "torque_neg")}
 #: SI sample values for quantities the base mapping does not contain.
 SAMPLES = {"accel": 1.5, "zero_offset": 0.01, "gravity": 9.8, "tracking_share": 2.0,
-           "dead_band": 0.05, "expo": 0.3, "tip_accel": 1.2, "tip_jerk": 4.0}
+           "dead_band": 0.05, "expo": 0.3, "tip_accel": 1.2, "tip_jerk": 4.0,
+           "valve_lag": 0.05, "valve_dead_band": 0.1, "valve_delay": 0.02}
 
 
 def _si_value(section: dict, base: str, dimension: str):

@@ -206,7 +206,8 @@ def joint_keys(kind: str) -> set[str]:
     keys: set[str] = set()
     for base, dim in (("lower", pos), ("upper", pos), ("braking_zone", pos), ("zero_offset", pos),
                       ("speed", speed), ("speed_pos", speed), ("speed_neg", speed),
-                      ("accel", accel)):
+                      ("accel", accel), ("valve_lag", "time"), ("valve_delay", "time"),
+                      ("valve_dead_band", "fraction")):
         keys |= quantity_keys(base, dim)
     return keys
 
@@ -238,6 +239,15 @@ def read_joint(
         reader.problem(_join(path, f"zero_offset_{units.PREFERRED[pos]}"),
                        NO_VALUE, "comes from the URDF (its limits are converted with it); "
                                  "change it in the URDF")
+    valve = {}
+    for attr, dim in (("valve_lag", "time"), ("valve_dead_band", "fraction"),
+                      ("valve_delay", "time")):
+        valve[attr] = reader.quantity(data, attr, dim, path,
+                                      default=getattr(base, attr) if base else 0.0,
+                                      nonnegative=True)
+    if valve["valve_dead_band"] is not None and valve["valve_dead_band"] >= 1.0:
+        reader.problem(_join(path, "valve_dead_band_fraction"), valve["valve_dead_band"],
+                       "must be below 1 (100 % of the speed limit)")
     if len(reader.problems) > n_before:
         return None
     unit = units.PREFERRED[speed_dim]
@@ -268,7 +278,7 @@ def read_joint(
         return None
     return JointSpec(name=name, kind=kind, lower=lower, upper=upper, speed_pos=speed_pos,
                      speed_neg=speed_neg, accel_max=accel, braking_zone=braking,
-                     zero_offset=offset)
+                     zero_offset=offset, **valve)
 
 
 def check_joint_ranges(reader: Reader, joints: Mapping[str, JointSpec], geometry: Geometry | None,
@@ -811,6 +821,10 @@ def joint_to_mapping(joint: JointSpec) -> dict:
         out[f"braking_zone_{pu}"] = _q(joint.braking_zone, pos)
     if joint.zero_offset:
         out[f"zero_offset_{pu}"] = _q(joint.zero_offset, pos)
+    for attr, dim in (("valve_lag", "time"), ("valve_dead_band", "fraction"),
+                      ("valve_delay", "time")):
+        if getattr(joint, attr):
+            out[f"{attr}_{units.PREFERRED[dim]}"] = _q(getattr(joint, attr), dim)
     return out
 
 
