@@ -770,6 +770,19 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
         planar, pump_limited = _pump_shrink(planar, lo, hi, dpos, dneg, flow, slew_flow)
         deviated = True
         scale = 0.0
+    if singular and ctrl.mode == "exact" and not deviated and r_dot * r_dot + z_dot * z_dot > 0.0:
+        # P is only approximate in the singular band: measure the tip velocity J q̇ and never
+        # move the tip against the command (stop instead, or brake as far as the boxes allow);
+        # the scale reported is the progress along the command actually made
+        jac = jacobian_rows(ctrl, q)
+        along = ((jac[0][0] * planar[0] + jac[0][1] * planar[1] + jac[0][2] * planar[2]) * r_dot
+                 + (jac[1][0] * planar[0] + jac[1][1] * planar[1] + jac[1][2] * planar[2])
+                 * z_dot) / (r_dot * r_dot + z_dot * z_dot)
+        if along < 0.0:
+            planar = [min(max(0.0, lo[i]), hi[i]) for i in range(3)]
+            deviated = limited and any(v != 0.0 for v in planar)
+            along = 0.0
+        scale = min(scale, along)
     slew = scale * slew_rate if (couple_slew and not deviated) else slew_fixed
     speeds = (slew, planar[0], planar[1], planar[2])
     if not (math.isfinite(slew) and math.isfinite(planar[0]) and math.isfinite(planar[1])

@@ -368,3 +368,44 @@ def test_paper_cycle_with_acceleration_limits(specs):
         assert seg.max_path_error_m < 2e-3
         assert seg.overshoot_m < 1e-3
     assert run.time_s > simulate(specs["paper"]).cycles[0].time_s
+
+
+# ---------------------------------------------------------------- the singular band
+
+band = st.one_of(st.floats(-math.radians(0.499), math.radians(0.499)),
+                 st.floats(math.pi - math.radians(0.499), math.pi + math.radians(0.499)))
+
+
+@settings(max_examples=500, deadline=None)
+@given(t1=st.floats(0.2, 2.0), t2=band, d3=st.floats(0.0, 1.4), rd=cmd, zd=cmd,
+       accel=st.booleans(), w=signed4)
+def test_singular_band_never_moves_the_tip_against_the_command(ctrls, t1, t2, d3, rd, zd,
+                                                               accel, w):
+    """Within 0.5° of a stretched or folded jib the law's P is approximate: the tip still never
+    moves against the command, the scale is the progress actually made, speeds are finite and
+    within their boxes (and their acceleration limits)."""
+    ctrl = dataclasses.replace(ctrls[("accel" if accel else "paper", "exact")],
+                               lower=(-4.0, -4.0, -1.0, 0.0), upper=(4.0, 4.0, 4.0, 1.4))
+    q = (0.0, t1, t2, d3)
+    state = None
+    prev = [0.0] * 4
+    if accel:
+        prev = []
+        for i in range(4):  # a previous speed inside the speed box here
+            lo, hi = speed_box(ctrl, q, i)
+            prev.append(w[i] * (hi if w[i] > 0 else -lo))
+        state = StepState(speed=list(prev))
+    res = control_step(ctrl, q, rd, zd, 0.0, False, state)
+    assert res.singular
+    assert all(math.isfinite(v) for v in res.joint_speed)
+    tip = np.array(jacobian_rows(ctrl, q)) @ np.array(res.joint_speed[1:])
+    progress = float(tip @ np.array([rd, zd]))
+    for i in range(4):
+        lo, hi = speed_box(ctrl, q, i)
+        assert lo - TOL <= res.joint_speed[i] <= hi + TOL
+        if accel:
+            assert abs(res.joint_speed[i] - prev[i]) <= ctrl.accel[i] * DT * (1 + TOL) + 1e-12
+    if not res.deviated:
+        assert progress >= -1e-9
+        if rd * rd + zd * zd > 0.0:
+            assert res.scale <= progress / (rd * rd + zd * zd) + 1e-9

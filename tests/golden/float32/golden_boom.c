@@ -606,7 +606,26 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
         for (i = 0U; i < 3U; i++) {
             planar[i] = golden_boom_clampf((scale * p[i]) + (lam * n[i]), lo[i + 1U], hi[i + 1U]);
         }
-        if (cmd->couple_slew != 0U) {
+        if (((flags & GOLDEN_BOOM_STEP_SINGULAR) != 0U) && (((rd * rd) + (zd * zd)) > 0.0f)) {
+            /* P is only approximate in the singular band: never move the tip against the
+             * command; the scale is the progress along it actually made */
+            float tr = ((((golden_boom_d1 * c1) + (reach * c12)) * planar[0]) +
+                        ((reach * c12) * planar[1]) + (s12 * planar[2]));
+            float tz = ((((-golden_boom_d1 * s1) - (reach * s12)) * planar[0]) +
+                        ((-reach * s12) * planar[1]) + (c12 * planar[2]));
+            float along = ((tr * rd) + (tz * zd)) / ((rd * rd) + (zd * zd));
+            if (along < 0.0f) {
+                for (i = 0U; i < 3U; i++) {
+                    planar[i] = golden_boom_clampf(0.0f, lo[i + 1U], hi[i + 1U]);
+                    if ((limited != 0U) && (planar[i] != 0.0f)) {
+                        deviated = 1U;
+                    }
+                }
+                along = 0.0f;
+            }
+            scale = golden_boom_minf(scale, along);
+        }
+        if ((cmd->couple_slew != 0U) && (deviated == 0U)) {
             slew = scale * cmd->slew_rate;
         }
     }
