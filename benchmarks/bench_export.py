@@ -40,7 +40,7 @@ static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec; }
 int main(void) {
   const int n = 2000000; volatile float sink = 0.0f;
-  double best_l = 1e9, best_s = 1e9, best_m = 1e9;
+  double best_l = 1e9, best_s = 1e9, best_m = 1e9, best_p = 1e9;
   for (int rep = 0; rep < 5; rep++) {
     double t0 = now();
     for (int i = 0; i < n; i++) {
@@ -63,9 +63,22 @@ int main(void) {
       PREFIX_command_t c = {(i % 5 == 0) ? 0.0f : 1.0f, -0.5f, 0.0f, 0U, 0.001f};
       PREFIX_output_t o;
       PREFIX_control_step(&st, &c, &mem, &o); sink += o.speed[1] + o.scale; }
-    t1 = now(); if (t1 - t0 < best_m) best_m = t1 - t0; }
-  printf("%.2f %.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9,
-         best_m / (n / 10) * 1e9); return sink > 1e30f; }
+    t1 = now(); if (t1 - t0 < best_m) best_m = t1 - t0;
+    /* with memory along a smooth joint path (1 ms apart, as on the ECU), the command switching
+     * direction every 500 steps and released every 4th time: the limits bind after each switch */
+    PREFIX_memory_init(&mem); t0 = now();
+    for (int i = 0; i < n / 10; i++) {
+      float u = (float)(i % 20000) / 20000.0f;
+      PREFIX_state_t st = {{0.0f, 0.6f + 0.8f * u, 1.2f + 0.9f * u, 0.2f + 0.9f * u}};
+      int phase = (i / 500) % 4;
+      PREFIX_command_t c = {(phase == 0) ? 0.8f : ((phase == 1) ? -0.5f : 0.0f),
+                            (phase == 1) ? 0.6f : ((phase == 2) ? -0.7f : 0.0f), 0.0f, 0U,
+                            0.001f};
+      PREFIX_output_t o;
+      PREFIX_control_step(&st, &c, &mem, &o); sink += o.speed[1] + o.scale; }
+    t1 = now(); if (t1 - t0 < best_p) best_p = t1 - t0; }
+  printf("%.2f %.2f %.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9,
+         best_m / (n / 10) * 1e9, best_p / (n / 10) * 1e9); return sink > 1e30f; }
 """
 
 TIMING_FIXED = r"""
@@ -142,7 +155,9 @@ def accel_step() -> None:
     pkg = build_c_package(spec, ExportOptions(node_values="sampled"))
     times = time_package(pkg, False)
     print(f"control step with acceleration limits ({spec.name}, -O2, best of 5): memoryless "
-          f"{times[1]:.1f} ns, with memory {times[2]:.1f} ns ({times[2] / times[1]:.2f} x)")
+          f"{times[1]:.1f} ns; with memory along a smooth path {times[3]:.1f} ns "
+          f"({times[3] / times[1]:.2f} x), on jumping states (worst case, mostly the "
+          f"least-squares fallback) {times[2]:.1f} ns ({times[2] / times[1]:.2f} x)")
 
 
 def solver_spread(spec) -> None:

@@ -179,10 +179,17 @@ static float golden_boom_clampf(float v, float lo, float hi)
 static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, float *hi)
 {
     if ((golden_boom_accel[i] > 0.0f) && (dt > 0.0f)) {
-        *lo = -golden_boom_minf(golden_boom_speed_neg[i],
-                            golden_boom_braking_speed(q - golden_boom_lower[i], golden_boom_accel[i], dt));
-        *hi = golden_boom_minf(golden_boom_speed_pos[i],
-                           golden_boom_braking_speed(golden_boom_upper[i] - q, golden_boom_accel[i], dt));
+        /* the braking speed exceeds v wherever 2 a (d - v dt) >= v^2 (D(v) <= v^2/2a + v dt):
+         * skip its square root there */
+        float a2 = 2.0f * golden_boom_accel[i];
+        float vn = golden_boom_speed_neg[i];
+        float vp = golden_boom_speed_pos[i];
+        float dn = q - golden_boom_lower[i];
+        float dp = golden_boom_upper[i] - q;
+        *lo = ((a2 * (dn - (vn * dt))) >= (vn * vn)) ? -vn
+              : -golden_boom_minf(vn, golden_boom_braking_speed(dn, golden_boom_accel[i], dt));
+        *hi = ((a2 * (dp - (vp * dt))) >= (vp * vp)) ? vp
+              : golden_boom_minf(vp, golden_boom_braking_speed(dp, golden_boom_accel[i], dt));
     } else {
         *lo = -golden_boom_speed_neg[i] * golden_boom_taper(q - golden_boom_lower[i], golden_boom_braking[i]);
         *hi = golden_boom_speed_pos[i] * golden_boom_taper(golden_boom_upper[i] - q, golden_boom_braking[i]);
