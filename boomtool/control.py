@@ -623,11 +623,15 @@ def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float
         limit = ctrl.tip_jerk * dt
         if size > limit:
             desired = [rate[i] + c[i] * limit / size for i in range(3)]
-    for i in range(3):
-        rate[i] = desired[i]
-        tip[i] += desired[i] * dt
-    if gap <= ctrl.tip_accel * dt and ctrl.tip_jerk == math.inf:
-        tip[:] = list(goal)  # land exactly on the goal (a zero command gives exactly zero)
+    size = math.sqrt(desired[0] ** 2 + desired[1] ** 2 + desired[2] ** 2)
+    if size * dt >= gap * (1.0 - 1e-12):  # this step reaches the goal: land on it exactly
+        for i in range(3):  # (so a released joystick gives exactly zero)
+            rate[i] = d[i] / dt
+            tip[i] = goal[i]
+    else:
+        for i in range(3):
+            rate[i] = desired[i]
+            tip[i] += desired[i] * dt
     return tip[0], tip[1], tip[2] / rad
 
 

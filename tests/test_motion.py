@@ -348,7 +348,7 @@ def test_tip_ramp_limits_acceleration_and_jerk(ctrls):
     assert jerk.max() <= 4.0 * (1 + 1e-6)
     assert tips[1499, 0] == pytest.approx(1.0, abs=1e-6)  # reached the goal, no overshoot
     assert tips[:, 0].max() <= 1.0 + 1e-9
-    assert np.all(tips[-1] == 0.0) or np.abs(tips[-1]).max() < 1e-9
+    assert np.all(tips[-1] == 0.0)  # released: exactly zero
 
 
 # ---------------------------------------------------------------- cycles
