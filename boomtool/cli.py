@@ -4,6 +4,7 @@ library errors into exit codes (0 ok, 1 failed or invalid, 2 usage)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -140,9 +141,10 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form: the paper's two-circle zones or a table.")
-@click.option("--design-speed", type=float, default=None,
+@click.option("--design-speed", default=None, metavar="V|none",
               help="Tip speed [m/s] at which the schedule must not ask the extension for more "
-                   "than its speed limit.")
+                   "than its speed limit. Default: the fastest cycle speed in the spec (its "
+                   "own cycles, else the built-in ones at 1 m/s); 'none' for no such bound.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
               help="Capacity map resolution (cells per axis).")
 @click.option("--table-size", type=(click.IntRange(4, 256), click.IntRange(4, 256)),
@@ -152,7 +154,7 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
               help="Write the spec with the fitted schedule (YAML).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def fit(spec: Path, method: str, design_speed: float | None, grid: int,
+def fit(spec: Path, method: str, design_speed: str | None, grid: int,
         table_size: tuple[int, int], tradeoff: str, output: Path | None, as_json: bool) -> None:
     """Fit the d3 schedule that maximises lifting capacity over the workspace."""
     from boomtool import fit as fitting
@@ -160,9 +162,7 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
     from boomtool.io.results import fit_to_json
 
     boom = _load_for_fit(spec)
-    if design_speed is not None and not (design_speed > 0 and design_speed < 100):
-        raise click.BadParameter("must be a tip speed in m/s, 0 < V < 100",
-                                 param_hint="--design-speed")
+    design_speed = _design_speed(design_speed, boom)
     speeds = _parse_speeds(tradeoff)
     with _progress("capacity map") as progress:
         result = fitting.fit(boom, method, design_speed, grid=grid, table_size=table_size,
@@ -182,7 +182,9 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
         click.echo(f"  (the spec's own circles: mean {old.mean:.3f}  p5 {old.p5:.3f}  "
                    f"min {old.min:.3f})")
     click.echo(f"  largest schedule gradient {result.max_gradient:.3f} m/m")
-    if design_speed is not None:
+    if design_speed is None:
+        click.echo("  design speed: none (the slope is not limited by the extension's speed)")
+    else:
         ext = boom.joints["extension"]
         click.echo(f"  extension speed needed at {design_speed:g} m/s: "
                    f"{result.extension_speed_needed:.3f} m/s (limit "
@@ -361,6 +363,24 @@ def _load_for_fit(path: Path):
         raise LibraryError(f"{path}: lift: is required to fit a schedule (cylinders or torque "
                            f"curves, extension force, link masses)")
     return boom
+
+
+def _design_speed(text: str | None, boom) -> float | None:
+    """--design-speed: a tip speed in m/s, 'none', or (not given) the spec's fastest cycle."""
+    from boomtool.fit import default_design_speed
+
+    if text is None:
+        return default_design_speed(boom)
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (0 < value < 100):
+        raise click.BadParameter(f"{text!r}: must be a tip speed in m/s, 0 < V < 100, or none",
+                                 param_hint="--design-speed")
+    return value
 
 
 def _parse_speeds(text: str) -> tuple[float, ...]:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage, optimize
 
+from boomtool.cycles import standard_cycles
 from boomtool.kinematics import inverse_planar, workspace_envelope
 from boomtool.lift import LIFT_JOINTS, capacity
 from boomtool.schedule import CircleZonesSchedule, Schedule, make_schedule
@@ -398,6 +399,12 @@ def fit(spec: BoomSpec, method: str = "circles", design_speed: float | None = No
                      extension_speed_needed=grad * design_speed if design_speed else None,
                      table_error_m=table_error, map=cmap, tradeoff=tuple(tradeoff),
                      paper_capacity_ratio=paper_stats)
+
+
+def default_design_speed(spec: BoomSpec) -> float:
+    """The design tip speed [m/s] a fit uses by default: the fastest of the spec's standard
+    cycles (its own, else the built-in ones), so the fitted schedule suits what it is run at."""
+    return max(cycle.speed for cycle in standard_cycles(spec))
 
 
 def table_error_bound(schedule: Schedule, cmap: CapacityMap) -> float:

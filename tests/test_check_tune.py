@@ -29,10 +29,30 @@ def gate(result: gating.VariantResult, name: str) -> gating.GateResult:
     return next(g for g in result.gates if g.gate == name)
 
 
-def test_paper_boom_passes_every_gate():
-    result = gating.check_variant(str(PAPER), gating.Criteria())
-    assert result.passed, [g for g in result.gates if g.passed is False]
-    assert [g.gate for g in result.gates] == list(gating.GATES)
+@pytest.fixture(scope="module")
+def paper_result():
+    return gating.check_variant(str(PAPER), gating.Criteria())
+
+
+def test_paper_boom_passes_every_gate_but_the_export_tolerance(paper_result):
+    # the paper's one-circle schedule (a 1.4 m band) cannot be tabulated to 5 mm in 64 KiB
+    failed = [g.gate for g in paper_result.gates if g.passed is False]
+    assert failed == ["export_tolerance"], failed
+    assert [g.gate for g in paper_result.gates] == list(gating.GATES)
+    tol = gate(paper_result, "export_tolerance")
+    assert tol.threshold == 5.0 and 5.0 < tol.value < 10.0
+    assert "does not meet the export tolerance 5 mm" in tol.message
+    assert gate(paper_result, "table_error").passed  # the 10 mm CI threshold
+
+
+def test_paper_boom_gate_values(paper_result):
+    assert 0.8 < gate(paper_result, "capacity_path").value < gate(paper_result,
+                                                                     "capacity_mean").value
+    assert 0.2 < gate(paper_result, "d3_lag").value < 0.5     # the paper's 1.4 m band
+    assert 0.2 < gate(paper_result, "singularity").value < 0.3  # θ2 ~ 15 deg at C
+    assert gate(paper_result, "pump_limited").value == 0.0    # no hydraulics section
+    assert gate(paper_result, "end_stop_speed").value < 1e-6  # never runs into a stop
+    assert paper_result.warnings == ()
 
 
 def test_invalid_spec_fails_valid(tmp_path):
@@ -57,6 +77,9 @@ def test_capacity_gates_name_value_and_threshold(tmp_path):
         assert g.passed is False
         assert g.value < limit and g.threshold == limit
         assert f"{g.value:.3f} is below the threshold {limit:.3f}" in g.message
+    g = gate(result, "capacity_path")  # the path at 1 m/s too
+    assert g.passed is False and g.value < 0.75 and g.threshold == 0.75
+    assert f"paper-abc: the capacity ratio along the path drops to {g.value:.3f}" in g.message
     # the same boom with the capacity-fitted schedule passes those thresholds
     from boomtool.fit import fit
     from boomtool.io.loader import load_spec, save_spec
@@ -90,8 +113,71 @@ def test_singularity_gate(tmp_path):
         "waypoints_m: [[1.5, 1.0], [5.5, 1.0], [5.5, -3.0], [1.5, 1.0]]",
         "waypoints_m: [[7.22669, 5.76298], [5.7267, 5.763]]"))
     g = gate(gating.check_variant(str(path), gating.Criteria()), "singularity")
-    assert g.passed is False and g.value > 0
-    assert "singular flag was raised" in g.message and "(threshold 0 s)" in g.message
+    assert g.passed is False and 0 <= g.value < 0.01 and g.threshold == 0.15
+    assert "|sin θ2| = 0.00" in g.message and "below the threshold 0.15" in g.message
+
+
+def test_singularity_threshold_outside_the_jib_range_is_a_warning():
+    criteria = gating.criteria_from_mapping({"defaults": {"singularity_sin": 0.03}}, "g.yaml")
+    thresholds, _ = criteria.for_variant("paper-forwarder")
+    from boomtool.io.loader import load_spec
+
+    warnings = gating.gate_warnings(load_spec(PAPER), thresholds)
+    assert len(warnings) == 1 and "the gate cannot trip" in warnings[0]
+    assert "raise singularity_sin above 0.035" in warnings[0]  # sin 2 deg
+    with pytest.raises(gating.CriteriaError, match="singularity: no longer a threshold; use "
+                                                   "singularity_sin"):
+        gating.criteria_from_mapping({"defaults": {"singularity": 0}}, "g.yaml")
+
+
+# the circles `fit --design-speed none` gives the paper boom (a 1.42 m band): the jib folds
+# faster than the schedule, and the boom runs into its upper stop at 56 % of its speed limit
+FAST_CIRCLES = """schedule:
+  type: circles
+  z_c_m: 2.3943
+  upper: {r_centre_m: 0.692, rho_min_m: 5.6189, rho_max_m: 7.0428}
+  lower: {r_centre_m: -6.4986, rho_min_m: 12.8095, rho_max_m: 14.2334}
+  d3_low_m: 0.0
+  d3_high_m: 1.4
+"""
+
+
+def test_end_stop_speed_gate(tmp_path):
+    path = variant(tmp_path, "end-stop", lambda t: t.replace(
+        """schedule:                   # the paper's simulation: one circle, r1 = r2 = r_c
+  type: circles
+  z_c_m: 0.65
+  upper: {r_centre_m: 3.5, rho_min_m: 3.5, rho_max_m: 4.9}
+  lower: {r_centre_m: 3.5, rho_min_m: 3.5, rho_max_m: 4.9}
+""", FAST_CIRCLES))
+    result = gating.check_variant(str(path), gating.Criteria())
+    g = gate(result, "end_stop_speed")
+    assert g.passed is False and 0.4 < g.value < 0.7 and g.threshold == 0.25
+    assert "paper-abc: boom reaches its position limit at" in g.message
+
+
+def test_d3_lag_gate_fails_the_harvester(booms_serial):
+    result = next(r for r in booms_serial if r.variant == "harvester-long-reach")
+    g = gate(result, "d3_lag")
+    assert g.passed is False and 1.0 < g.value < 1.5 and g.threshold == 0.5
+    assert "the extension lags its schedule by" in g.message
+
+
+def test_pump_limited_gate(tmp_path):
+    truck = BOOMS / "truck-loader.yaml"
+    text = truck.read_text().replace("pump_flow_l_per_min: 60", "pump_flow_l_per_min: 25")
+    text = text.replace("urdf: truck-loader.urdf", f"urdf: {truck.parent / 'truck-loader.urdf'}")
+    path = tmp_path / "small-pump.yaml"
+    path.write_text(text)
+    from boomtool.io.loader import load_spec
+
+    spec = load_spec(path)
+    runs = gating.simulate_runs(spec)
+    evaluation = gating.evaluate_spec(spec, runs=runs, export=False)
+    g = evaluation.gate("pump_limited")
+    assert g.passed is False and g.value > 0.3 and g.threshold == 0.3
+    assert "truck-load: the pump limits the speed for" in g.message
+    assert evaluation.gate("export").passed is None  # not run
 
 
 def test_joint_limit_gate(monkeypatch):
@@ -160,7 +246,10 @@ def test_junit_counts_and_cli(tmp_path, booms_serial):
     bad = variant(tmp_path, "broken", lambda t: t.replace("speed_rad_per_s: 1.23",
                                                           "speed_rad_per_s: 0"))
     junit = tmp_path / "out.xml"
-    result = CliRunner().invoke(cli, ["check", str(PAPER), str(bad), "--junit", str(junit)])
+    loose = tmp_path / "gate.yaml"  # the paper's circles tabulate to 7.4 mm in 64 KiB
+    loose.write_text("defaults: {export_tolerance_mm: 8}\n")
+    result = CliRunner().invoke(cli, ["check", str(PAPER), str(bad), "--junit", str(junit),
+                                      "--criteria", str(loose)])
     assert result.exit_code == 1
     assert "broken: valid: 1 problem(s)" in result.output
     root = ET.parse(junit).getroot()
@@ -172,8 +261,10 @@ def test_junit_counts_and_cli(tmp_path, booms_serial):
     assert root.get("failures") == str(len(gating.GATES))
     message = suites[1].find("testcase/failure").get("message")
     assert "joints.jib.speed_rad_per_s: 0: must be greater than zero" in message
-    data = json.loads(CliRunner().invoke(cli, ["check", str(PAPER), "--json"]).output)
+    data = json.loads(CliRunner().invoke(cli, ["check", str(PAPER), "--json", "--criteria",
+                                               str(loose)]).output)
     assert data["passed"] is True and data["variants"][0]["variant"] == "paper-forwarder"
+    assert data["variants"][0]["warnings"] == []
 
 
 def test_tune_writes_every_promised_file_and_its_c_compiles(tmp_path):
