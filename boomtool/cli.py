@@ -275,18 +275,23 @@ def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ..
               help="Output directory for the tuned spec, C package, reports and results.")
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form to fit.")
-@click.option("--design-speed", type=float, default=None,
-              help="Tip speed [m/s] the schedule must suit without saturating the extension.")
+@click.option("--design-speed", default=None, metavar="V|none",
+              help="Tip speed [m/s] the schedule must suit without saturating the extension. "
+                   "Default: the fastest cycle speed in the spec; 'none' for no such bound.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
               help="Capacity map resolution (cells per axis).")
-def tune(spec: Path | None, output: Path, method: str, design_speed: float | None,
-         grid: int) -> None:
+@click.option("--strict", is_flag=True,
+              help="Fail (exit 1) when the fitted schedule is slower on the spec's cycles than "
+                   "the spec's own, instead of keeping the spec's.")
+def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
+         grid: int, strict: bool) -> None:
     """Fit, simulate, export (verified) and report in one go; SPEC defaults to the bundled
-    paper forwarder."""
+    paper forwarder. When SPEC has a schedule, the fitted one replaces it only if it is as
+    fast on SPEC's cycles."""
     from boomtool.pipeline import tune as run_tune
 
-    result = run_tune(spec, output, method=method, design_speed=design_speed, grid=grid,
-                      log=lambda line: click.echo(line, err=True))
+    result = run_tune(spec, output, method=method, design_speed=_design_speed(design_speed),
+                      grid=grid, log=lambda line: click.echo(line, err=True), strict=strict)
     click.echo(f"wrote {len(result.files)} files to {output}:")
     for name in result.files:
         click.echo(f"  {name}")
@@ -365,12 +370,14 @@ def _load_for_fit(path: Path):
     return boom
 
 
-def _design_speed(text: str | None, boom) -> float | None:
-    """--design-speed: a tip speed in m/s, 'none', or (not given) the spec's fastest cycle."""
+def _design_speed(text: str | None, boom=None) -> float | str | None:
+    """--design-speed: a tip speed in m/s, 'none', or (not given) the spec's fastest cycle
+    (``boom``'s, else the pipeline's "auto")."""
     from boomtool.fit import default_design_speed
+    from boomtool.pipeline import AUTO
 
     if text is None:
-        return default_design_speed(boom)
+        return default_design_speed(boom) if boom is not None else AUTO
     if text.strip().lower() == "none":
         return None
     try:

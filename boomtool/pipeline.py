@@ -4,7 +4,12 @@ report), writing everything into one directory.
 DIR/tuned.yaml      the spec with the fitted schedule
 DIR/c/              the C package (and its A2L), verified back to back
 DIR/report.html     the tuning report (and report.pdf)
-DIR/results.json    {"fit": <fit --json>, "simulate": <simulate --json>, "export": <summary>}
+DIR/results.json    {"fit": <fit --json>, "simulate": <simulate --json>, "export": <summary>,
+                    "schedules": the fitted and the spec's own schedule on the cycles, which
+                    was kept and why}
+
+When the spec has a schedule, both are simulated on the spec's cycles and the faster kept: a
+fit never silently replaces a faster schedule with a slower one (``strict``: fail instead).
 """
 
 from __future__ import annotations
@@ -15,15 +20,26 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from boomtool import __version__
 from boomtool.cycles import standard_cycles
 from boomtool.errors import BoomtoolError
 from boomtool.export.package import export_a2l, export_c
-from boomtool.fit import fit
+from boomtool.fit import (
+    CapacityMap,
+    RatioStats,
+    default_design_speed,
+    fit,
+    ratio_stats,
+    schedule_capacity_ratio,
+)
 from boomtool.io.files import write_atomic
 from boomtool.io.loader import load_spec, save_spec
 from boomtool.io.results import fit_to_json, sim_to_json
-from boomtool.simulate import simulate
+from boomtool.schedule import make_schedule
+from boomtool.simulate import CycleResult, SimResult, simulate_cycle
+from boomtool.spec import BoomSpec
 
 Log = Callable[[str], None]
 BUNDLED_SPEC = "paper-forwarder.yaml"
@@ -45,11 +61,72 @@ class TuneResult:
     results: dict
 
 
+#: --design-speed default: the fastest cycle speed of the spec.
+AUTO = "auto"
+
+
+@dataclass(frozen=True)
+class ScheduleRun:
+    """A schedule simulated on the spec's standard cycles: the spec carrying it, the cycle
+    results by name, their total time [s] and the capacity ratio over the map."""
+
+    label: str
+    spec: BoomSpec
+    cycles: dict[str, CycleResult]
+    capacity: RatioStats
+
+    @property
+    def total_s(self) -> float:
+        return sum(c.time_s for c in self.cycles.values())
+
+    def to_json(self) -> dict:
+        return {"cycles_s": {n: round(c.time_s, 6) for n, c in self.cycles.items()},
+                "total_s": round(self.total_s, 6),
+                "capacity_ratio": {"mean": round(self.capacity.mean, 6),
+                                   "p5": round(self.capacity.p5, 6)}}
+
+
+class TuneError(BoomtoolError):
+    """tune --strict: the fitted schedule is worse than the spec's own on its cycles."""
+
+
+def _run_schedule(label: str, spec: BoomSpec, cmap: CapacityMap) -> ScheduleRun:
+    schedule = make_schedule(spec.schedule)
+    ratios = schedule_capacity_ratio(spec, cmap, schedule)
+    return ScheduleRun(label, spec, {c.name: simulate_cycle(spec, c, schedule=schedule)
+                                     for c in standard_cycles(spec)},
+                       ratio_stats(ratios[np.isfinite(ratios)]))
+
+
+def choose_schedule(own: ScheduleRun | None, fitted: ScheduleRun) -> tuple[ScheduleRun, str]:
+    """The better of the spec's own schedule and the fitted one on the spec's cycles: the
+    fitted unless it is slower in total (then the spec's, which the fit must not silently
+    replace). Returns the choice and a sentence saying why."""
+    if own is None:
+        return fitted, "the spec had no schedule: the fitted one is used"
+    diff = fitted.total_s - own.total_s
+    if diff > 0:
+        return own, (f"the fitted schedule is slower on the spec's cycles ({fitted.total_s:.3f} "
+                     f"s vs {own.total_s:.3f} s, +{diff:.3f} s): the spec's own schedule is "
+                     f"kept")
+    return fitted, (f"the fitted schedule is as fast or faster on the spec's cycles "
+                    f"({fitted.total_s:.3f} s vs {own.total_s:.3f} s) and holds capacity ratio "
+                    f"mean {fitted.capacity.mean:.3f} (the spec's own {own.capacity.mean:.3f}): "
+                    f"it replaces the spec's")
+
+
 def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
-         design_speed: float | None = None, grid: int = 200, log: Log = lambda _: None,
-         pdf: bool = True) -> TuneResult:
-    """Fit, simulate, export (verified) and report; returns what was written."""
-    from boomtool.report import ReportOptions, write_report
+         design_speed: float | str | None = AUTO, grid: int = 200, log: Log = lambda _: None,
+         pdf: bool = True, strict: bool = False) -> TuneResult:
+    """Fit, simulate (the fitted and the spec's own schedule, keeping the better), export
+    (verified) and report; returns what was written.
+
+    design_speed: tip speed [m/s] the schedule must suit, None for no bound, ``AUTO`` (default)
+    for the spec's fastest cycle. strict: raise :class:`TuneError` rather than keep the spec's
+    schedule when the fitted one is slower on the cycles."""
+    from boomtool.report import ReportOptions, render
+    from boomtool.report.build import build_report
+    from boomtool.report.make import report_date
 
     spec_path = Path(spec_path) if spec_path is not None else bundled_spec_path()
     out_dir = Path(out_dir)
@@ -58,30 +135,54 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     if spec.lift is None:
         raise BoomtoolError(f"{spec_path}: lift: is required to tune (the fit needs cylinders "
                             f"or torque curves, the extension force and link masses)")
-    log(f"[2/5] fitting the d3 schedule ({method}, {grid}x{grid} capacity map)")
+    if design_speed == AUTO:
+        design_speed = default_design_speed(spec)
+    speed_text = "none" if design_speed is None else f"{design_speed:g} m/s"
+    log(f"[2/5] fitting the d3 schedule ({method}, {grid}x{grid} capacity map, design speed "
+        f"{speed_text})")
     fitted = fit(spec, method, design_speed, grid=grid)
-    tuned = fitted.spec
-    tuned_path = out_dir / "tuned.yaml"
-    save_spec(tuned, tuned_path, header=f"{spec.name}: tuned by boomtool {__version__} from "
-                                        f"{spec_path.name} (schedule fitted: {method})")
     log(f"      capacity ratio mean {fitted.capacity_ratio.mean:.3f}, "
         f"p5 {fitted.capacity_ratio.p5:.3f}")
     log("[3/5] simulating the standard cycles (exact saturation)")
-    sim = simulate(tuned, standard_cycles(tuned))
-    for cycle in sim.cycles:
-        log(f"      {cycle.name}: {cycle.time_s:.3f} s "
-            f"(ideal {sum(s.ideal_time_s for s in cycle.segments):.3f} s)")
+    new = _run_schedule("fitted", fitted.spec, fitted.map)
+    own = _run_schedule("spec", spec, fitted.map) if spec.schedule is not None else None
+    for run in (own, new):
+        if run is not None:
+            times = ", ".join(f"{n} {c.time_s:.3f} s" for n, c in run.cycles.items())
+            log(f"      {run.label + ' schedule:':<17} {times}; capacity ratio mean "
+                f"{run.capacity.mean:.3f}, p5 {run.capacity.p5:.3f}")
+    chosen, why = choose_schedule(own, new)
+    if strict and chosen is not new:
+        raise TuneError(f"{spec_path}: the fitted schedule (design speed {speed_text}) is "
+                        f"slower on the spec's cycles than the spec's own ({new.total_s:.3f} s "
+                        f"vs {own.total_s:.3f} s); --strict does not replace a faster schedule "
+                        f"with a slower one. Fit for the cycles' speed (--design-speed) or keep "
+                        f"the spec's schedule")
+    log(f"      {why}")
+    tuned = chosen.spec
+    tuned_path = out_dir / "tuned.yaml"
+    origin = (f"schedule fitted: {method}, design speed {speed_text}" if chosen is new
+              else "the spec's own schedule kept: the fitted one was slower on its cycles")
+    save_spec(tuned, tuned_path, header=f"{spec.name}: tuned by boomtool {__version__} from "
+                                        f"{spec_path.name} ({origin})")
     log("[4/5] exporting C and verifying it back to back")
     exported = export_a2l(tuned, export_c(tuned, out_dir / "c", verify=True))
     summary = exported.summary()
     log(f"      verification {'passed' if exported.verification.passed else 'FAILED'}")
     log("[5/5] writing the report")
-    options = ReportOptions(export_summary=summary)
-    write_report(tuned_path, out_dir / "report.html", "html", options)
-    if pdf:
-        write_report(tuned_path, out_dir / "report.pdf", "pdf", options)
+    options = ReportOptions(export_summary=summary, now=report_date(None), grid=grid)
+    data = build_report(tuned, options, spec_file=str(tuned_path),
+                        spec_bytes=tuned_path.read_bytes(), cmap=fitted.map,
+                        simulations=chosen.cycles, notes=(why,))
+    for fmt in ("html", "pdf") if pdf else ("html",):
+        write_atomic(out_dir / f"report.{fmt}", render(data, fmt))
+    sim = SimResult(spec.name, "exact", 1e-3, tuple(chosen.cycles.values()))
     results = {"fit": fit_to_json(spec.name, method, fitted), "simulate": sim_to_json(sim),
-               "export": summary}
+               "export": summary,
+               "schedules": {"design_speed_m_per_s": design_speed,
+                             "fitted": new.to_json(),
+                             "spec": own.to_json() if own is not None else None,
+                             "kept": "fitted" if chosen is new else "spec", "why": why}}
     write_atomic(out_dir / "results.json", json.dumps(results, indent=2, allow_nan=False) + "\n")
     files = sorted(str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file())
     return TuneResult(out_dir, tuple(files), exported.verification.passed, results)

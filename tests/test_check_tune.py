@@ -276,7 +276,12 @@ def test_tune_writes_every_promised_file_and_its_c_compiles(tmp_path):
                  "c/paper_forwarder.a2l"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     results = json.loads((out / "results.json").read_text())
-    assert set(results) == {"fit", "simulate", "export"}
+    assert set(results) == {"fit", "simulate", "export", "schedules"}
+    choice = results["schedules"]
+    assert choice["design_speed_m_per_s"] == 1.0  # the paper cycle's speed, by default
+    assert choice["kept"] == "fitted" and choice["fitted"]["total_s"] <= choice["spec"]["total_s"]
+    assert "it replaces the spec's" in choice["why"]
+    assert "design speed 1 m/s" in result.output
     assert results["export"]["verification"]["passed"] is True
     assert results["simulate"]["cycles"][0]["name"] == "paper-abc"
     obj = tmp_path / "boom.o"
@@ -285,3 +290,36 @@ def test_tune_writes_every_promised_file_and_its_c_compiles(tmp_path):
                    check=True)
     assert obj.stat().st_size > 0
     assert np.isfinite(results["fit"]["capacity_ratio"]["mean"])
+
+
+def test_tune_never_swaps_in_a_slower_schedule(tmp_path):
+    # without a design speed the fit ignores the 0.42 m/s extension: slower at 1 m/s
+    args = ["tune", "-o", str(tmp_path / "strict"), "--grid", "40", "--design-speed", "none"]
+    result = CliRunner().invoke(cli, [*args, "--strict"])
+    assert result.exit_code == 1
+    assert "is slower on the spec's cycles than the spec's own" in result.output
+    assert "--strict does not replace a faster schedule with a slower one" in result.output
+    assert not (tmp_path / "strict" / "tuned.yaml").exists()
+    from boomtool.fit import RatioStats
+    from boomtool.pipeline import ScheduleRun, choose_schedule
+
+    stats = RatioStats(0.9, 0.8, 0.1)
+
+    class Timed:
+        def __init__(self, t: float):
+            self.time_s = t
+
+    fast = ScheduleRun("spec", None, {"a": Timed(13.655)}, stats)
+    slow = ScheduleRun("fitted", None, {"a": Timed(13.822)}, stats)
+    chosen, why = choose_schedule(fast, slow)
+    assert chosen is fast and "slower on the spec's cycles (13.822 s vs 13.655 s" in why
+    chosen, why = choose_schedule(slow, fast)
+    assert chosen is fast and "it replaces the spec's" in why
+    assert choose_schedule(None, slow)[0] is slow
+
+
+def test_fit_help_states_the_default_design_speed():
+    text = CliRunner().invoke(cli, ["fit", "--help"]).output
+    assert "Default: the fastest cycle speed in the spec" in " ".join(text.split())
+    result = CliRunner().invoke(cli, ["fit", str(PAPER), "--design-speed", "fast"])
+    assert result.exit_code == 2 and "must be a tip speed in m/s" in result.output

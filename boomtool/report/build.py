@@ -12,6 +12,7 @@ import functools
 import hashlib
 import math
 import platform
+from collections.abc import Mapping
 from datetime import datetime, timezone
 
 import numpy as np
@@ -45,7 +46,7 @@ from boomtool.report.model import (
 )
 from boomtool.report.style import FIGURE_WIDTH_IN
 from boomtool.schedule import make_schedule
-from boomtool.simulate import simulate_cycle
+from boomtool.simulate import CycleResult, simulate_cycle
 from boomtool.spec import (
     JOINT_NAMES,
     BoomSpec,
@@ -106,9 +107,14 @@ def _segment_bounds(spec: BoomSpec, cycle: Cycle, speed: float) -> list[float | 
 
 
 def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_file: str = "",
-                 spec_bytes: bytes | None = None) -> ReportData:
+                 spec_bytes: bytes | None = None, cmap: CapacityMap | None = None,
+                 simulations: Mapping[str, CycleResult] | None = None,
+                 notes: tuple[str, ...] = ()) -> ReportData:
     """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` and
-    ``spec_bytes`` (the file's name and content) go into the provenance.
+    ``spec_bytes`` (the file's name and content) go into the provenance. ``cmap`` and
+    ``simulations`` (by cycle name, made with the options' mode and dt): results already
+    computed for this spec and its schedule (``boomtool tune`` passes its own), not redone.
+    notes: sentences the report shows first (e.g. which schedule tune kept and why).
 
     Raises ReportError for bad options and SimulationError for an unknown cycle name; a cycle
     that fails to simulate is reported in the report, not raised."""
@@ -117,8 +123,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     now = _utc(options.now) if options.now is not None else datetime.now(timezone.utc)
     cycles = ([resolve_cycle(spec, n) for n in options.cycles] if options.cycles
               else standard_cycles(spec))
-    notes: list[str] = []
-    cmap: CapacityMap | None = None
+    notes: list[str] = list(notes)
     used = spec
     source: ScheduleSource = "spec" if spec.schedule is not None else "none"
     if spec.lift is not None:
@@ -130,7 +135,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                 f"method on a {options.grid} × {options.grid} capacity map, as `boomtool fit "
                 f"--method {options.fit_method}` does), and this report shows that fitted "
                 f"schedule. Save it with `boomtool fit SPEC -o tuned.yaml`.")
-        else:
+        elif cmap is None:
             cmap = capacity_map(spec, options.grid, options.grid)
     else:
         notes.append("The spec has no lift data, so the capacity maps (the capacity-optimal d3 "
@@ -148,6 +153,9 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     for cycle in cycles:
         if schedule is None:
             views.append(CycleView(cycle, None, "not simulated: no d3 schedule"))
+            continue
+        if simulations is not None and cycle.name in simulations:
+            views.append(CycleView(cycle, simulations[cycle.name]))
             continue
         try:
             res = simulate_cycle(used, cycle, options.mode, dt=options.dt, schedule=schedule)
@@ -170,7 +178,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         tool_version=__version__, spec_file=spec_file,
         spec_sha256=spec_sha256(spec_bytes) if spec_bytes is not None else "",
         date=now, mode=options.mode, dt_s=options.dt,
-        grid=options.grid if cmap is not None else None, versions=_versions())
+        grid=len(cmap.r_axis) if cmap is not None else None, versions=_versions())
     return ReportData(
         title=f"Tuning report: {spec.name}", spec=used, schedule_source=source,
         notes=tuple(notes), summary_tables=tables, capacity_stats=stats, figures=figs,
