@@ -5,7 +5,8 @@
 # to the main boom, position = URDF value + zero offset). This file adds what URDF cannot hold:
 # direction-dependent speeds, braking zones, lift data, control settings, a first-guess d3
 # schedule and a work cycle.
-# Fields given under joints override or extend the URDF's; limits stay the URDF's.
+# Fields given under joints override or extend the URDF's; limits stay the URDF's but the jib's
+# upper one (see joints.jib).
 #
 # All figures are typical of public data sheets for cranes of this class, not one maker's model.
 # Frame: z = 0 at the slewing bearing (about 1.5 m above the ground on a typical truck chassis);
@@ -29,7 +30,11 @@ joints:
     speed_pos_rad_per_s: 0.36
     speed_neg_rad_per_s: 0.28
     braking_zone_deg: 4
-  jib:                      # θ2 relative to the main boom, 3..175 deg
+  jib:                      # θ2 relative to the main boom, 3..150 deg (URDF: 3..175 deg)
+    # The URDF's 175 deg needs a linkage: this two-pin jib cylinder passes dead centre at
+    # 157.8 deg (its lever arm changes sign), which `boomtool validate` rejects, so the range
+    # stops at 150 deg (lever still 0.04 m there).
+    upper_deg: 150
     # positive = jib folding in (cylinder retracting: faster); negative = jib out
     speed_pos_rad_per_s: 0.40
     speed_neg_rad_per_s: 0.32

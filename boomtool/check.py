@@ -123,6 +123,29 @@ def criteria_from_mapping(data: object, source: str) -> Criteria:
     return Criteria(defaults, variants)
 
 
+def variant_names(paths: list[str]) -> list[str]:
+    """The variant name of each spec file (metadata.name; the file's stem if it does not load),
+    for checking the names a criteria file uses."""
+    from boomtool.io.loader import load_spec
+
+    names = []
+    for path in paths:
+        try:
+            names.append(load_spec(path).name)
+        except (BoomtoolError, OSError, UnicodeError):
+            names.append(Path(path).stem)
+    return names
+
+
+def check_variant_names(criteria: Criteria, names: list[str], source: str) -> None:
+    """A criteria file may only name variants that are being checked (a misspelt name would
+    silently leave that variant on the defaults)."""
+    unknown = sorted(set(criteria.variants) - set(names))
+    if unknown:
+        raise CriteriaError(f"{source}: variants.{unknown[0]}: no such variant among the specs "
+                            f"checked ({', '.join(sorted(set(names)))})")
+
+
 def _thresholds(data: Mapping, where: str) -> dict[str, float]:
     out = {}
     for key, value in data.items():

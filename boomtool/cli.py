@@ -262,6 +262,7 @@ def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ..
     if fmt is None:
         raise click.BadParameter(f"{output.name}: unknown extension; use .html or .pdf, or "
                                  f"--format", param_hint="-o/--output")
+    _check_cycle_names(spec, cycle_names)
     data = write_report(spec, output, fmt, ReportOptions(cycles=cycle_names, mode=mode,
                                                          compare=compare))
     for note in data.notes:
@@ -318,11 +319,15 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
     from boomtool.io.yaml_spec import read_yaml
 
     rules = gating.Criteria()
-    if criteria is not None:
-        rules = gating.criteria_from_mapping(read_yaml(criteria), str(criteria))
     paths = gating.spec_paths(list(specs))
     if not paths:
         raise click.BadParameter("no spec files found", param_hint="SPECS")
+    if criteria is not None:
+        try:
+            rules = gating.criteria_from_mapping(read_yaml(criteria), str(criteria))
+            gating.check_variant_names(rules, gating.variant_names(paths), str(criteria))
+        except gating.CriteriaError as exc:  # a criteria file is part of the command: usage
+            raise click.BadParameter(str(exc), param_hint="--criteria") from None
     results = gating.run_checks(paths, rules, jobs)
     if junit is not None:
         write_atomic(junit, gating.to_junit(results))
@@ -358,6 +363,22 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
         click.echo(f"{boom.name}: strategies against the schedule-free lower bound")
         for r in results:
             click.echo(format_comparison(r))
+
+
+def _check_cycle_names(path: Path, names: tuple[str, ...]) -> None:
+    """--cycle names the spec or the built-ins know, else a usage error (exit 2)."""
+    from boomtool.cycles import resolve_cycle
+    from boomtool.errors import SimulationError
+    from boomtool.io.loader import load_spec
+
+    if not names:
+        return
+    boom = load_spec(path)
+    for name in names:
+        try:
+            resolve_cycle(boom, name)
+        except SimulationError as exc:
+            raise click.BadParameter(str(exc), param_hint="--cycle") from None
 
 
 def _load_for_fit(path: Path):

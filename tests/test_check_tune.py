@@ -225,6 +225,29 @@ def test_criteria_override_per_variant_and_errors():
         gating.criteria_from_mapping({"defaults": {"slowdown": -1}}, "gate.yaml")
 
 
+def test_criteria_naming_an_unknown_variant_is_a_usage_error(tmp_path):
+    gate_file = tmp_path / "gate.yaml"
+    gate_file.write_text("variants:\n  paper-forwarderr: {slowdown: 0.5}\n")
+    result = CliRunner().invoke(cli, ["check", str(PAPER), "--criteria", str(gate_file)])
+    assert result.exit_code == 2
+    assert "variants.paper-forwarderr: no such variant among the specs checked " \
+           "(paper-forwarder)" in result.output
+    gate_file.write_text("variants:\n  paper-forwarder: {slow_down: 0.5}\n")
+    result = CliRunner().invoke(cli, ["check", str(PAPER), "--criteria", str(gate_file)])
+    assert result.exit_code == 2 and "variants.paper-forwarder.slow_down: unknown threshold" \
+        in result.output
+    gate_file.write_text("variants:\n  paper-forwarder: {gates: {singularty: false}}\n")
+    result = CliRunner().invoke(cli, ["check", str(PAPER), "--criteria", str(gate_file)])
+    assert result.exit_code == 2 and "must map gate names" in result.output
+
+
+def test_report_unknown_cycle_is_a_usage_error(tmp_path):
+    result = CliRunner().invoke(cli, ["report", str(PAPER), "-o", str(tmp_path / "r.html"),
+                                      "--cycle", "paper-abd"])
+    assert result.exit_code == 2 and "no cycle named 'paper-abd'" in result.output
+    assert not (tmp_path / "r.html").exists()
+
+
 def test_directory_skips_urdfs_that_a_yaml_uses():
     paths = [Path(p).name for p in gating.spec_paths([str(BOOMS)])]
     assert "truck-loader.urdf" not in paths

@@ -212,3 +212,27 @@ def test_fit_without_lift_data_is_a_clear_error(tmp_path):
     result = CliRunner().invoke(cli, ["fit", str(spec)])
     assert result.exit_code == 1
     assert "lift: is required to fit a schedule" in result.output
+
+
+def test_a_cylinder_through_dead_centre_inside_its_range_is_invalid(paper_mapping):
+    from boomtool.errors import SpecError
+    from boomtool.io.mapping import spec_from_mapping
+
+    # the truck loader's two-pin jib cylinder, over the URDF's 3..175 deg: dead centre at 157.8
+    paper_mapping["lift"]["actuators"]["jib"] = {"cylinder": {
+        "base_m": [-2.50, -0.40], "rod_end_m": [-0.28, -0.17], "bore_mm": 125, "rod_mm": 70,
+        "relief_pressure_bar": 300}}
+    with pytest.raises(SpecError) as info:
+        spec_from_mapping(paper_mapping, "boom.yaml")
+    (problem,) = [str(p) for p in info.value.problems]
+    assert problem.startswith("boom.yaml: lift.actuators.jib.cylinder: [2.0, 178.0]: the "
+                              "cylinder passes dead centre at jib = 157.8 deg inside the joint's "
+                              "range (its lever arm changes sign there)")
+    paper_mapping["joints"]["jib"]["upper_deg"] = 150  # stops short of it: valid, and the
+    del paper_mapping["cycles"]  # (point A needs a jib folded beyond 150 deg)
+    spec = spec_from_mapping(paper_mapping, "boom.yaml")  # lever keeps its sign over the range
+    theta = np.linspace(spec.joints["jib"].lower, spec.joints["jib"].upper, 500)
+    _, lever = cylinder_lever(spec.lift.actuators["jib"], theta)
+    assert np.all(lever > 0)
+    theta = np.radians(np.linspace(150, 178, 200))
+    assert np.min(cylinder_lever(spec.lift.actuators["jib"], theta)[1]) < 0

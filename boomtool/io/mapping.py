@@ -432,6 +432,29 @@ def read_actuator(reader: Reader, data: Mapping, path: str) -> Cylinder | Torque
     return TorqueCurve(position=tuple(position), torque_pos=tuple(tpos), torque_neg=tuple(tneg))
 
 
+def check_cylinder_levers(reader: Reader, lift: LiftSpec | None,
+                          joints: Mapping[str, JointSpec], path: str) -> None:
+    """A cylinder's lever arm dℓ/dθ = ab sin γ/ℓ, γ = θ + α_r − α_b, must keep its sign over
+    its joint's range: where γ passes 0 or 180 deg the cylinder is at dead centre and holds
+    nothing, and beyond it pushes the other way."""
+    if lift is None:
+        return
+    for name, actuator in lift.actuators.items():
+        joint = joints.get(name)
+        if not isinstance(actuator, Cylinder) or joint is None:
+            continue
+        offset = math.atan2(actuator.base[1], actuator.base[0]) - math.atan2(
+            actuator.rod_end[1], actuator.rod_end[0])  # θ where γ = 0
+        k = math.floor((joint.lower - offset) / math.pi) + 1
+        dead = offset + k * math.pi  # the first dead centre above the lower limit
+        if dead < joint.upper - 1e-9 and dead > joint.lower + 1e-9:
+            reader.problem(_join(path, f"actuators.{name}.cylinder"),
+                           [round(units.deg(joint.lower), 6), round(units.deg(joint.upper), 6)],
+                           f"the cylinder passes dead centre at {name} = "
+                           f"{units.deg(dead):.1f} deg inside the joint's range (its lever arm "
+                           f"changes sign there): move base_m or rod_end_m")
+
+
 # ----------------------------------------------------------------------------- schedule
 
 def read_schedule(reader: Reader, data: Mapping, path: str,
@@ -727,6 +750,7 @@ def spec_from_mapping(
     lift_data = reader.section(data, "lift", "", required=False)
     if lift_data is not None:
         lift = read_lift(reader, lift_data, "lift")
+        check_cylinder_levers(reader, lift, joints, "lift")
     schedule = None
     sched_data = reader.section(data, "schedule", "", required=False)
     if sched_data is not None:
