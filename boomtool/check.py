@@ -61,6 +61,25 @@ DEFAULT_THRESHOLDS: dict[str, float] = {
     "export_tolerance_mm": 5.0,  # d3 tolerance of the export's tables [mm] (their bound within)
     "table_error_mm": 10.0,      # d3 error bound of the exported tables (default export), at most
 }
+#: What each gate measures, one line each (reports and docs show it beside the figures).
+GATE_MEANING: dict[str, str] = {
+    "valid": "the spec loads (number of problems)",
+    "capacity_mean": "mean capacity ratio over the workspace (payload with the schedule's d3 "
+                     "/ with the best d3), at least",
+    "capacity_p5": "5th percentile of that ratio over the workspace, at least",
+    "capacity_path": "smallest capacity ratio along each cycle's path, at least",
+    "cycles": "every cycle completes (number that failed)",
+    "slowdown": "largest segment time / ideal time − 1, at most",
+    "d3_lag": "largest |d3 − d3 of the schedule| along the cycles, at most",
+    "joint_limits": "largest excess of a speed or position limit (relative), at most",
+    "end_stop_speed": "speed at which a joint reaches a position limit / its speed limit, "
+                      "at most",
+    "singularity": "smallest |sin θ2| on the cycles (0: jib stretched or folded), at least",
+    "pump_limited": "share of a cycle's time the shared pump sets the speed, at most",
+    "export": "generated C against the model, back to back (worst / tolerance), at most",
+    "export_tolerance": "d3 error of the exported tables, within the export tolerance",
+    "table_error": "d3 error bound of the exported tables, at most",
+}
 #: Threshold keys of earlier versions whose meaning changed, with what replaces them.
 RETIRED_THRESHOLDS: dict[str, str] = {
     "singularity": "singularity_sin (the smallest |sin θ2| on the cycles, at least; the "

@@ -178,6 +178,12 @@ def test_pump_limited_gate(tmp_path):
     assert g.passed is False and g.value > 0.3 and g.threshold == 0.3
     assert "truck-load: the pump limits the speed for" in g.message
     assert evaluation.gate("export").passed is None  # not run
+    from boomtool.io.results import sim_to_json
+    from boomtool.simulate import SimResult
+
+    data = sim_to_json(SimResult(spec.name, "exact", 1e-3, (runs[0].result,)))
+    pumped = sum(s["pump_limited_s"] for s in data["cycles"][0]["segments"])
+    assert pumped == pytest.approx(g.value * runs[0].result.time_s, abs=1e-5)
 
 
 def test_joint_limit_gate(monkeypatch):

@@ -91,7 +91,8 @@ def test_simulate_json_shape(runner):
     assert set(cycle) == {"name", "segments"} and cycle["name"] == "paper-abc"
     seg = cycle["segments"][2]
     assert set(seg) == {"from", "to", "time_s", "ideal_time_s", "saturated", "saturated_s",
-                        "min_scale", "max_path_error_m"}
+                        "min_scale", "max_path_error_m", "pump_limited_s"}
+    assert seg["pump_limited_s"] == 0.0  # no hydraulics section: no pump
     assert seg["from"] == [5.5, -3.0] and seg["to"] == [1.5, 1.0]
     assert seg["time_s"] == pytest.approx(5.77, abs=0.05)
     assert seg["saturated"] == ["jib", "extension"]

@@ -98,7 +98,11 @@ def test_report_data_of_the_paper_boom(paper_data):
     assert [round(s.time_s, 3) for s in d.segments] == [4.0, 4.0, 5.655]
     # the schedule-free lower bound: nothing saturates so badly that length / speed is lost
     assert [round(s.lower_bound_s, 3) for s in d.segments] == [4.0, 4.0, 5.657]
-    assert d.provenance.spec_sha256 == hashlib.sha256(PAPER.read_bytes()).hexdigest()
+    # one hash: of the canonical YAML, the one the generated C carries
+    from boomtool.export.c_code import spec_digest
+
+    assert d.provenance.spec_sha256 == spec_digest(_spec(yaml.safe_load(PAPER.read_text())))
+    assert d.provenance.spec_sha256 != hashlib.sha256(PAPER.read_bytes()).hexdigest()
     assert d.provenance.date == NOW
     assert d.capacity_stats is not None and 0.5 < d.capacity_stats.mean <= 1.0
     table = d.segment_table()
@@ -152,7 +156,10 @@ def test_spec_without_lift_or_schedule_still_reports():
     assert any("neither a d3 schedule nor lift data" in n for n in d.notes)
     assert "No segment was simulated." in render_html(d)
     plan = page_plan(d)
-    assert len(plan) == 3 and plan[-1].key == "workspace"  # two text pages and the workspace
+    # the verdict, two text pages and the workspace
+    assert len(plan) == 4 and plan[-1].key == "workspace"
+    assert d.verdict is False and {g.gate for g in d.gates if g.passed is False} >= {
+        "capacity_mean", "cycles", "export"}
 
 
 def test_cycle_selection_and_unknown_cycle(paper_mapping_module):
@@ -175,27 +182,99 @@ def test_bad_options_raise_report_errors(paper_mapping_module, options, match):
         build_report(_spec(paper_mapping_module), options)
 
 
-def test_export_summary_is_rendered_when_given(paper_mapping_module, paper_html):
+SUMMARY = {
+    "files": ["paper_forwarder.c"], "grid": {"r": [0.0, 0.155, 55], "z": [-5.055, 0.152, 99]},
+    "table_bytes": 65340, "error_bound_m": 0.00738, "achieved_error_m": 0.00587,
+    "tolerance_met": False, "spec_sha256": "0" * 64,
+    "verification": {"passed": True, "compiler": "cc", "checks": [
+        {"name": "lookup d3: C vs numpy float32 twin", "worst": 2.3e-9, "tolerance": 1e-5,
+         "unit": "rel", "points": 10014, "passed": True},
+        {"name": "sanitizer build (ASan+UBSan): lookup checks", "worst": 0.0, "tolerance": 0.0,
+         "unit": "excess", "points": 10014, "passed": True}]}}
+
+
+def test_export_verification_is_a_table_of_checks(paper_mapping_module, paper_html):
     assert "no export made" in paper_html
-    summary = {"passed": True, "max_error_float": 1.4e-6, "tolerance": 1e-5,
-               "files": ["d3_table.c", "d3_table.h"]}
     d = build_report(_spec(paper_mapping_module),
-                     ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=summary))
+                     ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=SUMMARY))
+    table = d.export_table()
+    assert table.columns == ("check", "what it means", "worst / tolerance", "result")
+    assert table.rows[0] == ("lookup d3: C vs numpy float32 twin",
+                             "the compiled C table lookup gives the d3 of the tables' Python "
+                             "twin", "2.3e-09 / 1e-05 rel", "PASS")
+    assert table.rows[1][1].startswith("no memory error or undefined behaviour")
+    assert table.rows[2][0] == "tables within the export tolerance"
+    assert table.rows[2][2:] == ("7.38 / 5 mm", "FAIL")  # the run-on dump said "no" here
     html = render_html(d)
     assert "no export made" not in html
-    assert "verification passed" in html
-    assert "d3_table.c, d3_table.h" in html and "1.4e-06" in html
-    failed = build_report(_spec(paper_mapping_module),
-                          ReportOptions(now=NOW, export_summary={**summary, "passed": False}))
-    assert failed.export_passed is False
-    assert "verification failed" in render_html(failed)
-    nested = {"files": ["a.c"], "grid": {"r": [0.0, 0.1, 84]},
-              "verification": {"passed": True, "compiler": "cc"}}
+    assert "back-to-back verification passed" in html and "tables NOT within tolerance" in html
+    # the export's gates in the verdict, with the figures of check
+    gates = {g.gate: g for g in d.gates}
+    assert gates["export"].passed is True
+    assert gates["export_tolerance"].passed is False and gates["export_tolerance"].value == 7.38
+    assert d.verdict is False
+    # an export made from another spec is a warning
+    assert any("The export was made from another spec" in w for w in d.warnings)
+    failed = {**SUMMARY, "verification": {**SUMMARY["verification"], "passed": False}}
+    failed["verification"]["checks"] = [{**SUMMARY["verification"]["checks"][0],
+                                         "passed": False, "worst": 1.0}]
     d = build_report(_spec(paper_mapping_module),
-                     ReportOptions(now=NOW, export_summary=nested))
-    assert d.export_passed is True
-    rows = dict(d.export_table().rows)
-    assert rows["grid · r"] == "0, 0.1, 84" and rows["verification · passed"] == "PASSED"
+                     ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=failed))
+    assert d.export_passed is False and "verification failed" in render_html(d)
+    assert d.export_table().rows[0][3] == "FAIL"
+
+
+def test_verdict_is_the_data_of_check(paper_data):
+    from boomtool import check as gating
+
+    assert [g.gate for g in paper_data.gates] == list(gating.GATES[1:])
+    same = gating.evaluate_spec(_spec(yaml.safe_load(PAPER.read_text())), export=False)
+    assert paper_data.gates == same.gates  # values, thresholds, verdicts, messages
+    table = paper_data.verdict_table()
+    rows = {r[0]: r for r in table.rows}
+    assert rows["singularity"][1:4] == ("PASS", "0.264 (15.3 deg)", "≥ 0.150 (8.6 deg)")
+    assert rows["d3_lag"][1:4] == ("PASS", "0.348 m", "≤ 0.500 m")
+    assert rows["export"][1] == "not run" and rows["export"][5] == "not run: no export made"
+    assert paper_data.verdict is True
+    headline = dict(paper_data.headline)
+    assert headline["largest reach"] == "8.34 m"
+    assert headline["cycle paper-abc at 1 m/s"] == ("13.655 s (ideal 13.657 s, lower bound "
+                                                    "13.657 s)")
+    assert headline["gross lifting moment (payload and tool × reach)"].endswith("z = 0.33 m)")
+
+
+def test_reach_label_is_the_workspace_reach():
+    # the plan view labelled the padded plot grid's edge (11.22 m) as the largest reach
+    from boomtool.io.loader import load_spec
+    from boomtool.kinematics import workspace_envelope
+
+    spec = load_spec(BOOMS / "harvester-long-reach.yaml")
+    d = build_report(spec, ReportOptions(now=NOW, grid=40))
+    env = workspace_envelope(spec.geometry, spec.joints)
+    assert dict(d.headline)["largest reach"] == "10.84 m" == f"{env.r_max:.2f} m"
+    from matplotlib.figure import Figure
+
+    plan = next(f for f in d.figures if f.key == "cycle-0-path")
+    fig = Figure(figsize=plan.size_in)
+    plan.draw(fig)
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend() is not None
+              for t in ax.get_legend().get_texts()]
+    assert "largest reach 10.84 m" in labels
+
+
+def test_pdf_notes_are_wrapped_to_the_page(paper_data):
+    from boomtool.report.pdf import CONTENT_W, SMALL_SIZE, _Measure, _TableBlock
+
+    measure = _Measure()
+    blocks = [b for page in page_plan(paper_data) if isinstance(page, list) for b in page]
+    noted = [b for b in blocks if isinstance(b, _TableBlock) and b.table.note]
+    assert any(b.table.title == "Segment times" for b in noted)
+    for block in noted:
+        assert block.note_lines and " ".join(block.note_lines) == " ".join(
+            block.table.note.split())
+        assert all(measure.width(line, SMALL_SIZE) <= CONTENT_W for line in block.note_lines)
+    segment = next(b for b in noted if b.table.title == "Segment times")
+    assert len(segment.note_lines) >= 2  # it ran off the page on one line
 
 
 def test_templates_are_found():
@@ -247,8 +326,13 @@ def test_pdf_renders_with_the_expected_pages(paper_pdf, tmp_path):
     subprocess.run([pdftoppm, "-r", "40", "-png", str(path), str(tmp_path / "page")],
                    check=True, capture_output=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
-    # 2 text pages (summary; schedule, segment times, export, provenance) + 5 figures
-    assert len(pages) == 7
+    # the verdict page, 2 text pages (summary; segment times, export, provenance), 5 figures
+    assert len(pages) == 8
+    first = subprocess.run([_tool("pdftotext", "poppler-utils"), "-f", "1", "-l", "1",
+                            str(path), "-"], capture_output=True, text=True, check=True).stdout
+    assert "Verdict: PASS" in first and "Headline figures" in first
+    for gate in ("capacity_path", "d3_lag", "end_stop_speed", "singularity", "pump_limited"):
+        assert gate in first
     for page in pages:
         assert page.stat().st_size > 1000
         assert page.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -460,7 +544,7 @@ def test_cli_report_errors(runner, tmp_path):
     assert "unknown extension" in result.output
     result = runner.invoke(cli, ["report", str(PAPER), "-o", str(tmp_path / "r.html"),
                                  "--cycle", "nosuch"])
-    assert result.exit_code == 1
+    assert result.exit_code == 2  # a usage error
     assert "no cycle named 'nosuch'" in result.output and "Traceback" not in result.output
     result = runner.invoke(cli, ["report", str(tmp_path / "missing.yaml"), "-o",
                                  str(tmp_path / "r.html")])

@@ -30,6 +30,7 @@ def sim_to_json(result: SimResult) -> dict:
                         "ideal_time_s": _num(seg.ideal_time_s),
                         "saturated": seg.saturated,
                         "saturated_s": {j: _num(seg.saturated_s[j]) for j in JOINT_NAMES},
+                        "pump_limited_s": _num(seg.pump_limited_s),
                         "min_scale": _num(seg.min_scale),
                         "max_path_error_m": _num(seg.max_path_error_m, 9),
                     }

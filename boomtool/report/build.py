@@ -19,12 +19,14 @@ import numpy as np
 
 from boomtool import __version__, units
 from boomtool.bounds import cycle_points, schedule_free_bound
+from boomtool.check import CycleRun, Evaluation, evaluate_spec
 from boomtool.cycles import resolve_cycle, standard_cycles
 from boomtool.errors import SimulationError
 from boomtool.fit import (
     CapacityMap,
     RatioStats,
     capacity_map,
+    default_design_speed,
     fit,
     map_grid,
     ratio_stats,
@@ -43,6 +45,7 @@ from boomtool.report.model import (
     SegmentRow,
     Table,
     WorkspaceView,
+    gate_value_text,
 )
 from boomtool.report.style import FIGURE_WIDTH_IN
 from boomtool.schedule import make_schedule
@@ -65,6 +68,15 @@ OUTLINE_GRID = 200
 def spec_sha256(data: bytes) -> str:
     """SHA-256 of a spec file's bytes (hex)."""
     return hashlib.sha256(data).hexdigest()
+
+
+def spec_digest(spec: BoomSpec) -> str:
+    """The spec's SHA-256 as every boomtool output quotes it: of its canonical YAML (what
+    ``boomtool convert`` writes; comments and layout of the file do not count), the same hash
+    the generated C, ST and A2L carry (:func:`boomtool.export.c_code.spec_digest`)."""
+    from boomtool.export.c_code import spec_digest as digest
+
+    return digest(spec)
 
 
 def _comparison_tables(spec: BoomSpec, views: list[CycleView]) -> tuple[Table, ...]:
@@ -128,12 +140,14 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     source: ScheduleSource = "spec" if spec.schedule is not None else "none"
     if spec.lift is not None:
         if spec.schedule is None:
-            result = fit(spec, options.fit_method, None, grid=options.grid)
+            result = fit(spec, options.fit_method, default_design_speed(spec),
+                         grid=options.grid)
             used, cmap, source = result.spec, result.map, "fitted"
             notes.append(
                 f"The spec has no d3 schedule: it was fitted first ({options.fit_method} "
                 f"method on a {options.grid} × {options.grid} capacity map, as `boomtool fit "
-                f"--method {options.fit_method}` does), and this report shows that fitted "
+                f"--method {options.fit_method}` does, for the fastest cycle's speed), and "
+                f"this report shows that fitted "
                 f"schedule. Save it with `boomtool fit SPEC -o tuned.yaml`.")
         elif cmap is None:
             cmap = capacity_map(spec, options.grid, options.grid)
@@ -167,16 +181,23 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     segments = tuple(
         SegmentRow(cycle=v.name, label=label, start=seg.start, end=seg.end, time_s=seg.time_s,
                    ideal_time_s=seg.ideal_time_s, min_scale=seg.min_scale,
-                   saturated_s=dict(seg.saturated_s), lower_bound_s=bound)
+                   saturated_s=dict(seg.saturated_s), lower_bound_s=bound,
+                   pump_limited_s=seg.pump_limited_s)
         for v in views if v.result is not None
         for label, seg, bound in zip(v.segment_labels, v.result.segments,
                                      _segment_bounds(used, v.cycle, v.result.speed),
                                      strict=True))
     figs = _figures(used, view, cmap, ratio, stats, views)
     tables = summary_tables(used, source, stats, cmap, views)
+    evaluation = _verdict(used, cmap, views, options)
+    digest = spec_digest(spec)
+    warnings = list(evaluation.warnings)
+    exported = (options.export_summary or {}).get("spec_sha256")
+    if exported and exported != digest:
+        warnings.append(f"The export was made from another spec (SHA-256 {exported[:12]}…) "
+                        f"than this report's ({digest[:12]}…).")
     provenance = Provenance(
-        tool_version=__version__, spec_file=spec_file,
-        spec_sha256=spec_sha256(spec_bytes) if spec_bytes is not None else "",
+        tool_version=__version__, spec_file=spec_file, spec_sha256=digest,
         date=now, mode=options.mode, dt_s=options.dt,
         grid=len(cmap.r_axis) if cmap is not None else None, versions=_versions())
     return ReportData(
@@ -186,7 +207,67 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         export_summary=dict(options.export_summary) if options.export_summary is not None
         else None,
         provenance=provenance,
-        comparison_tables=_comparison_tables(used, views) if options.compare else ())
+        comparison_tables=_comparison_tables(used, views) if options.compare else (),
+        gates=evaluation.gates, warnings=tuple(warnings),
+        headline=_headline(used, cmap, stats, views, segments, evaluation))
+
+
+def _verdict(spec: BoomSpec, cmap: CapacityMap | None, views: list[CycleView],
+             options: ReportOptions) -> Evaluation:
+    """The gates of ``boomtool check`` (default thresholds) on this report's map and cycles;
+    the export gates only when the options carry an export summary."""
+    runs = [CycleRun(v.cycle, v.result, v.error or "") for v in views]
+    return evaluate_spec(spec, cmap=cmap, runs=runs, export_summary=options.export_summary,
+                         export=False)
+
+
+def lifting_moment(spec: BoomSpec, cmap: CapacityMap) -> tuple[float, float, float, float]:
+    """The largest gross lifting moment (payload and tool × reach) [t·m] over the map, with
+    the payload [kg] and the tip position (r, z) [m] where it is reached."""
+    assert spec.lift is not None
+    cap = np.where(cmap.scored, cmap.optimal_capacity, np.nan)
+    moment = (cap + spec.lift.tool_mass) * cmap.r_axis[:, None] / 1000.0
+    if not np.any(np.isfinite(moment)):
+        return math.nan, math.nan, math.nan, math.nan
+    i, j = np.unravel_index(np.nanargmax(moment), moment.shape)
+    return float(moment[i, j]), float(cap[i, j]), float(cmap.r_axis[i]), float(cmap.z_axis[j])
+
+
+def _headline(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,
+              views: list[CycleView], segments: tuple[SegmentRow, ...],
+              evaluation: Evaluation) -> tuple[tuple[str, str], ...]:
+    """(figure, value) rows for the first page."""
+    env = workspace_envelope(spec.geometry, spec.joints)
+    rows = [("largest reach", f"{env.r_max:.2f} m")]
+    for v in views:
+        if v.result is None:
+            rows.append((f"cycle {v.name}", f"not simulated: {v.error}"))
+            continue
+        ideal = sum(s.ideal_time_s for s in v.result.segments)
+        bounds = [s.lower_bound_s for s in segments if s.cycle == v.name]
+        bound = ("" if not bounds or any(b is None for b in bounds)
+                 else f", lower bound {sum(bounds):.3f} s")
+        rows.append((f"cycle {v.name} at {v.cycle.speed:g} m/s",
+                     f"{v.result.time_s:.3f} s (ideal {ideal:.3f} s{bound})"))
+    if cmap is not None and spec.lift is not None and np.any(cmap.scored):
+        moment, payload, r, z = lifting_moment(spec, cmap)
+        cap = cmap.optimal_capacity[cmap.scored]
+        rows.append(("gross lifting moment (payload and tool × reach)",
+                     f"{moment:.1f} t·m ({payload:.0f} kg + {spec.lift.tool_mass:.0f} kg tool "
+                     f"at r = {r:.2f} m, z = {z:.2f} m)"))
+        rows.append(("payload with the best extension", f"{cap.min():.0f} .. {cap.max():.0f} kg"))
+    if stats is not None:
+        rows.append(("capacity ratio over the workspace",
+                     f"mean {stats.mean:.3f}, 5th percentile {stats.p5:.3f}, min {stats.min:.3f}"))
+    for gate, label in (("capacity_path", "smallest capacity ratio along the cycles"),
+                        ("d3_lag", "largest extension lag behind the schedule"),
+                        ("singularity", "smallest |sin θ2| on the cycles"),
+                        ("pump_limited", "largest share of a cycle the pump sets the speed"),
+                        ("table_error", "d3 error bound of the exported tables")):
+        g = evaluation.gate(gate)
+        if g.value is not None:
+            rows.append((label, gate_value_text(gate, g.value)))
+    return tuple(rows)
 
 
 def _check_options(options: ReportOptions) -> None:
@@ -239,7 +320,7 @@ def workspace_view(spec: BoomSpec, cmap: CapacityMap | None, grid: int) -> Works
         schedule_d3 = np.clip(make_schedule(spec.schedule).evaluate(mr, mz).d3, ext.lower,
                               ext.upper)
     return WorkspaceView(r_axis, z_axis, reachable, np.asarray(map_r), np.asarray(map_z),
-                         reachable_map, schedule_d3)
+                         reachable_map, schedule_d3, env.r_max)
 
 
 # ------------------------------------------------------------------ figure plans

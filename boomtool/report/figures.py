@@ -358,7 +358,7 @@ def draw_cycle_path(fig: FigureBase, cycle: CycleView, view: WorkspaceView, spec
         ax = axes[1]
         slew = result.column("theta_slew_rad")
         x, y = r * np.cos(slew), r * np.sin(slew)
-        reach = float(view.r_axis[-1])
+        reach = view.reach
         phi = np.linspace(0, 2 * math.pi, 361)
         ax.plot(reach * np.cos(phi), reach * np.sin(phi), **style.GUIDE_LINE)
         for i in range(len(result.segments)):

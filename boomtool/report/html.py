@@ -80,5 +80,7 @@ def render_html(data: ReportData) -> str:
                            summary={t.title: t for t in data.summary_tables},
                            segment_table=data.segment_table(),
                            export_table=data.export_table(),
+                           verdict_table=data.verdict_table(),
+                           headline_table=data.headline_table(),
                            comparison_tables=data.comparison_tables,
                            provenance_table=data.provenance.table())

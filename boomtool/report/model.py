@@ -8,6 +8,7 @@ own medium (jinja2 autoescape for HTML, :func:`boomtool.report.style.plain` for 
 from __future__ import annotations
 
 import itertools
+import math
 import string
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 
+from boomtool.check import GATE_MEANING, GateResult
 from boomtool.control import SaturationMode
 from boomtool.errors import BoomtoolError
 from boomtool.fit import RatioStats
@@ -85,7 +87,9 @@ class Provenance:
     def table(self) -> Table:
         rows = [("tool", f"boomtool {self.tool_version}"),
                 ("spec file", self.spec_file or "(not from a file)"),
-                ("spec SHA-256", self.spec_sha256 or "(not from a file)"),
+                ("spec SHA-256", (f"{self.spec_sha256} (of the spec's canonical YAML: "
+                                  f"comments and layout do not count; the generated C, ST and "
+                                  f"A2L carry the same)") if self.spec_sha256 else "none"),
                 ("date", self.date_text),
                 ("saturation mode", self.mode),
                 ("simulation step", f"{self.dt_s * 1e3:g} ms"),
@@ -99,7 +103,8 @@ class WorkspaceView:
     """Grids for workspace plots. r_axis (nr,), z_axis (nz,) [m] and reachable (nr, nz): a fine
     grid one cell larger than the workspace, for its outline. map_r, map_z, reachable_map: the
     grid of the maps (the capacity map's when there is lift data); schedule_d3 (same shape) [m],
-    the schedule's d3 clipped to the extension's limits, or None without a schedule."""
+    the schedule's d3 clipped to the extension's limits, or None without a schedule. reach: the
+    largest reach of the workspace [m] (the outline grid runs a little beyond it)."""
 
     r_axis: np.ndarray
     z_axis: np.ndarray
@@ -108,6 +113,7 @@ class WorkspaceView:
     map_z: np.ndarray
     reachable_map: np.ndarray
     schedule_d3: np.ndarray | None
+    reach: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -124,6 +130,7 @@ class SegmentRow:
     min_scale: float
     saturated_s: dict[str, float]
     lower_bound_s: float | None = None
+    pump_limited_s: float = 0.0
 
     @property
     def slower_pct(self) -> float:
@@ -154,6 +161,55 @@ def _flatten(summary: Mapping[str, object], prefix: str = "") -> list[tuple[str,
         else:
             rows.append((name, _display(value)))
     return rows
+
+
+#: What each export verification check means, by the start of its name.
+CHECK_MEANINGS: tuple[tuple[str, str], ...] = (
+    ("lookup d3: C vs numpy", "the compiled C table lookup gives the d3 of the tables' Python "
+                              "twin"),
+    ("lookup d3_dr", "the same for the gradient table ∂d3/∂r"),
+    ("lookup d3_dz", "the same for the gradient table ∂d3/∂z"),
+    ("lookup flags", "C and Python flag the same inputs as outside the tables"),
+    ("lookup d3: C vs exact", "the C lookup stays within the certified error bound of the "
+                              "exact schedule"),
+    ("lookup gradient: C vs exact", "its gradient stays within the gradient bound of the exact "
+                                    "schedule's"),
+    ("NaN input", "bad sensor values: NaN is flagged, infinity clipped to the table"),
+    ("control step", "the generated control step commands the joint speeds and tip-speed scale "
+                     "of the Python controller"),
+    ("sanitizer", "no memory error or undefined behaviour in the lookup (ASan and UBSan build)"),
+    ("int16", "the integer lookup stays within its stated error of the float one"),
+)
+
+
+def check_meaning(name: str) -> str:
+    """What an export verification check means, from its name ('' if unknown)."""
+    return next((text for start, text in CHECK_MEANINGS if name.startswith(start)), "")
+
+
+#: How each gate's value reads: (format, unit) or "percent".
+_GATE_FORMATS: dict[str, tuple[str, str]] = {
+    "valid": ("{:.0f}", " problem(s)"), "cycles": ("{:.0f}", " failed"),
+    "capacity_mean": ("{:.3f}", ""), "capacity_p5": ("{:.3f}", ""),
+    "capacity_path": ("{:.3f}", ""), "slowdown": ("{:.1%}", ""), "d3_lag": ("{:.3f}", " m"),
+    "joint_limits": ("{:.3g}", ""), "end_stop_speed": ("{:.0%}", ""),
+    "singularity": ("{:.3f}", ""), "pump_limited": ("{:.0%}", ""), "export": ("{:.3g}", ""),
+    "export_tolerance": ("{:.2f}", " mm"), "table_error": ("{:.2f}", " mm"),
+}
+
+
+def gate_value_text(gate: str, value: float | None, threshold: bool = False) -> str:
+    """A gate's value (or threshold, with its direction) for display: '—' when there is none."""
+    if value is None or not math.isfinite(value):
+        return "—"
+    fmt, unit = _GATE_FORMATS.get(gate, ("{:.4g}", ""))
+    text = fmt.format(0.0 if abs(value) < 5e-4 and "%" in fmt else value) + unit
+    if gate == "singularity":
+        text += f" ({math.degrees(math.asin(min(1.0, abs(value)))):.1f} deg)"
+    if threshold:
+        at_least = gate in ("capacity_mean", "capacity_p5", "capacity_path", "singularity")
+        text = ("≥ " if at_least else "≤ ") + text
+    return text
 
 
 def _percent(value: float) -> str:
@@ -255,6 +311,33 @@ class ReportData:
     export_summary: Mapping[str, object] | None
     provenance: Provenance
     comparison_tables: tuple[Table, ...] = ()
+    gates: tuple[GateResult, ...] = ()
+    warnings: tuple[str, ...] = ()
+    headline: tuple[tuple[str, str], ...] = ()
+    crane_tables: tuple[Table, ...] = ()
+
+    @property
+    def verdict(self) -> bool | None:
+        """True when every gate that ran passed, False when one failed, None without gates."""
+        if not self.gates:
+            return None
+        return all(g.passed is not False for g in self.gates)
+
+    def verdict_table(self) -> Table:
+        """Every gate: PASS / FAIL / not run, the measured value, the threshold, what it checks
+        (the figures of ``boomtool check``)."""
+        rows = []
+        for g in self.gates:
+            result = {True: "PASS", False: "FAIL", None: "not run"}[g.passed]
+            rows.append((g.gate, result, gate_value_text(g.gate, g.value),
+                         gate_value_text(g.gate, g.threshold, threshold=True),
+                         GATE_MEANING.get(g.gate, ""), g.message if g.passed is not True else ""))
+        return Table("Verdict", ("gate", "result", "value", "threshold", "checks", "detail"),
+                     tuple(rows), "The gates of `boomtool check` with its default thresholds, "
+                     "on the cycles and capacity map of this report.")
+
+    def headline_table(self) -> Table:
+        return Table("Headline figures", ("figure", "value"), self.headline)
 
     @property
     def has_lift(self) -> bool:
@@ -264,8 +347,10 @@ class ReportData:
         """Segment times against the ideal (path length / speed) and the lower bound."""
         rows = []
         for s in self.segments:
-            sat = ", ".join(f"{j} {v:.2f}" for j, v in s.saturated_s.items()
-                            if v > SATURATION_REPORT_S)
+            sat = ", ".join([f"{j} {v:.2f}" for j, v in s.saturated_s.items()
+                             if v > SATURATION_REPORT_S]
+                            + ([f"pump {s.pump_limited_s:.2f}"]
+                               if s.pump_limited_s > SATURATION_REPORT_S else []))
             rows.append((s.cycle, s.label, f"({s.start[0]:.2f}, {s.start[1]:.2f})",
                          f"({s.end[0]:.2f}, {s.end[1]:.2f})", f"{s.time_s:.3f}",
                          f"{s.ideal_time_s:.3f}",
@@ -282,18 +367,41 @@ class ReportData:
                              ""))
         note = ("ideal: path length / commanded tip speed. Lower bound: the least time any "
                 "extension trajectory allows within the joint speed limits (and the pump), at "
-                "the commanded tip speed (boomtool.bounds, schedule-free); — where none exists.")
+                "the commanded tip speed (boomtool.bounds, schedule-free); — where none exists. "
+                "At speed limit: seconds each joint (or the shared pump) sets the speed.")
         return Table("Segment times", ("cycle", "segment", "from (r, z) [m]", "to (r, z) [m]",
                                        "time [s]", "ideal [s]", "lower bound [s]", "slower",
                                        "min scale", "at speed limit [s]"), tuple(rows), note)
 
     def export_table(self) -> Table | None:
-        """The export verification summary (nested keys flattened as "a · b"), or None when
-        no export was made."""
-        if self.export_summary is None:
+        """The export verification as a table: each check, what it means, the worst value
+        against its tolerance, pass or fail; then the tables' tolerance. None without an
+        export."""
+        summary = self.export_summary
+        if summary is None:
             return None
-        return Table("Export verification", ("item", "value"),
-                     tuple(_flatten(self.export_summary)))
+        rows = []
+        verification = summary.get("verification")
+        for c in (verification or {}).get("checks", ()):
+            unit = f" {c['unit']}" if c.get("unit") else ""
+            rows.append((c["name"], check_meaning(c["name"]),
+                         f"{c['worst']:.3g} / {c['tolerance']:.3g}{unit}",
+                         "PASS" if c["passed"] else "FAIL"))
+        if "error_bound_m" in summary:
+            grid = summary.get("grid", {})
+            size = (f"{grid['r'][2]} × {grid['z'][2]} nodes, " if "r" in grid else "") + (
+                f"{summary.get('table_bytes', '?')} bytes")
+            worst = max(summary["error_bound_m"], summary.get("achieved_error_m", 0.0))
+            tol = summary.get("tolerance_m", 0.005)
+            rows.append(("tables within the export tolerance",
+                         f"the d3 tables ({size}) are within the tolerance of the exact "
+                         f"schedule everywhere (certified bound, or the achieved error if larger)",
+                         f"{worst * 1e3:.2f} / {tol * 1e3:g} mm",
+                         "PASS" if summary.get("tolerance_met", worst <= tol) else "FAIL"))
+        note = ("worst / tolerance: the largest deviation found and what the check allows. "
+                + ("" if verification is not None else "The export was not verified. "))
+        return Table("Export verification", ("check", "what it means", "worst / tolerance",
+                                             "result"), tuple(rows), note.strip())
 
     @property
     def export_passed(self) -> bool | None:

@@ -87,6 +87,7 @@ class _TableBlock:
     continued: bool = False
     space_before: float = 0.12
     title_size: float = 10.0
+    note_lines: list[str] | None = None  # the note wrapped to the page (None: one line)
 
     def row_height(self, cells: list[list[str]]) -> float:
         return max(len(c) for c in cells) * self.size * LINE / 72.0 + 0.03
@@ -101,7 +102,9 @@ class _TableBlock:
 
     @property
     def note_height(self) -> float:
-        return 0.0 if not self.table.note or self.continued else self.size * LINE / 72.0 + 0.04
+        if not self.table.note:  # a split table's note goes below its last part
+            return 0.0
+        return len(self.note_lines or [""]) * SMALL_SIZE * LINE / 72.0 + 0.04
 
     @property
     def height(self) -> float:
@@ -123,7 +126,7 @@ class _TableBlock:
                            self.kv, self.continued, self.space_before, self.title_size)
         head.table = Table(self.table.title, self.table.columns, (), "")
         tail = _TableBlock(self.table, self.widths, self.header, self.rows[n:], self.size,
-                           self.kv, True, 0.12, self.title_size)
+                           self.kv, True, 0.12, self.title_size, self.note_lines)
         return head, tail
 
 
@@ -158,11 +161,13 @@ def _table_block(table: Table, measure: _Measure, kv: bool = False) -> _TableBlo
 
     header = [cell(c, j, "bold") for j, c in enumerate(columns)]
     body = [[cell(c, j) for j, c in enumerate(r)] for r in rows]
-    return _TableBlock(table, widths, header, body, size, kv)
+    notes = measure.wrap(table.note, SMALL_SIZE, CONTENT_W) if table.note else None
+    return _TableBlock(table, widths, header, body, size, kv, note_lines=notes)
 
 
-def _flow(blocks: list, available: float) -> list[list]:
-    """Blocks onto pages of height ``available`` [in], tables split by rows."""
+def _flow(blocks: list, available: float, split_any: bool = False) -> list[list]:
+    """Blocks onto pages of height ``available`` [in], tables split by rows (long ones, or any
+    with ``split_any``)."""
     pages: list[list] = [[]]
     used = 0.0
     queue = list(blocks)
@@ -173,7 +178,7 @@ def _flow(blocks: list, available: float) -> list[list]:
             used += block.height
             continue
         if isinstance(block, _TableBlock) and (block.height > 0.5 * available
-                                               or not pages[-1]):
+                                               or not pages[-1] or split_any):
             head, tail = block.split(available - used)
             if head is not None:
                 pages[-1].append(head)
@@ -264,8 +269,10 @@ def _draw_table(page: Figure, block: _TableBlock, y: float) -> float:
         bold = not block.kv and len(cells) > 1 and cells[1] == ["total"]
         y = row(cells, y, "bold" if bold else "normal", colours)
         _hline(page, MARGIN_X, y, width)
-    if block.table.note and not block.continued:
-        _text(page, MARGIN_X, y + 0.03, block.table.note, SMALL_SIZE, color=MUTED)
+    if block.table.note:
+        for k, line in enumerate(block.note_lines or [block.table.note]):
+            _text(page, MARGIN_X, y + 0.03 + k * SMALL_SIZE * LINE / 72.0, line, SMALL_SIZE,
+                  color=MUTED)
         y += block.note_height
     return y
 
@@ -280,7 +287,7 @@ def _footer(page: Figure, data: ReportData, number: int, total: int) -> None:
 
 
 def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
-    """(blocks of the summary part, blocks of the results part)."""
+    """(blocks of the verdict part, blocks of the summary and results part)."""
     def para(text: str, size: float = BODY_SIZE, **kw) -> _Text:
         return _Text(measure.wrap(text, size, CONTENT_W - 0.2), size, **kw)
 
@@ -293,10 +300,17 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
               "none": "no schedule"}[data.schedule_source]
     head.append(para(f"{data.provenance.date_text} · {source} · {data.provenance.mode} "
                      f"saturation", 9, colour=MUTED, space_before=0.04))
-    for note in data.notes:
+    verdict = {True: "PASS", False: "FAIL", None: "no gates"}[data.verdict]
+    head.append(_Text([f"Verdict: {verdict}"], 14, "bold",
+                      colour={"PASS": "#1b7f3b", "FAIL": "#b3261e"}.get(verdict, INK),
+                      space_before=0.12))
+    for note in (*data.warnings, *data.notes):
         head.append(para(note, 9, box="#fff3d6", space_before=0.1))
+    if data.gates:
+        head.append(_table_block(data.verdict_table(), measure))
+    head.append(_table_block(data.headline_table(), measure, kv=True))
     tables = {t.title: t for t in data.summary_tables}
-    summary = [*head, _table_block(tables["Boom"], measure, kv=True),
+    summary = [_table_block(tables["Boom"], measure, kv=True),
                _table_block(tables["Joints"], measure),
                _table_block(tables["Lift data"], measure, kv=True),
                _table_block(tables["Schedule"], measure, kv=True)]
@@ -313,20 +327,27 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
         results.append(_Text(["Export verification"], 10.0, "bold", space_before=0.2))
         results.append(para("No export made.", colour=MUTED))
     else:
-        verdict = {True: " (verification passed)", False: " (verification FAILED)",
-                   None: ""}[data.export_passed]
-        results.append(_table_block(Table(export.title + verdict, export.columns, export.rows),
-                                    measure, kv=True))
+        verified = {True: "back-to-back verification passed",
+                    False: "back-to-back verification FAILED", None: "not verified"}[
+                        data.export_passed]
+        tolerance = {True: "tables within tolerance", False: "tables NOT within tolerance",
+                     None: ""}[data.export_summary.get("tolerance_met")]
+        title = f"{export.title} ({'; '.join(t for t in (verified, tolerance) if t)})"
+        results.append(_table_block(Table(title, export.columns, export.rows, export.note),
+                                    measure))
     results.append(_table_block(data.provenance.table(), measure, kv=True))
-    return summary, results
+    return head, summary + results
 
 
 def page_plan(data: ReportData) -> list:
-    """The pages of the PDF in order: each a list of text blocks or a :class:`ReportFigure`."""
+    """The pages of the PDF in order: each a list of text blocks or a :class:`ReportFigure`.
+    The verdict (gates, headline figures, warnings) starts the first page; the spec's summary
+    starts on a page of its own."""
     measure = _Measure()
-    summary, results = _text_blocks(data, measure)
+    verdict, rest = _text_blocks(data, measure)
     available = PAGE_H - MARGIN_TOP - MARGIN_BOTTOM
-    return _flow(summary + results, available) + list(data.figures)
+    return (_flow(verdict, available, split_any=True) + _flow(rest, available)
+            + list(data.figures))
 
 
 def _figure_page(page: Figure, plan: ReportFigure, number: int, measure: _Measure) -> None:
