@@ -44,8 +44,9 @@ joints:
 control:
   tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3)
 schedule:
-  # Fitted by `boomtool fit booms/truck-loader.yaml` (boomtool 0.1.0, circles, 200x200 map):
-  # capacity ratio mean 0.948, p5 0.527 over the workspace. Both inner circles pass behind the
+  # Fitted by `boomtool fit booms/truck-loader.yaml` (boomtool 0.1.0, circles, 200x200 map)
+  # when the jib went to 175 deg: capacity ratio mean 0.948, p5 0.527 over the workspace; with
+  # the 150 deg limit 0.987, p5 0.973 (`boomtool report`, 120x120 map). Both inner circles pass behind the
   # slewing axis, so the two zones meet continuously wherever the tip can be (r >= 0).
   type: circles
   z_c_m: 2.1395

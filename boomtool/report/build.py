@@ -19,7 +19,14 @@ import numpy as np
 
 from boomtool import __version__, units
 from boomtool.bounds import cycle_points, schedule_free_bound
-from boomtool.check import CycleRun, Evaluation, evaluate_spec
+from boomtool.check import (
+    DEFAULT_THRESHOLDS,
+    PATH_STRIDE,
+    CycleRun,
+    Evaluation,
+    evaluate_spec,
+    path_capacity,
+)
 from boomtool.cycles import resolve_cycle, standard_cycles
 from boomtool.errors import SimulationError
 from boomtool.fit import (
@@ -32,7 +39,9 @@ from boomtool.fit import (
     ratio_stats,
     schedule_capacity_ratio,
 )
+from boomtool.hydraulics import joint_displacement
 from boomtool.kinematics import reachable_mask, workspace_envelope
+from boomtool.lift import LIFT_JOINTS
 from boomtool.report import figures
 from boomtool.report.model import (
     CycleView,
@@ -190,6 +199,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     figs = _figures(used, view, cmap, ratio, stats, views)
     tables = summary_tables(used, source, stats, cmap, views)
     evaluation = _verdict(used, cmap, views, options)
+    figs += _crane_figures(used, view, cmap, views)
     digest = spec_digest(spec)
     warnings = list(evaluation.warnings)
     exported = (options.export_summary or {}).get("spec_sha256")
@@ -209,7 +219,79 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         provenance=provenance,
         comparison_tables=_comparison_tables(used, views) if options.compare else (),
         gates=evaluation.gates, warnings=tuple(warnings),
+        crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
         headline=_headline(used, cmap, stats, views, segments, evaluation))
+
+
+def _crane_figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,
+                   views: list[CycleView]) -> tuple[ReportFigure, ...]:
+    """The load chart with the gross lifting moment, the limiting actuator and the capacity
+    along the cycles (with lift data only)."""
+    if cmap is None or spec.lift is None or not np.any(cmap.scored):
+        return ()
+    w = FIGURE_WIDTH_IN
+    out = [
+        ReportFigure("load-chart", "Load chart and gross lifting moment",
+                     "Left: the largest payload with the best extension against reach, at "
+                     "several heights of the tip, as a manufacturer's load chart gives it. "
+                     "Right: the gross lifting moment, payload and tool times reach, in t·m "
+                     "(tonne-metres), the figure cranes are rated by.", (w, 4.6),
+                     functools.partial(figures.draw_load_chart, cmap=cmap,
+                                       tool_mass=spec.lift.tool_mass)),
+        ReportFigure("limiting", "The actuator that limits the payload",
+                     "At each tip position (with the best extension): the joint whose "
+                     "actuator reaches its force or torque first as the payload grows. The "
+                     "share of the workspace each one limits is in the legend.", (6.6, 7.0),
+                     functools.partial(figures.draw_limiting, view=view, cmap=cmap,
+                                       names=LIFT_JOINTS))]
+    curves = []
+    for v in views:
+        if v.result is not None:
+            idx = np.unique(np.r_[np.arange(0, len(v.result.series), PATH_STRIDE),
+                                  len(v.result.series) - 1])
+            curves.append((v.name, v.result.column("t_s")[idx], path_capacity(spec, v.result)))
+    if curves:
+        out.append(ReportFigure(
+            "path-capacity", "Capacity along the cycles",
+            "The payload the boom can hold where the tip is, with the extension it actually "
+            "has, as a share of the payload with the best extension there, along each cycle "
+            "(the capacity_path gate takes its smallest value).", (w, 4.2),
+            functools.partial(figures.draw_path_capacity, curves=curves,
+                              threshold=DEFAULT_THRESHOLDS["capacity_path"])))
+    return tuple(out)
+
+
+def utilisation_table(spec: BoomSpec, view: CycleView) -> Table:
+    """Per joint on one simulated cycle: peak and mean speed as a share of the speed limit,
+    the time at the limit, and (with a hydraulics section) the share of the pump's flow."""
+    run = view.simulated
+    speeds = run.series[:, 6:10]
+    dt = float(np.median(np.diff(run.column("t_s")))) if len(run.series) > 1 else 0.0
+    flow_pos, flow_neg = joint_displacement(spec, run.series[:, 2:6])
+    flows = np.where(speeds >= 0, flow_pos * speeds, -flow_neg * speeds)
+    pump = spec.hydraulics.pump_flow if spec.hydraulics is not None else None
+    rows = []
+    for i, name in enumerate(JOINT_NAMES):
+        joint = spec.joints[name]
+        limit = np.where(speeds[:, i] >= 0, joint.speed_pos, joint.speed_neg)
+        share = np.abs(speeds[:, i]) / limit
+        at_limit = sum(s.saturated_s[name] for s in run.segments)
+        flow = ("—" if pump is None else
+                f"{np.mean(flows[:, i]) / pump:.0%} mean, {np.max(flows[:, i]) / pump:.0%} peak")
+        rows.append((name, f"{np.max(share):.0%}", f"{np.mean(share):.0%}",
+                     f"{at_limit:.2f} s ({at_limit / run.time_s:.0%})", flow))
+    pumped = sum(s.pump_limited_s for s in run.segments)
+    if pump is not None:
+        total = np.sum(flows, axis=1) / pump
+        rows.append(("pump (all joints)", "", "", f"{pumped:.2f} s ({pumped / run.time_s:.0%}) "
+                     f"pump-limited", f"{np.mean(total):.0%} mean, {np.max(total):.0%} peak"))
+    note = (f"Speed shares against each joint's limit in the direction it moves; dt = "
+            f"{dt * 1e3:g} ms. " + ("The pump's flow shares use the joints' oil displacement "
+                                   f"(hydraulics, {pump * 6e4:.0f} L/min)." if pump is not None
+                                   else "No hydraulics section: no pump."))
+    return Table(f"Speed and pump utilisation on {view.name}",
+                 ("joint", "peak speed / limit", "mean speed / limit", "at its speed limit",
+                  "share of the pump flow"), tuple(rows), note)
 
 
 def _verdict(spec: BoomSpec, cmap: CapacityMap | None, views: list[CycleView],

@@ -454,3 +454,75 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
     legend_ax.legend(handles=handles, loc="center", ncols=len(handles), borderaxespad=0.0)
     for ax in axes[:-1].ravel():
         ax.tick_params(labelbottom=False)
+
+
+# ------------------------------------------------------------------ crane terms
+
+def load_chart_heights(cmap: CapacityMap, count: int = 5) -> list[int]:
+    """Indices into ``cmap.z_axis`` of ``count`` heights evenly spread over the rows that hold
+    a payload somewhere, rounded to whole metres where the grid allows."""
+    rows = np.flatnonzero(np.any(cmap.scored, axis=0))
+    if rows.size == 0:
+        return []
+    lo, hi = cmap.z_axis[rows[0]], cmap.z_axis[rows[-1]]
+    wanted = np.unique(np.round(np.linspace(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo), count)))
+    return sorted({int(np.argmin(np.abs(cmap.z_axis - z))) for z in wanted})
+
+
+def draw_load_chart(fig: FigureBase, cmap: CapacityMap, tool_mass: float) -> None:
+    """A manufacturer's load chart: the largest payload [kg] against reach at several heights,
+    and the gross lifting moment (payload and tool × reach) [t·m]."""
+    ax_load, ax_moment = fig.subplots(1, 2)
+    for k, j in enumerate(load_chart_heights(cmap)):
+        payload = np.where(cmap.scored[:, j], cmap.optimal_capacity[:, j], np.nan)
+        colour = style.SEGMENT_COLOURS[k % len(style.SEGMENT_COLOURS)]
+        label = f"z = {cmap.z_axis[j]:.1f} m"
+        ax_load.plot(cmap.r_axis, payload, color=colour, label=label)
+        ax_moment.plot(cmap.r_axis, (payload + tool_mass) * cmap.r_axis / 1000.0, color=colour,
+                       label=label)
+    ax_load.set_xlabel("r, reach from the slew axis [m]")
+    ax_load.set_ylabel("payload [kg] (best extension)")
+    ax_load.set_title("Load chart")
+    ax_load.set_ylim(bottom=0)
+    ax_moment.set_xlabel("r, reach from the slew axis [m]")
+    ax_moment.set_ylabel("gross lifting moment [t·m]")
+    ax_moment.set_title(f"Gross lifting moment (payload + {tool_mass:.0f} kg tool)")
+    ax_moment.set_ylim(bottom=0)
+    for ax in (ax_load, ax_moment):
+        ax.grid(True, alpha=0.3)
+    _legend_below(ax_load, ax_load.get_legend_handles_labels()[0], ncols=3)
+
+
+def draw_limiting(fig: FigureBase, view: WorkspaceView, cmap: CapacityMap,
+                  names: Sequence[str]) -> None:
+    """Which actuator sets the payload at each tip position (with the best extension)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    ax = fig.subplots()
+    colours = [style.JOINT_COLOURS.get(n, "#9e9e9e") for n in names]
+    values = np.where(cmap.scored, cmap.limiting, np.nan).astype(float)
+    _mesh(ax, cmap.r_axis, cmap.z_axis, values, cmap=ListedColormap(colours),
+          norm=BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names)))
+    _envelope(ax, view)
+    _workspace_axes(ax, view)
+    ax.set_title("The actuator that limits the payload")
+    shares = [float(np.mean(cmap.limiting[cmap.scored] == i)) if np.any(cmap.scored) else 0.0
+              for i in range(len(names))]
+    _legend_below(ax, [Patch(color=c, label=f"{n} ({s:.0%} of the workspace)")
+                       for c, n, s in zip(colours, names, shares, strict=True)], ncols=3)
+
+
+def draw_path_capacity(fig: FigureBase, curves: Sequence[tuple[str, np.ndarray, np.ndarray]],
+                       threshold: float) -> None:
+    """The capacity ratio along each cycle against time: (cycle name, t [s], ratio)."""
+    ax = fig.subplots()
+    for k, (name, t, ratio) in enumerate(curves):
+        ax.plot(t, ratio, color=style.SEGMENT_COLOURS[k % len(style.SEGMENT_COLOURS)],
+                label=f"{name} (min {np.nanmin(ratio):.3f})")
+    ax.axhline(threshold, **style.LIMIT_LINE, label=f"gate capacity_path ({threshold:g})")
+    ax.set_ylim(min(threshold, *(float(np.nanmin(c[2])) for c in curves)) - 0.05, 1.02)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("capacity ratio, actual d3 / best [-]")
+    ax.set_title("Capacity along the cycles")
+    ax.grid(True, alpha=0.3)
+    _legend_below(ax, ax.get_legend_handles_labels()[0], ncols=3)

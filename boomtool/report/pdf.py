@@ -320,7 +320,7 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
         results.append(_table_block(segment_table, measure))
     else:
         results.append(para("Segment times: no segment was simulated.", weight="bold"))
-    for table in data.comparison_tables:
+    for table in (*data.crane_tables, *data.comparison_tables):
         results.append(_table_block(table, measure))
     export = data.export_table()
     if export is None:
