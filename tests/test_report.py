@@ -24,6 +24,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
@@ -92,7 +93,8 @@ def test_report_data_of_the_paper_boom(paper_data):
     assert d.schedule_source == "spec"
     assert d.notes == ()
     assert [f.key for f in d.figures] == ["workspace", "profile", "capacity", "cycle-0-path",
-                                          "cycle-0-joints"]
+                                          "cycle-0-joints", "load-chart", "limiting",
+                                          "path-capacity"]
     assert [s.label for s in d.segments] == ["A→B", "B→C", "C→A"]
     # the paper's table, exact saturation (see docs/control.md): 4.000 / 4.000 / 5.655 s
     assert [round(s.time_s, 3) for s in d.segments] == [4.0, 4.0, 5.655]
@@ -243,6 +245,41 @@ def test_verdict_is_the_data_of_check(paper_data):
     assert headline["gross lifting moment (payload and tool × reach)"].endswith("z = 0.33 m)")
 
 
+def test_crane_terms(paper_data):
+    from boomtool.report.build import lifting_moment
+    from boomtool.report.figures import load_chart_heights
+
+    (util,) = paper_data.crane_tables
+    assert util.title == "Speed and pump utilisation on paper-abc"
+    rows = {r[0]: r for r in util.rows}
+    assert set(rows) == {"slew", "boom", "jib", "extension"}  # no hydraulics: no pump row
+    assert rows["slew"][1] == "0%" and rows["extension"][1] == "100%"  # it saturates
+    assert rows["extension"][4] == "—"
+    # the gross lifting moment is (payload + tool) x reach at the best cell of the map
+    from boomtool.fit import capacity_map
+    from boomtool.io.loader import load_spec
+
+    spec = load_spec(PAPER)
+    cmap = capacity_map(spec, 40, 40)
+    moment, payload, r, _ = lifting_moment(spec, cmap)
+    assert moment == pytest.approx((payload + 180.0) * r / 1000.0)
+    cap = (np.where(cmap.scored, cmap.optimal_capacity, 0) + 180.0) * cmap.r_axis[:, None]
+    assert moment == pytest.approx(cap.max() / 1000.0)
+    heights = load_chart_heights(cmap)
+    assert 3 <= len(heights) <= 5 and heights == sorted(heights)
+
+
+def test_pump_utilisation_on_the_truck_loader():
+    from boomtool.io.loader import load_spec
+
+    d = build_report(load_spec(BOOMS / "truck-loader.yaml"), ReportOptions(now=NOW, grid=40))
+    (util,) = d.crane_tables
+    pump = util.rows[-1]
+    assert pump[0] == "pump (all joints)" and pump[3].endswith("pump-limited")
+    assert pump[4].endswith("100% peak")  # it runs at the pump's flow when pump-limited
+    assert "60 L/min" in util.note
+
+
 def test_reach_label_is_the_workspace_reach():
     # the plan view labelled the padded plot grid's edge (11.22 m) as the largest reach
     from boomtool.io.loader import load_spec
@@ -326,8 +363,8 @@ def test_pdf_renders_with_the_expected_pages(paper_pdf, tmp_path):
     subprocess.run([pdftoppm, "-r", "40", "-png", str(path), str(tmp_path / "page")],
                    check=True, capture_output=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
-    # the verdict page, 2 text pages (summary; segment times, export, provenance), 5 figures
-    assert len(pages) == 8
+    # the verdict page, 2 text pages (summary; segment times, export, provenance), 8 figures
+    assert len(pages) == 11
     first = subprocess.run([_tool("pdftotext", "poppler-utils"), "-f", "1", "-l", "1",
                             str(path), "-"], capture_output=True, text=True, check=True).stdout
     assert "Verdict: PASS" in first and "Headline figures" in first
