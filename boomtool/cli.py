@@ -240,7 +240,7 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
 
 
 @cli.command()
-@click.argument("spec", type=click.Path(path_type=Path))
+@click.argument("specs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="Report file: .html (one self-contained page) or .pdf.")
 @click.option("--format", "fmt", type=click.Choice(["html", "pdf"]), default=None,
@@ -252,21 +252,30 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
               help="Velocity saturation: exact (largest feasible scale) or the paper's rule.")
 @click.option("--compare", is_flag=True, help="Add the strategies compared against the lower "
                                               "bound (slower: five simulations per cycle).")
-def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ...],
-           mode: str, compare: bool) -> None:
-    """Write a tuning report (HTML or PDF) with the paper's figures; fits SPEC first if it has
-    no schedule."""
+def report(specs: tuple[Path, ...], output: Path, fmt: str | None,
+           cycle_names: tuple[str, ...], mode: str, compare: bool) -> None:
+    """Write a tuning report (HTML or PDF): the verdict first, then the paper's figures; fits
+    SPEC first if it has no schedule. With two specs (A B), a comparison of variant B against
+    A: headline figures and gates side by side with the differences, figures overlaid."""
     from boomtool.report import ReportOptions, format_for_path, write_report
+    from boomtool.report.make import write_comparison
 
+    if len(specs) > 2:
+        raise click.BadParameter("give one spec, or two (A B) to compare", param_hint="SPECS")
     fmt = fmt or format_for_path(output)
     if fmt is None:
         raise click.BadParameter(f"{output.name}: unknown extension; use .html or .pdf, or "
                                  f"--format", param_hint="-o/--output")
-    _check_cycle_names(spec, cycle_names)
-    data = write_report(spec, output, fmt, ReportOptions(cycles=cycle_names, mode=mode,
-                                                         compare=compare))
-    for note in data.notes:
-        click.echo(f"note: {note}", err=True)
+    for spec in specs:
+        _check_cycle_names(spec, cycle_names)
+    options = ReportOptions(cycles=cycle_names, mode=mode, compare=compare)
+    if len(specs) == 2:
+        made = write_comparison(specs[0], specs[1], output, fmt, options)
+    else:
+        made = (write_report(specs[0], output, fmt, options),)
+    for data in made:
+        for note in (*data.warnings, *data.notes):
+            click.echo(f"note: {data.spec.name}: {note}", err=True)
     click.echo(f"wrote {output}", err=True)
 
 

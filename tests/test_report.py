@@ -596,3 +596,37 @@ def test_format_for_path():
     assert format_for_path("r.docx") is None
     with pytest.raises(ReportError, match="unknown report format"):
         render(None, "docx")  # type: ignore[arg-type]
+
+
+def test_variant_against_variant(runner, tmp_path):
+    # B: the paper boom with a stronger extension holding force and a slower jib
+    text = PAPER.read_text().replace("name: paper-forwarder", "name: paper-b").replace(
+        "extension_force_n: 16000", "extension_force_n: 24000").replace(
+        "speed_rad_per_s: 1.23", "speed_rad_per_s: 0.9")
+    b = tmp_path / "b.yaml"
+    b.write_text(text)
+    for fmt in ("html", "pdf"):
+        out = tmp_path / f"cmp.{fmt}"
+        result = runner.invoke(cli, ["report", str(PAPER), str(b), "-o", str(out)])
+        assert result.exit_code == 0, result.output
+        assert out.stat().st_size > 10_000
+    html = (tmp_path / "cmp.html").read_text()
+    assert "Variant comparison: paper-b against paper-forwarder" in html
+    assert html.count('<img src="data:image/png;base64,') == 3
+    assert not re.search(r"https?:", html) and "<script" not in html
+    from boomtool.report.comparison import build_comparison
+    from boomtool.report.make import report_data
+
+    options = ReportOptions(now=NOW, grid=40)
+    cmp = build_comparison(report_data(PAPER, options), report_data(b, options))
+    headline, gates = cmp.tables
+    rows = {r[0]: r for r in headline.rows}
+    assert rows["largest reach"][3] == "+0.000 m"  # same geometry
+    a_time, b_time = (float(rows["cycle paper-abc time"][k].split()[0]) for k in (1, 2))
+    assert b_time > a_time  # the slower jib costs time
+    assert rows["cycle paper-abc time"][3] == f"{b_time - a_time:+.3f} s"
+    assert float(rows["largest payload"][3].split()[0]) > 0  # the stronger extension lifts more
+    assert [r[0] for r in gates.rows] == [g.gate for g in cmp.a.gates]
+    result = runner.invoke(cli, ["report", str(PAPER), str(b), str(b), "-o",
+                                 str(tmp_path / "x.html")])
+    assert result.exit_code == 2 and "give one spec, or two" in result.output

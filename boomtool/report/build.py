@@ -220,7 +220,9 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         comparison_tables=_comparison_tables(used, views) if options.compare else (),
         gates=evaluation.gates, warnings=tuple(warnings),
         crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
-        headline=_headline(used, cmap, stats, views, segments, evaluation))
+        headline=_headline(used, cmap, stats, views, segments, evaluation),
+        headline_values=headline_values(used, cmap, stats, views, evaluation),
+        capacity_map=cmap)
 
 
 def _crane_figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,
@@ -313,6 +315,28 @@ def lifting_moment(spec: BoomSpec, cmap: CapacityMap) -> tuple[float, float, flo
         return math.nan, math.nan, math.nan, math.nan
     i, j = np.unravel_index(np.nanargmax(moment), moment.shape)
     return float(moment[i, j]), float(cap[i, j]), float(cmap.r_axis[i]), float(cmap.z_axis[j])
+
+
+def headline_values(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,
+                    views: list[CycleView], evaluation: Evaluation
+                    ) -> tuple[tuple[str, float, str], ...]:
+    """The headline figures as numbers: (figure, value, unit), NaN where there is none."""
+    env = workspace_envelope(spec.geometry, spec.joints)
+    rows = [("largest reach", env.r_max, "m")]
+    rows += [(f"cycle {v.name} time", v.result.time_s if v.result is not None else math.nan,
+              "s") for v in views]
+    if cmap is not None and spec.lift is not None and np.any(cmap.scored):
+        moment, _, _, _ = lifting_moment(spec, cmap)
+        rows += [("gross lifting moment", moment, "t·m"),
+                 ("largest payload", float(np.max(cmap.optimal_capacity[cmap.scored])), "kg")]
+    if stats is not None:
+        rows += [("capacity ratio mean", stats.mean, ""), ("capacity ratio p5", stats.p5, "")]
+    for g in evaluation.gates:
+        if g.gate in ("capacity_path", "d3_lag", "singularity", "pump_limited",
+                      "end_stop_speed", "table_error"):
+            rows.append((f"gate {g.gate}", math.nan if g.value is None else g.value,
+                         {"d3_lag": "m", "table_error": "mm"}.get(g.gate, "")))
+    return tuple(rows)
 
 
 def _headline(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,

@@ -64,3 +64,30 @@ def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | 
     data = build_report(spec, options, spec_file=str(spec_path), spec_bytes=spec_bytes)
     write_atomic(output, render(data, fmt))
     return data
+
+
+def report_data(spec_path: str | Path, options: ReportOptions | None = None) -> ReportData:
+    """Load the spec at ``spec_path`` and build its report's data (the date resolved)."""
+    spec_path = Path(spec_path)
+    spec = load_spec(spec_path)
+    options = options or ReportOptions()
+    options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
+    return build_report(spec, options, spec_file=str(spec_path))
+
+
+def write_comparison(a_path: str | Path, b_path: str | Path, output: str | Path,
+                     fmt: ReportFormat | None = None,
+                     options: ReportOptions | None = None) -> tuple[ReportData, ReportData]:
+    """Variant B (``b_path``) beside variant A (``a_path``) into ``output``
+    (:mod:`boomtool.report.comparison`); returns both reports' data."""
+    from boomtool.report.comparison import build_comparison, render_comparison
+
+    output = Path(output)
+    fmt = fmt or format_for_path(output)
+    if fmt is None:
+        raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
+    options = ReportOptions(**{**(options or ReportOptions()).__dict__,
+                               "now": report_date((options or ReportOptions()).now)})
+    a, b = report_data(a_path, options), report_data(b_path, options)
+    write_atomic(output, render_comparison(build_comparison(a, b), fmt))
+    return a, b

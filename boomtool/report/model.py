@@ -20,7 +20,7 @@ import numpy as np
 from boomtool.check import GATE_MEANING, GateResult
 from boomtool.control import SaturationMode
 from boomtool.errors import BoomtoolError
-from boomtool.fit import RatioStats
+from boomtool.fit import CapacityMap, RatioStats
 from boomtool.simulate import SATURATION_REPORT_S, CycleResult
 from boomtool.spec import BoomSpec, Cycle
 
@@ -315,6 +315,9 @@ class ReportData:
     warnings: tuple[str, ...] = ()
     headline: tuple[tuple[str, str], ...] = ()
     crane_tables: tuple[Table, ...] = ()
+    #: (figure, value, unit) of the headline as numbers, for comparing variants.
+    headline_values: tuple[tuple[str, float, str], ...] = ()
+    capacity_map: CapacityMap | None = field(default=None, repr=False, compare=False)
 
     @property
     def verdict(self) -> bool | None:
