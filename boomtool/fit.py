@@ -172,7 +172,22 @@ class RatioEvaluator:
         return np.minimum(cap / self.best, 1.0)
 
     def of_schedule(self, schedule: Schedule) -> np.ndarray:
+        if isinstance(schedule, CircleZonesSchedule):  # the fit's objective: d3 only, fast
+            return self.ratios(circle_d3(schedule.spec, self.r, self.z))
         return self.ratios(schedule.evaluate(self.r, self.z).d3)
+
+
+def circle_d3(spec: CircleSchedule, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """d3 [m] of two-circle zones at (r, z) (arrays of one shape): the value of
+    :meth:`CircleZonesSchedule.evaluate` without its gradient (to rounding), for the fit's
+    inner loop."""
+    upper = z >= spec.z_c
+    u, lo = spec.upper, spec.lower
+    rho = np.hypot(r - np.where(upper, u.r_centre, lo.r_centre), z - spec.z_c)
+    p = np.where(upper, 0.5 * (u.rho_max + u.rho_min), 0.5 * (lo.rho_max + lo.rho_min))
+    q = np.where(upper, 0.5 * (u.rho_max - u.rho_min), 0.5 * (lo.rho_max - lo.rho_min))
+    t = np.clip((rho - p) / q, -1.0, 1.0)
+    return spec.d3_low + (spec.d3_high - spec.d3_low) * 0.5 * (1.0 + t * (1.5 - 0.5 * t * t))
 
 
 @dataclass(frozen=True)

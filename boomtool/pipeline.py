@@ -171,8 +171,7 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     log(f"      verification {'passed' if exported.verification.passed else 'FAILED'}")
     log("[5/5] writing the report")
     options = ReportOptions(export_summary=summary, now=report_date(None), grid=grid)
-    data = build_report(tuned, options, spec_file=str(tuned_path),
-                        spec_bytes=tuned_path.read_bytes(), cmap=fitted.map,
+    data = build_report(tuned, options, spec_file=str(tuned_path), cmap=fitted.map,
                         simulations=chosen.cycles, notes=(why,))
     for fmt in ("html", "pdf") if pdf else ("html",):
         write_atomic(out_dir / f"report.{fmt}", render(data, fmt))

@@ -14,6 +14,7 @@ from boomtool.cli import cli
 from boomtool.fit import (
     capacity_map,
     circle_params,
+    circles_from_params,
     fit,
     fit_circles,
     fit_table,
@@ -236,3 +237,14 @@ def test_a_cylinder_through_dead_centre_inside_its_range_is_invalid(paper_mappin
     assert np.all(lever > 0)
     theta = np.radians(np.linspace(150, 178, 200))
     assert np.min(cylinder_lever(spec.lift.actuators["jib"], theta)[1]) < 0
+
+
+def test_fast_circle_d3_equals_the_schedule(paper_spec):
+    from boomtool.fit import circle_d3
+
+    rng = np.random.default_rng(3)
+    r, z = rng.uniform(-1, 9, 5000), rng.uniform(-5, 9, 5000)
+    for schedule in (paper_spec.schedule, circles_from_params(
+            np.array([2.4, 5.0, 1.4, 3.0, 6.0, 0.0, 1.4]))):
+        exact = make_schedule(schedule).evaluate(r, z).d3
+        assert np.allclose(circle_d3(schedule, r, z), exact, rtol=0, atol=1e-12)

@@ -131,10 +131,11 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                  spec_bytes: bytes | None = None, cmap: CapacityMap | None = None,
                  simulations: Mapping[str, CycleResult] | None = None,
                  notes: tuple[str, ...] = ()) -> ReportData:
-    """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` and
-    ``spec_bytes`` (the file's name and content) go into the provenance. ``cmap`` and
-    ``simulations`` (by cycle name, made with the options' mode and dt): results already
-    computed for this spec and its schedule (``boomtool tune`` passes its own), not redone.
+    """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` (the
+    file's name) goes into the provenance with :func:`spec_digest` of ``spec`` (``spec_bytes``
+    is accepted for older callers and not used: the file's own bytes would give a second hash).
+    ``cmap`` and ``simulations`` (by cycle name, made with the options' mode and dt): results
+    already computed for this spec and its schedule (``boomtool tune`` passes its own).
     notes: sentences the report shows first (e.g. which schedule tune kept and why).
 
     Raises ReportError for bad options and SimulationError for an unknown cycle name; a cycle

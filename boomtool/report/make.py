@@ -50,18 +50,11 @@ def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | 
                  options: ReportOptions | None = None) -> ReportData:
     """Report on the spec at ``spec_path`` into ``output`` (format from ``fmt`` or the
     extension); returns the report's data."""
-    spec_path, output = Path(spec_path), Path(output)
+    output = Path(output)
     fmt = fmt or format_for_path(output)
     if fmt is None:
         raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
-    spec = load_spec(spec_path)
-    options = options or ReportOptions()
-    try:
-        spec_bytes = spec_path.read_bytes()
-    except OSError as exc:
-        raise ReportError(f"{spec_path}: cannot read: {exc.strerror}") from None
-    options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
-    data = build_report(spec, options, spec_file=str(spec_path), spec_bytes=spec_bytes)
+    data = report_data(spec_path, options)
     write_atomic(output, render(data, fmt))
     return data
 
@@ -86,8 +79,8 @@ def write_comparison(a_path: str | Path, b_path: str | Path, output: str | Path,
     fmt = fmt or format_for_path(output)
     if fmt is None:
         raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
-    options = ReportOptions(**{**(options or ReportOptions()).__dict__,
-                               "now": report_date((options or ReportOptions()).now)})
+    options = options or ReportOptions()
+    options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
     a, b = report_data(a_path, options), report_data(b_path, options)
     write_atomic(output, render_comparison(build_comparison(a, b), fmt))
     return a, b

@@ -335,9 +335,12 @@ class ReportData:
             rows.append((g.gate, result, gate_value_text(g.gate, g.value),
                          gate_value_text(g.gate, g.threshold, threshold=True),
                          GATE_MEANING.get(g.gate, ""), g.message if g.passed is not True else ""))
+        mode = ("" if self.provenance.mode == "exact" else
+                f" Simulated with the {self.provenance.mode} saturation rule, not the exact one "
+                f"check uses.")
         return Table("Verdict", ("gate", "result", "value", "threshold", "checks", "detail"),
                      tuple(rows), "The gates of `boomtool check` with its default thresholds, "
-                     "on the cycles and capacity map of this report.")
+                     "on the cycles and capacity map of this report." + mode)
 
     def headline_table(self) -> Table:
         return Table("Headline figures", ("figure", "value"), self.headline)
