@@ -321,8 +321,10 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, jobs: int,
           as_json: bool) -> None:
-    """Gate boom variants for CI: valid spec, capacity, cycles, slowdown, limits, singularity,
-    export verification. A directory means every spec in it. Exit 0 if all pass, 1 if not."""
+    """Gate boom variants for CI: valid spec, capacity (workspace and along the cycles),
+    cycles, slowdown, d3 lag, limits, end-stop speed, singularity, pump, export and its
+    tolerance. A directory means every spec in it. Exit 0 if all pass, 1 if not, 2 for usage
+    errors (a criteria file included)."""
     from boomtool import check as gating
     from boomtool.io.files import write_atomic
     from boomtool.io.yaml_spec import read_yaml
