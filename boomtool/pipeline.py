@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -115,6 +116,20 @@ def choose_schedule(own: ScheduleRun | None, fitted: ScheduleRun) -> tuple[Sched
                     f"it replaces the spec's")
 
 
+def _render_reports(data, out_dir: Path, pdf: bool) -> None:
+    """report.html, and report.pdf rendered at the same time in a second process (the two
+    renderers share nothing but the data, and drawing the figures is most of the time)."""
+    from boomtool.report import render
+
+    if not pdf:
+        write_atomic(out_dir / "report.html", render(data, "html"))
+        return
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        future = pool.submit(render, data, "pdf")
+        write_atomic(out_dir / "report.html", render(data, "html"))
+        write_atomic(out_dir / "report.pdf", future.result())
+
+
 def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
          design_speed: float | str | None = AUTO, grid: int = 200, log: Log = lambda _: None,
          pdf: bool = True, strict: bool = False) -> TuneResult:
@@ -124,7 +139,7 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     design_speed: tip speed [m/s] the schedule must suit, None for no bound, ``AUTO`` (default)
     for the spec's fastest cycle. strict: raise :class:`TuneError` rather than keep the spec's
     schedule when the fitted one is slower on the cycles."""
-    from boomtool.report import ReportOptions, render
+    from boomtool.report import ReportOptions
     from boomtool.report.build import build_report
     from boomtool.report.make import report_date
 
@@ -173,8 +188,7 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     options = ReportOptions(export_summary=summary, now=report_date(None), grid=grid)
     data = build_report(tuned, options, spec_file=str(tuned_path), cmap=fitted.map,
                         simulations=chosen.cycles, notes=(why,))
-    for fmt in ("html", "pdf") if pdf else ("html",):
-        write_atomic(out_dir / f"report.{fmt}", render(data, fmt))
+    _render_reports(data, out_dir, pdf)
     sim = SimResult(spec.name, "exact", 1e-3, tuple(chosen.cycles.values()))
     results = {"fit": fit_to_json(spec.name, method, fitted), "simulate": sim_to_json(sim),
                "export": summary,
