@@ -5,7 +5,8 @@
 # to the main boom, position = URDF value + zero offset). This file adds what URDF cannot hold:
 # direction-dependent speeds, braking zones, lift data, control settings, a first-guess d3
 # schedule and a work cycle.
-# Fields given under joints override or extend the URDF's; limits stay the URDF's.
+# Fields given under joints override or extend the URDF's; limits stay the URDF's but the jib's
+# upper one (see joints.jib).
 #
 # All figures are typical of public data sheets for cranes of this class, not one maker's model.
 # Frame: z = 0 at the slewing bearing (about 1.5 m above the ground on a typical truck chassis);
@@ -29,7 +30,11 @@ joints:
     speed_pos_rad_per_s: 0.36
     speed_neg_rad_per_s: 0.28
     braking_zone_deg: 4
-  jib:                      # θ2 relative to the main boom, 3..175 deg
+  jib:                      # θ2 relative to the main boom, 3..150 deg (URDF: 3..175 deg)
+    # The URDF's 175 deg needs a linkage: this two-pin jib cylinder passes dead centre at
+    # 157.8 deg (its lever arm changes sign), which `boomtool validate` rejects, so the range
+    # stops at 150 deg (lever still 0.04 m there).
+    upper_deg: 150
     # positive = jib folding in (cylinder retracting: faster); negative = jib out
     speed_pos_rad_per_s: 0.40
     speed_neg_rad_per_s: 0.32
@@ -39,8 +44,9 @@ joints:
 control:
   tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3)
 schedule:
-  # Fitted by `boomtool fit booms/truck-loader.yaml` (boomtool 0.1.0, circles, 200x200 map):
-  # capacity ratio mean 0.948, p5 0.527 over the workspace. Both inner circles pass behind the
+  # Fitted by `boomtool fit booms/truck-loader.yaml` (boomtool 0.1.0, circles, 200x200 map)
+  # when the jib went to 175 deg: capacity ratio mean 0.948, p5 0.527 over the workspace; with
+  # the 150 deg limit 0.987, p5 0.973 (`boomtool report`, 120x120 map). Both inner circles pass behind the
   # slewing axis, so the two zones meet continuously wherever the tip can be (r >= 0).
   type: circles
   z_c_m: 2.1395

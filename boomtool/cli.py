@@ -4,6 +4,7 @@ library errors into exit codes (0 ok, 1 failed or invalid, 2 usage)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -174,9 +175,10 @@ def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: f
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form: the paper's two-circle zones or a table.")
-@click.option("--design-speed", type=float, default=None,
+@click.option("--design-speed", default=None, metavar="V|none",
               help="Tip speed [m/s] at which the schedule must not ask the extension for more "
-                   "than its speed limit.")
+                   "than its speed limit. Default: the fastest cycle speed in the spec (its "
+                   "own cycles, else the built-in ones at 1 m/s); 'none' for no such bound.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
               help="Capacity map resolution (cells per axis).")
 @click.option("--table-size", type=(click.IntRange(4, 256), click.IntRange(4, 256)),
@@ -186,7 +188,7 @@ def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: f
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
               help="Write the spec with the fitted schedule (YAML).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def fit(spec: Path, method: str, design_speed: float | None, grid: int,
+def fit(spec: Path, method: str, design_speed: str | None, grid: int,
         table_size: tuple[int, int], tradeoff: str, output: Path | None, as_json: bool) -> None:
     """Fit the d3 schedule that maximises lifting capacity over the workspace."""
     from boomtool import fit as fitting
@@ -194,9 +196,7 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
     from boomtool.io.results import fit_to_json
 
     boom = _load_for_fit(spec)
-    if design_speed is not None and not (design_speed > 0 and design_speed < 100):
-        raise click.BadParameter("must be a tip speed in m/s, 0 < V < 100",
-                                 param_hint="--design-speed")
+    design_speed = _design_speed(design_speed, boom)
     speeds = _parse_speeds(tradeoff)
     with _progress("capacity map") as progress:
         result = fitting.fit(boom, method, design_speed, grid=grid, table_size=table_size,
@@ -216,7 +216,9 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
         click.echo(f"  (the spec's own circles: mean {old.mean:.3f}  p5 {old.p5:.3f}  "
                    f"min {old.min:.3f})")
     click.echo(f"  largest schedule gradient {result.max_gradient:.3f} m/m")
-    if design_speed is not None:
+    if design_speed is None:
+        click.echo("  design speed: none (the slope is not limited by the extension's speed)")
+    else:
         ext = boom.joints["extension"]
         click.echo(f"  extension speed needed at {design_speed:g} m/s: "
                    f"{result.extension_speed_needed:.3f} m/s (limit "
@@ -272,7 +274,7 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
 
 
 @cli.command()
-@click.argument("spec", type=click.Path(path_type=Path))
+@click.argument("specs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="Report file: .html (one self-contained page) or .pdf.")
 @click.option("--format", "fmt", type=click.Choice(["html", "pdf"]), default=None,
@@ -284,20 +286,30 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
               help="Velocity saturation: exact (largest feasible scale) or the paper's rule.")
 @click.option("--compare", is_flag=True, help="Add the strategies compared against the lower "
                                               "bound (slower: five simulations per cycle).")
-def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ...],
-           mode: str, compare: bool) -> None:
-    """Write a tuning report (HTML or PDF) with the paper's figures; fits SPEC first if it has
-    no schedule."""
+def report(specs: tuple[Path, ...], output: Path, fmt: str | None,
+           cycle_names: tuple[str, ...], mode: str, compare: bool) -> None:
+    """Write a tuning report (HTML or PDF): the verdict first, then the paper's figures; fits
+    SPEC first if it has no schedule. With two specs (A B), a comparison of variant B against
+    A: headline figures and gates side by side with the differences, figures overlaid."""
     from boomtool.report import ReportOptions, format_for_path, write_report
+    from boomtool.report.make import write_comparison
 
+    if len(specs) > 2:
+        raise click.BadParameter("give one spec, or two (A B) to compare", param_hint="SPECS")
     fmt = fmt or format_for_path(output)
     if fmt is None:
         raise click.BadParameter(f"{output.name}: unknown extension; use .html or .pdf, or "
                                  f"--format", param_hint="-o/--output")
-    data = write_report(spec, output, fmt, ReportOptions(cycles=cycle_names, mode=mode,
-                                                         compare=compare))
-    for note in data.notes:
-        click.echo(f"note: {note}", err=True)
+    for spec in specs:
+        _check_cycle_names(spec, cycle_names)
+    options = ReportOptions(cycles=cycle_names, mode=mode, compare=compare)
+    if len(specs) == 2:
+        made = write_comparison(specs[0], specs[1], output, fmt, options)
+    else:
+        made = (write_report(specs[0], output, fmt, options),)
+    for data in made:
+        for note in (*data.warnings, *data.notes):
+            click.echo(f"note: {data.spec.name}: {note}", err=True)
     click.echo(f"wrote {output}", err=True)
 
 
@@ -307,18 +319,23 @@ def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ..
               help="Output directory for the tuned spec, C package, reports and results.")
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form to fit.")
-@click.option("--design-speed", type=float, default=None,
-              help="Tip speed [m/s] the schedule must suit without saturating the extension.")
+@click.option("--design-speed", default=None, metavar="V|none",
+              help="Tip speed [m/s] the schedule must suit without saturating the extension. "
+                   "Default: the fastest cycle speed in the spec; 'none' for no such bound.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
               help="Capacity map resolution (cells per axis).")
-def tune(spec: Path | None, output: Path, method: str, design_speed: float | None,
-         grid: int) -> None:
+@click.option("--strict", is_flag=True,
+              help="Fail (exit 1) when the fitted schedule is slower on the spec's cycles than "
+                   "the spec's own, instead of keeping the spec's.")
+def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
+         grid: int, strict: bool) -> None:
     """Fit, simulate, export (verified) and report in one go; SPEC defaults to the bundled
-    paper forwarder."""
+    paper forwarder. When SPEC has a schedule, the fitted one replaces it only if it is as
+    fast on SPEC's cycles."""
     from boomtool.pipeline import tune as run_tune
 
-    result = run_tune(spec, output, method=method, design_speed=design_speed, grid=grid,
-                      log=lambda line: click.echo(line, err=True))
+    result = run_tune(spec, output, method=method, design_speed=_design_speed(design_speed),
+                      grid=grid, log=lambda line: click.echo(line, err=True), strict=strict)
     click.echo(f"wrote {len(result.files)} files to {output}:")
     for name in result.files:
         click.echo(f"  {name}")
@@ -338,18 +355,24 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: float | Non
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, jobs: int,
           as_json: bool) -> None:
-    """Gate boom variants for CI: valid spec, capacity, cycles, slowdown, limits, singularity,
-    export verification. A directory means every spec in it. Exit 0 if all pass, 1 if not."""
+    """Gate boom variants for CI: valid spec, capacity (workspace and along the cycles),
+    cycles, slowdown, d3 lag, limits, end-stop speed, singularity, pump, export and its
+    tolerance. A directory means every spec in it. Exit 0 if all pass, 1 if not, 2 for usage
+    errors (a criteria file included)."""
     from boomtool import check as gating
     from boomtool.io.files import write_atomic
     from boomtool.io.yaml_spec import read_yaml
 
     rules = gating.Criteria()
-    if criteria is not None:
-        rules = gating.criteria_from_mapping(read_yaml(criteria), str(criteria))
     paths = gating.spec_paths(list(specs))
     if not paths:
         raise click.BadParameter("no spec files found", param_hint="SPECS")
+    if criteria is not None:
+        try:
+            rules = gating.criteria_from_mapping(read_yaml(criteria), str(criteria))
+            gating.check_variant_names(rules, gating.variant_names(paths), str(criteria))
+        except gating.CriteriaError as exc:  # a criteria file is part of the command: usage
+            raise click.BadParameter(str(exc), param_hint="--criteria") from None
     results = gating.run_checks(paths, rules, jobs)
     if junit is not None:
         write_atomic(junit, gating.to_junit(results))
@@ -387,6 +410,22 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
             click.echo(format_comparison(r))
 
 
+def _check_cycle_names(path: Path, names: tuple[str, ...]) -> None:
+    """--cycle names the spec or the built-ins know, else a usage error (exit 2)."""
+    from boomtool.cycles import resolve_cycle
+    from boomtool.errors import SimulationError
+    from boomtool.io.loader import load_spec
+
+    if not names:
+        return
+    boom = load_spec(path)
+    for name in names:
+        try:
+            resolve_cycle(boom, name)
+        except SimulationError as exc:
+            raise click.BadParameter(str(exc), param_hint="--cycle") from None
+
+
 def _load_for_fit(path: Path):
     from boomtool.io.loader import load_spec
 
@@ -395,6 +434,26 @@ def _load_for_fit(path: Path):
         raise LibraryError(f"{path}: lift: is required to fit a schedule (cylinders or torque "
                            f"curves, extension force, link masses)")
     return boom
+
+
+def _design_speed(text: str | None, boom=None) -> float | str | None:
+    """--design-speed: a tip speed in m/s, 'none', or (not given) the spec's fastest cycle
+    (``boom``'s, else the pipeline's "auto")."""
+    from boomtool.fit import default_design_speed
+    from boomtool.pipeline import AUTO
+
+    if text is None:
+        return default_design_speed(boom) if boom is not None else AUTO
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (0 < value < 100):
+        raise click.BadParameter(f"{text!r}: must be a tip speed in m/s, 0 < V < 100, or none",
+                                 param_hint="--design-speed")
+    return value
 
 
 def _parse_speeds(text: str) -> tuple[float, ...]:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage, optimize
 
+from boomtool.cycles import standard_cycles
 from boomtool.kinematics import inverse_planar, workspace_envelope
 from boomtool.lift import LIFT_JOINTS, capacity
 from boomtool.schedule import CircleZonesSchedule, Schedule, make_schedule
@@ -171,7 +172,22 @@ class RatioEvaluator:
         return np.minimum(cap / self.best, 1.0)
 
     def of_schedule(self, schedule: Schedule) -> np.ndarray:
+        if isinstance(schedule, CircleZonesSchedule):  # the fit's objective: d3 only, fast
+            return self.ratios(circle_d3(schedule.spec, self.r, self.z))
         return self.ratios(schedule.evaluate(self.r, self.z).d3)
+
+
+def circle_d3(spec: CircleSchedule, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """d3 [m] of two-circle zones at (r, z) (arrays of one shape): the value of
+    :meth:`CircleZonesSchedule.evaluate` without its gradient (to rounding), for the fit's
+    inner loop."""
+    upper = z >= spec.z_c
+    u, lo = spec.upper, spec.lower
+    rho = np.hypot(r - np.where(upper, u.r_centre, lo.r_centre), z - spec.z_c)
+    p = np.where(upper, 0.5 * (u.rho_max + u.rho_min), 0.5 * (lo.rho_max + lo.rho_min))
+    q = np.where(upper, 0.5 * (u.rho_max - u.rho_min), 0.5 * (lo.rho_max - lo.rho_min))
+    t = np.clip((rho - p) / q, -1.0, 1.0)
+    return spec.d3_low + (spec.d3_high - spec.d3_low) * 0.5 * (1.0 + t * (1.5 - 0.5 * t * t))
 
 
 @dataclass(frozen=True)
@@ -398,6 +414,12 @@ def fit(spec: BoomSpec, method: str = "circles", design_speed: float | None = No
                      extension_speed_needed=grad * design_speed if design_speed else None,
                      table_error_m=table_error, map=cmap, tradeoff=tuple(tradeoff),
                      paper_capacity_ratio=paper_stats)
+
+
+def default_design_speed(spec: BoomSpec) -> float:
+    """The design tip speed [m/s] a fit uses by default: the fastest of the spec's standard
+    cycles (its own, else the built-in ones), so the fitted schedule suits what it is run at."""
+    return max(cycle.speed for cycle in standard_cycles(spec))
 
 
 def table_error_bound(schedule: Schedule, cmap: CapacityMap) -> float:

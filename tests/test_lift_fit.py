@@ -14,6 +14,7 @@ from boomtool.cli import cli
 from boomtool.fit import (
     capacity_map,
     circle_params,
+    circles_from_params,
     fit,
     fit_circles,
     fit_table,
@@ -212,3 +213,38 @@ def test_fit_without_lift_data_is_a_clear_error(tmp_path):
     result = CliRunner().invoke(cli, ["fit", str(spec)])
     assert result.exit_code == 1
     assert "lift: is required to fit a schedule" in result.output
+
+
+def test_a_cylinder_through_dead_centre_inside_its_range_is_invalid(paper_mapping):
+    from boomtool.errors import SpecError
+    from boomtool.io.mapping import spec_from_mapping
+
+    # the truck loader's two-pin jib cylinder, over the URDF's 3..175 deg: dead centre at 157.8
+    paper_mapping["lift"]["actuators"]["jib"] = {"cylinder": {
+        "base_m": [-2.50, -0.40], "rod_end_m": [-0.28, -0.17], "bore_mm": 125, "rod_mm": 70,
+        "relief_pressure_bar": 300}}
+    with pytest.raises(SpecError) as info:
+        spec_from_mapping(paper_mapping, "boom.yaml")
+    (problem,) = [str(p) for p in info.value.problems]
+    assert problem.startswith("boom.yaml: lift.actuators.jib.cylinder: [2.0, 178.0]: the "
+                              "cylinder passes dead centre at jib = 157.8 deg inside the joint's "
+                              "range (its lever arm changes sign there)")
+    paper_mapping["joints"]["jib"]["upper_deg"] = 150  # stops short of it: valid, and the
+    del paper_mapping["cycles"]  # (point A needs a jib folded beyond 150 deg)
+    spec = spec_from_mapping(paper_mapping, "boom.yaml")  # lever keeps its sign over the range
+    theta = np.linspace(spec.joints["jib"].lower, spec.joints["jib"].upper, 500)
+    _, lever = cylinder_lever(spec.lift.actuators["jib"], theta)
+    assert np.all(lever > 0)
+    theta = np.radians(np.linspace(150, 178, 200))
+    assert np.min(cylinder_lever(spec.lift.actuators["jib"], theta)[1]) < 0
+
+
+def test_fast_circle_d3_equals_the_schedule(paper_spec):
+    from boomtool.fit import circle_d3
+
+    rng = np.random.default_rng(3)
+    r, z = rng.uniform(-1, 9, 5000), rng.uniform(-5, 9, 5000)
+    for schedule in (paper_spec.schedule, circles_from_params(
+            np.array([2.4, 5.0, 1.4, 3.0, 6.0, 0.0, 1.4]))):
+        exact = make_schedule(schedule).evaluate(r, z).d3
+        assert np.allclose(circle_d3(schedule, r, z), exact, rtol=0, atol=1e-12)

@@ -12,24 +12,36 @@ import functools
 import hashlib
 import math
 import platform
+from collections.abc import Mapping
 from datetime import datetime, timezone
 
 import numpy as np
 
 from boomtool import __version__, units
 from boomtool.bounds import cycle_points, schedule_free_bound
+from boomtool.check import (
+    DEFAULT_THRESHOLDS,
+    PATH_STRIDE,
+    CycleRun,
+    Evaluation,
+    evaluate_spec,
+    path_capacity,
+)
 from boomtool.cycles import resolve_cycle, standard_cycles
 from boomtool.errors import SimulationError
 from boomtool.fit import (
     CapacityMap,
     RatioStats,
     capacity_map,
+    default_design_speed,
     fit,
     map_grid,
     ratio_stats,
     schedule_capacity_ratio,
 )
+from boomtool.hydraulics import joint_displacement
 from boomtool.kinematics import reachable_mask, workspace_envelope
+from boomtool.lift import LIFT_JOINTS
 from boomtool.report import figures
 from boomtool.report.model import (
     CycleView,
@@ -42,10 +54,11 @@ from boomtool.report.model import (
     SegmentRow,
     Table,
     WorkspaceView,
+    gate_value_text,
 )
 from boomtool.report.style import FIGURE_WIDTH_IN
 from boomtool.schedule import make_schedule
-from boomtool.simulate import simulate_cycle
+from boomtool.simulate import CycleResult, simulate_cycle
 from boomtool.spec import (
     JOINT_NAMES,
     BoomSpec,
@@ -64,6 +77,15 @@ OUTLINE_GRID = 200
 def spec_sha256(data: bytes) -> str:
     """SHA-256 of a spec file's bytes (hex)."""
     return hashlib.sha256(data).hexdigest()
+
+
+def spec_digest(spec: BoomSpec) -> str:
+    """The spec's SHA-256 as every boomtool output quotes it: of its canonical YAML (what
+    ``boomtool convert`` writes; comments and layout of the file do not count), the same hash
+    the generated C, ST and A2L carry (:func:`boomtool.export.c_code.spec_digest`)."""
+    from boomtool.export.c_code import spec_digest as digest
+
+    return digest(spec)
 
 
 def _comparison_tables(spec: BoomSpec, views: list[CycleView]) -> tuple[Table, ...]:
@@ -106,9 +128,15 @@ def _segment_bounds(spec: BoomSpec, cycle: Cycle, speed: float) -> list[float | 
 
 
 def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_file: str = "",
-                 spec_bytes: bytes | None = None) -> ReportData:
-    """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` and
-    ``spec_bytes`` (the file's name and content) go into the provenance.
+                 spec_bytes: bytes | None = None, cmap: CapacityMap | None = None,
+                 simulations: Mapping[str, CycleResult] | None = None,
+                 notes: tuple[str, ...] = ()) -> ReportData:
+    """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` (the
+    file's name) goes into the provenance with :func:`spec_digest` of ``spec`` (``spec_bytes``
+    is accepted for older callers and not used: the file's own bytes would give a second hash).
+    ``cmap`` and ``simulations`` (by cycle name, made with the options' mode and dt): results
+    already computed for this spec and its schedule (``boomtool tune`` passes its own).
+    notes: sentences the report shows first (e.g. which schedule tune kept and why).
 
     Raises ReportError for bad options and SimulationError for an unknown cycle name; a cycle
     that fails to simulate is reported in the report, not raised."""
@@ -117,20 +145,21 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     now = _utc(options.now) if options.now is not None else datetime.now(timezone.utc)
     cycles = ([resolve_cycle(spec, n) for n in options.cycles] if options.cycles
               else standard_cycles(spec))
-    notes: list[str] = []
-    cmap: CapacityMap | None = None
+    notes: list[str] = list(notes)
     used = spec
     source: ScheduleSource = "spec" if spec.schedule is not None else "none"
     if spec.lift is not None:
         if spec.schedule is None:
-            result = fit(spec, options.fit_method, None, grid=options.grid)
+            result = fit(spec, options.fit_method, default_design_speed(spec),
+                         grid=options.grid)
             used, cmap, source = result.spec, result.map, "fitted"
             notes.append(
                 f"The spec has no d3 schedule: it was fitted first ({options.fit_method} "
                 f"method on a {options.grid} × {options.grid} capacity map, as `boomtool fit "
-                f"--method {options.fit_method}` does), and this report shows that fitted "
+                f"--method {options.fit_method}` does, for the fastest cycle's speed), and "
+                f"this report shows that fitted "
                 f"schedule. Save it with `boomtool fit SPEC -o tuned.yaml`.")
-        else:
+        elif cmap is None:
             cmap = capacity_map(spec, options.grid, options.grid)
     else:
         notes.append("The spec has no lift data, so the capacity maps (the capacity-optimal d3 "
@@ -149,6 +178,9 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         if schedule is None:
             views.append(CycleView(cycle, None, "not simulated: no d3 schedule"))
             continue
+        if simulations is not None and cycle.name in simulations:
+            views.append(CycleView(cycle, simulations[cycle.name]))
+            continue
         try:
             res = simulate_cycle(used, cycle, options.mode, dt=options.dt, schedule=schedule)
         except SimulationError as exc:
@@ -159,18 +191,26 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     segments = tuple(
         SegmentRow(cycle=v.name, label=label, start=seg.start, end=seg.end, time_s=seg.time_s,
                    ideal_time_s=seg.ideal_time_s, min_scale=seg.min_scale,
-                   saturated_s=dict(seg.saturated_s), lower_bound_s=bound)
+                   saturated_s=dict(seg.saturated_s), lower_bound_s=bound,
+                   pump_limited_s=seg.pump_limited_s)
         for v in views if v.result is not None
         for label, seg, bound in zip(v.segment_labels, v.result.segments,
                                      _segment_bounds(used, v.cycle, v.result.speed),
                                      strict=True))
     figs = _figures(used, view, cmap, ratio, stats, views)
     tables = summary_tables(used, source, stats, cmap, views)
+    evaluation = _verdict(used, cmap, views, options)
+    figs += _crane_figures(used, view, cmap, views)
+    digest = spec_digest(spec)
+    warnings = list(evaluation.warnings)
+    exported = (options.export_summary or {}).get("spec_sha256")
+    if exported and exported != digest:
+        warnings.append(f"The export was made from another spec (SHA-256 {exported[:12]}…) "
+                        f"than this report's ({digest[:12]}…).")
     provenance = Provenance(
-        tool_version=__version__, spec_file=spec_file,
-        spec_sha256=spec_sha256(spec_bytes) if spec_bytes is not None else "",
+        tool_version=__version__, spec_file=spec_file, spec_sha256=digest,
         date=now, mode=options.mode, dt_s=options.dt,
-        grid=options.grid if cmap is not None else None, versions=_versions())
+        grid=len(cmap.r_axis) if cmap is not None else None, versions=_versions())
     return ReportData(
         title=f"Tuning report: {spec.name}", spec=used, schedule_source=source,
         notes=tuple(notes), summary_tables=tables, capacity_stats=stats, figures=figs,
@@ -178,7 +218,163 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         export_summary=dict(options.export_summary) if options.export_summary is not None
         else None,
         provenance=provenance,
-        comparison_tables=_comparison_tables(used, views) if options.compare else ())
+        comparison_tables=_comparison_tables(used, views) if options.compare else (),
+        gates=evaluation.gates, warnings=tuple(warnings),
+        crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
+        headline=_headline(used, cmap, stats, views, segments, evaluation),
+        headline_values=headline_values(used, cmap, stats, views, evaluation),
+        capacity_map=cmap)
+
+
+def _crane_figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,
+                   views: list[CycleView]) -> tuple[ReportFigure, ...]:
+    """The load chart with the gross lifting moment, the limiting actuator and the capacity
+    along the cycles (with lift data only)."""
+    if cmap is None or spec.lift is None or not np.any(cmap.scored):
+        return ()
+    w = FIGURE_WIDTH_IN
+    out = [
+        ReportFigure("load-chart", "Load chart and gross lifting moment",
+                     "Left: the largest payload with the best extension against reach, at "
+                     "several heights of the tip, as a manufacturer's load chart gives it. "
+                     "Right: the gross lifting moment, payload and tool times reach, in t·m "
+                     "(tonne-metres), the figure cranes are rated by.", (w, 4.6),
+                     functools.partial(figures.draw_load_chart, cmap=cmap,
+                                       tool_mass=spec.lift.tool_mass)),
+        ReportFigure("limiting", "The actuator that limits the payload",
+                     "At each tip position (with the best extension): the joint whose "
+                     "actuator reaches its force or torque first as the payload grows. The "
+                     "share of the workspace each one limits is in the legend.", (6.6, 7.0),
+                     functools.partial(figures.draw_limiting, view=view, cmap=cmap,
+                                       names=LIFT_JOINTS))]
+    curves = []
+    for v in views:
+        if v.result is not None:
+            idx = np.unique(np.r_[np.arange(0, len(v.result.series), PATH_STRIDE),
+                                  len(v.result.series) - 1])
+            curves.append((v.name, v.result.column("t_s")[idx], path_capacity(spec, v.result)))
+    if curves:
+        out.append(ReportFigure(
+            "path-capacity", "Capacity along the cycles",
+            "The payload the boom can hold where the tip is, with the extension it actually "
+            "has, as a share of the payload with the best extension there, along each cycle "
+            "(the capacity_path gate takes its smallest value).", (w, 4.2),
+            functools.partial(figures.draw_path_capacity, curves=curves,
+                              threshold=DEFAULT_THRESHOLDS["capacity_path"])))
+    return tuple(out)
+
+
+def utilisation_table(spec: BoomSpec, view: CycleView) -> Table:
+    """Per joint on one simulated cycle: peak and mean speed as a share of the speed limit,
+    the time at the limit, and (with a hydraulics section) the share of the pump's flow."""
+    run = view.simulated
+    speeds = run.series[:, 6:10]
+    dt = float(np.median(np.diff(run.column("t_s")))) if len(run.series) > 1 else 0.0
+    flow_pos, flow_neg = joint_displacement(spec, run.series[:, 2:6])
+    flows = np.where(speeds >= 0, flow_pos * speeds, -flow_neg * speeds)
+    pump = spec.hydraulics.pump_flow if spec.hydraulics is not None else None
+    rows = []
+    for i, name in enumerate(JOINT_NAMES):
+        joint = spec.joints[name]
+        limit = np.where(speeds[:, i] >= 0, joint.speed_pos, joint.speed_neg)
+        share = np.abs(speeds[:, i]) / limit
+        at_limit = sum(s.saturated_s[name] for s in run.segments)
+        flow = ("—" if pump is None else
+                f"{np.mean(flows[:, i]) / pump:.0%} mean, {np.max(flows[:, i]) / pump:.0%} peak")
+        rows.append((name, f"{np.max(share):.0%}", f"{np.mean(share):.0%}",
+                     f"{at_limit:.2f} s ({at_limit / run.time_s:.0%})", flow))
+    pumped = sum(s.pump_limited_s for s in run.segments)
+    if pump is not None:
+        total = np.sum(flows, axis=1) / pump
+        rows.append(("pump (all joints)", "", "", f"{pumped:.2f} s ({pumped / run.time_s:.0%}) "
+                     f"pump-limited", f"{np.mean(total):.0%} mean, {np.max(total):.0%} peak"))
+    note = (f"Speed shares against each joint's limit in the direction it moves; dt = "
+            f"{dt * 1e3:g} ms. " + ("The pump's flow shares use the joints' oil displacement "
+                                   f"(hydraulics, {pump * 6e4:.0f} L/min)." if pump is not None
+                                   else "No hydraulics section: no pump."))
+    return Table(f"Speed and pump utilisation on {view.name}",
+                 ("joint", "peak speed / limit", "mean speed / limit", "at its speed limit",
+                  "share of the pump flow"), tuple(rows), note)
+
+
+def _verdict(spec: BoomSpec, cmap: CapacityMap | None, views: list[CycleView],
+             options: ReportOptions) -> Evaluation:
+    """The gates of ``boomtool check`` (default thresholds) on this report's map and cycles;
+    the export gates only when the options carry an export summary."""
+    runs = [CycleRun(v.cycle, v.result, v.error or "") for v in views]
+    return evaluate_spec(spec, cmap=cmap, runs=runs, export_summary=options.export_summary,
+                         export=False)
+
+
+def lifting_moment(spec: BoomSpec, cmap: CapacityMap) -> tuple[float, float, float, float]:
+    """The largest gross lifting moment (payload and tool × reach) [t·m] over the map, with
+    the payload [kg] and the tip position (r, z) [m] where it is reached."""
+    assert spec.lift is not None
+    cap = np.where(cmap.scored, cmap.optimal_capacity, np.nan)
+    moment = (cap + spec.lift.tool_mass) * cmap.r_axis[:, None] / 1000.0
+    if not np.any(np.isfinite(moment)):
+        return math.nan, math.nan, math.nan, math.nan
+    i, j = np.unravel_index(np.nanargmax(moment), moment.shape)
+    return float(moment[i, j]), float(cap[i, j]), float(cmap.r_axis[i]), float(cmap.z_axis[j])
+
+
+def headline_values(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,
+                    views: list[CycleView], evaluation: Evaluation
+                    ) -> tuple[tuple[str, float, str], ...]:
+    """The headline figures as numbers: (figure, value, unit), NaN where there is none."""
+    env = workspace_envelope(spec.geometry, spec.joints)
+    rows = [("largest reach", env.r_max, "m")]
+    rows += [(f"cycle {v.name} time", v.result.time_s if v.result is not None else math.nan,
+              "s") for v in views]
+    if cmap is not None and spec.lift is not None and np.any(cmap.scored):
+        moment, _, _, _ = lifting_moment(spec, cmap)
+        rows += [("gross lifting moment", moment, "t·m"),
+                 ("largest payload", float(np.max(cmap.optimal_capacity[cmap.scored])), "kg")]
+    if stats is not None:
+        rows += [("capacity ratio mean", stats.mean, ""), ("capacity ratio p5", stats.p5, "")]
+    for g in evaluation.gates:
+        if g.gate in ("capacity_path", "d3_lag", "singularity", "pump_limited",
+                      "end_stop_speed", "table_error"):
+            rows.append((f"gate {g.gate}", math.nan if g.value is None else g.value,
+                         {"d3_lag": "m", "table_error": "mm"}.get(g.gate, "")))
+    return tuple(rows)
+
+
+def _headline(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,
+              views: list[CycleView], segments: tuple[SegmentRow, ...],
+              evaluation: Evaluation) -> tuple[tuple[str, str], ...]:
+    """(figure, value) rows for the first page."""
+    env = workspace_envelope(spec.geometry, spec.joints)
+    rows = [("largest reach", f"{env.r_max:.2f} m")]
+    for v in views:
+        if v.result is None:
+            rows.append((f"cycle {v.name}", f"not simulated: {v.error}"))
+            continue
+        ideal = sum(s.ideal_time_s for s in v.result.segments)
+        bounds = [s.lower_bound_s for s in segments if s.cycle == v.name]
+        bound = ("" if not bounds or any(b is None for b in bounds)
+                 else f", lower bound {sum(bounds):.3f} s")
+        rows.append((f"cycle {v.name} at {v.cycle.speed:g} m/s",
+                     f"{v.result.time_s:.3f} s (ideal {ideal:.3f} s{bound})"))
+    if cmap is not None and spec.lift is not None and np.any(cmap.scored):
+        moment, payload, r, z = lifting_moment(spec, cmap)
+        cap = cmap.optimal_capacity[cmap.scored]
+        rows.append(("gross lifting moment (payload and tool × reach)",
+                     f"{moment:.1f} t·m ({payload:.0f} kg + {spec.lift.tool_mass:.0f} kg tool "
+                     f"at r = {r:.2f} m, z = {z:.2f} m)"))
+        rows.append(("payload with the best extension", f"{cap.min():.0f} .. {cap.max():.0f} kg"))
+    if stats is not None:
+        rows.append(("capacity ratio over the workspace",
+                     f"mean {stats.mean:.3f}, 5th percentile {stats.p5:.3f}, min {stats.min:.3f}"))
+    for gate, label in (("capacity_path", "smallest capacity ratio along the cycles"),
+                        ("d3_lag", "largest extension lag behind the schedule"),
+                        ("singularity", "smallest |sin θ2| on the cycles"),
+                        ("pump_limited", "largest share of a cycle the pump sets the speed"),
+                        ("table_error", "d3 error bound of the exported tables")):
+        g = evaluation.gate(gate)
+        if g.value is not None:
+            rows.append((label, gate_value_text(gate, g.value)))
+    return tuple(rows)
 
 
 def _check_options(options: ReportOptions) -> None:
@@ -231,7 +427,7 @@ def workspace_view(spec: BoomSpec, cmap: CapacityMap | None, grid: int) -> Works
         schedule_d3 = np.clip(make_schedule(spec.schedule).evaluate(mr, mz).d3, ext.lower,
                               ext.upper)
     return WorkspaceView(r_axis, z_axis, reachable, np.asarray(map_r), np.asarray(map_z),
-                         reachable_map, schedule_d3)
+                         reachable_map, schedule_d3, env.r_max)
 
 
 # ------------------------------------------------------------------ figure plans
