@@ -218,9 +218,12 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
               show_default=True,
               help="d3 table nodes: minimax-fitted (about half the interpolation error for "
                    "the same bytes) or sampled from the schedule.")
+@click.option("--pow2-spacing", is_flag=True,
+              help="With --fixed int16: axis steps of a power of two millimetres, so the "
+                   "integer index search is a shift.")
 def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_mm: float,
            max_table_bytes: int, prefix: str | None, as_json: bool, target: str,
-           a2l: bool, node_values: str) -> None:
+           a2l: bool, node_values: str, pow2_spacing: bool) -> None:
     """Generate C for the ECU (tables, lookup, control step) from a fitted spec."""
     from boomtool.export.package import export_target
     from boomtool.io.loader import load_spec
@@ -228,7 +231,9 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
     boom = load_spec(spec)
     result = export_target(boom, output, target=target, a2l=a2l, storage=fixed or "float32",
                            tolerance=tolerance_mm / 1000.0, max_bytes=max_table_bytes,
-                           prefix=prefix, verify=verify, node_values=node_values)
+                           prefix=prefix, verify=verify, node_values=node_values,
+                           spec_bytes=spec.read_bytes(), spec_file=spec.name,
+                           pow2_spacing=pow2_spacing)
     if as_json:
         _emit_json(result.summary())
     else:

@@ -41,6 +41,7 @@ import numpy as np
 from boomtool import __version__
 from boomtool.errors import ExportError
 from boomtool.export.c_code import CPackage
+from boomtool.export.calibration import cal_segment_bytes
 from boomtool.export.st import StPackage, provenance_comment, st_comment_text
 from boomtool.export.tables import (
     TABLE_NAMES,
@@ -93,11 +94,85 @@ def _axis_ctx(axis: Axis, name: str) -> dict:
             "upper": a2l_number((start_mm + step_mm * (axis.count - 1)) / 1000.0)}
 
 
+#: physical unit -> internal (SI) per physical unit, for the constants' COMPU_METHODs
+UNIT_FACTORS = {"deg": math.pi / 180.0, "deg/s": math.pi / 180.0, "L/min": 1.0 / 60000.0}
+
+#: measurement variables of the float C: (symbol suffix, count, A2L type, unit per element,
+#: (lower, upper) physical, text); per-joint units follow the joint order
+_JOINT_POS_UNITS = ("deg", "deg", "deg", "m")
+_JOINT_SPEED_UNITS = ("deg/s", "deg/s", "deg/s", "m/s")
+MEASUREMENTS = (
+    ("q", 4, "FLOAT32_IEEE", _JOINT_POS_UNITS, (-1000.0, 1000.0), "input joint position"),
+    ("cmd", 3, "FLOAT32_IEEE", ("m/s", "m/s", "deg/s"), (-100.0, 100.0),
+     "input command (r_dot, z_dot, slew_rate)"),
+    ("speed", 4, "FLOAT32_IEEE", _JOINT_SPEED_UNITS, (-1000.0, 1000.0), "output joint speed"),
+    ("scale", 1, "FLOAT32_IEEE", ("1",), (0.0, 1.0), "scale applied to the tip command"),
+    ("d3_schedule", 1, "FLOAT32_IEEE", ("m",), (-100.0, 100.0), "d3 set-point of the schedule"),
+    ("saturated", 1, "UBYTE", ("1",), (0.0, 255.0), "bit i: joint i at its speed limit"),
+    ("blocked", 1, "UBYTE", ("1",), (0.0, 255.0), "bit i: a position limit stopped joint i"),
+    ("flags", 1, "UBYTE", ("1",), (0.0, 255.0), "1 NaN, 2 clipped, 4 singular, 8 input invalid"),
+)
+MEASUREMENT_NAMES = {0: ("slew", "boom", "jib", "extension"), 1: ("r_dot", "z_dot", "slew_rate")}
+#: bytes of the measurement variables (RAM segment)
+RAM_BYTES = 4 * (4 + 3 + 4 + 1 + 1) + 3
+
+
+def _compu_name(prefix: str, unit: str) -> str:
+    return f"CM_{prefix}_" + "".join(ch if ch.isalnum() else "_" for ch in unit)
+
+
+def _physical(unit: str, si: float) -> float:
+    return si / UNIT_FACTORS.get(unit, 1.0)
+
+
+def calibration_a2l_context(prefix: str, params, epk: str, cal_bytes: int,
+                            measurements: bool) -> dict:
+    """A2L context of the calibratable constants (one VALUE per element, SYMBOL_LINK with the
+    element's byte offset), the measurement variables, their COMPU_METHODs and the EPK."""
+    units, values, meas = set(), [], []
+    for c in params:
+        for k in range(c.count):
+            unit = c.units[k]
+            units.add(unit)
+            suffix = f"_{c.element_names[k]}" if c.element_names[k] else ""
+            lo, hi = (_physical(unit, v) for v in c.limits[k])
+            values.append({"name": f"{prefix}_{c.name}{suffix}", "symbol": f"{prefix}_{c.name}",
+                           "offset": 4 * k, "compu": _compu_name(prefix, unit),
+                           "text": a2l_string(f"{c.text} [{unit}]"),
+                           "lower": a2l_number(lo), "upper": a2l_number(hi)})
+    if measurements:
+        for name, count, datatype, m_units, (lo, hi), text in MEASUREMENTS:
+            size = 4 if datatype == "FLOAT32_IEEE" else 1
+            labels = MEASUREMENT_NAMES[0 if count == 4 else 1] if count > 1 else ("",)
+            for k in range(count):
+                unit = m_units[k]
+                units.add(unit)
+                suffix = f"_{labels[k]}" if labels[k] else ""
+                meas.append({"name": f"{prefix}_m_{name}{suffix}", "symbol": f"{prefix}_m_{name}",
+                             "offset": size * k, "datatype": datatype,
+                             "compu": _compu_name(prefix, unit), "bit_mask": "",
+                             "text": a2l_string(f"{text} [{unit}]"),
+                             "lower": a2l_number(lo), "upper": a2l_number(hi)})
+            if name == "flags":
+                meas.append({"name": f"{prefix}_m_singular", "symbol": f"{prefix}_m_flags",
+                             "offset": 0, "datatype": datatype, "compu": _compu_name(prefix, "1"),
+                             "bit_mask": "0x4", "text": "singular flag (bit 2 of flags)",
+                             "lower": "0", "upper": "1"})
+    compu = [{"name": _compu_name(prefix, u), "unit": u,
+              "coeff": a2l_number(UNIT_FACTORS.get(u, 1.0)), "format": "%10.6",
+              "text": f"internal SI = {a2l_number(UNIT_FACTORS.get(u, 1.0))} * physical [{u}]"}
+             for u in sorted(units)]
+    return {"values": values, "measurements": meas, "compu": compu, "epk": epk,
+            "cal_bytes": cal_bytes, "ram_bytes": RAM_BYTES}
+
+
 def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
                symbols: dict[str, str], fixed: FixedTables | None = None,
-               fixed_bounds: dict | None = None, extra_flags: str = "--a2l") -> str:
+               fixed_bounds: dict | None = None, extra_flags: str = "--a2l",
+               calibration: dict | None = None, digest_how: str = "") -> str:
     """The A2L text for ``tables``; ``symbols`` maps each table name to the symbol its
-    SYMBOL_LINK names; ``fixed`` selects the int16 description (else float32)."""
+    SYMBOL_LINK names; ``fixed`` selects the int16 description (else float32); calibration:
+    :func:`calibration_a2l_context` (constants, measurements, EPK and memory segments)."""
     storage = "float32" if fixed is None else "int16"
     file = f"{prefix}.a2l"
     characteristics = []
@@ -113,23 +188,33 @@ def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
             "text": text, "unit": unit, "compu": f"CM_{prefix}_{name}",
             "coeff": a2l_number(1.0 if fixed is None else fmt.scale),
             "q": "" if fixed is None else f", {fmt.name}",
-            "lower": a2l_number(-limit), "upper": a2l_number(limit)})
+            "lower": a2l_number(-limit), "upper": a2l_number(limit),
+            "read_only": name != "d3"})
     return render(
         "a2l/schedule.a2l.j2",
         provenance=provenance_comment(file, boom_name, digest, tables, fixed, fixed_bounds,
-                                      extra_flags=extra_flags),
+                                      extra_flags=extra_flags, digest_how=digest_how),
         version=__version__, p=prefix, boom=a2l_string(boom_name), storage=storage,
         datatype=A2L_TYPES[storage], layout=f"RL_{prefix}_{A2L_TYPES[storage]}_ROW_DIR",
         x_axis=_axis_ctx(tables.z, "z"), y_axis=_axis_ctx(tables.r, "r"),
         characteristics=characteristics,
+        **(calibration or {"values": [], "measurements": [], "compu": [], "epk": ""}),
     )
 
 
 def a2l_for_c(boom_name: str, pkg: CPackage) -> str:
     """The A2L for a C package: SYMBOL_LINKs name the C tables ``<prefix>_<table>_table``."""
     symbols = {name: f"{pkg.prefix}_{name}_table" for name in TABLE_NAMES}
+    ctx = pkg.context
+    entry = 4 if pkg.fixed is None else 2
+    params = ctx.get("cal_params", [])
+    cal = calibration_a2l_context(
+        pkg.prefix, params, ctx.get("epk", ""),
+        cal_segment_bytes(pkg.tables, params, entry, ctx.get("epk_len", 0)),
+        measurements=pkg.fixed is None) if ctx else None
     return render_a2l(pkg.tables, pkg.prefix, boom_name, pkg.spec_sha256, symbols, pkg.fixed,
-                      pkg.fixed_bounds, extra_flags="--a2l")
+                      pkg.fixed_bounds, extra_flags="--a2l", calibration=cal,
+                      digest_how=pkg.digest_how)
 
 
 def a2l_for_st(boom_name: str, pkg: StPackage) -> str:
@@ -137,4 +222,4 @@ def a2l_for_st(boom_name: str, pkg: StPackage) -> str:
     the function block; prefix the instance path of the application when linking)."""
     symbols = {name: f"{pkg.fb_name}.{name.upper()}_TABLE" for name in TABLE_NAMES}
     return render_a2l(pkg.tables, pkg.prefix, boom_name, pkg.spec_sha256, symbols,
-                      extra_flags="--target st --a2l")
+                      extra_flags="--target st --a2l", digest_how=pkg.digest_how)

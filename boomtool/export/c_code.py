@@ -11,6 +11,7 @@ import numpy as np
 
 from boomtool import __version__, control
 from boomtool.errors import ExportError
+from boomtool.export.calibration import cal_context
 from boomtool.export.table_design import design_tables
 from boomtool.export.tables import (
     TABLE_NAMES,
@@ -45,6 +46,12 @@ class ExportOptions:
     storage: str = "float32"
     prefix: str | None = None
     node_values: str = "minimax"
+    #: the spec file's bytes and name: the provenance hash is sha256 of these bytes (None: of
+    #: the spec's canonical YAML, for specs not read from a file)
+    spec_bytes: bytes | None = None
+    spec_file: str | None = None
+    #: int16 variant: axis steps rounded up to a power of two millimetres (index by a shift)
+    pow2_spacing: bool = False
 
 
 @dataclass(frozen=True)
@@ -57,6 +64,9 @@ class CPackage:
     fixed: FixedTables | None
     spec_sha256: str
     fixed_bounds: dict[str, float] = field(default_factory=dict)
+    #: how to reproduce spec_sha256 (for headers); the package's template context
+    digest_how: str = ""
+    context: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def table_bytes(self) -> int:
@@ -89,11 +99,21 @@ def c_float(value: float) -> str:
     return text + "f"
 
 
-def spec_digest(spec: BoomSpec) -> str:
-    """SHA-256 of the spec's canonical YAML (independent of comments and formatting)."""
+def spec_digest(spec: BoomSpec, spec_bytes: bytes | None = None) -> str:
+    """SHA-256 of the spec file's bytes (``sha256sum <file>`` gives the same); for a spec not
+    read from a file, of its canonical YAML."""
+    if spec_bytes is not None:
+        return hashlib.sha256(spec_bytes).hexdigest()
     from boomtool.io.loader import spec_to_yaml
 
     return hashlib.sha256(spec_to_yaml(spec).encode("utf-8")).hexdigest()
+
+
+def digest_how(options: ExportOptions) -> str:
+    """How to reproduce the provenance hash, for headers."""
+    if options.spec_bytes is not None and options.spec_file:
+        return f"= sha256sum {comment_text(options.spec_file, 80)} (the spec file's bytes)"
+    return "of the spec's canonical YAML (the spec was not read from a file)"
 
 
 def bound_description(tables: ScheduleTables) -> str:
@@ -116,7 +136,8 @@ def build_tables(spec: BoomSpec, options: ExportOptions) -> ScheduleTables:
     schedule = make_schedule(spec.schedule)
     r_range, z_range = table_domain(spec)
     tables = design_tables(schedule, r_range, z_range, options.tolerance, options.max_bytes,
-                           options.storage, options.node_values)
+                           options.storage, options.node_values,
+                           pow2=options.pow2_spacing and options.storage == "int16")
     for name in TABLE_NAMES:
         if not np.all(np.isfinite(tables.table(name))):
             raise ExportError(f"{spec.name}: the {name} table has non-finite values")
@@ -140,17 +161,19 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
         raise ExportError(f"unknown storage {options.storage!r}; use float32 or int16")
     tables = build_tables(spec, options)
     prefix = c_identifier(options.prefix or spec.name)
-    digest = spec_digest(spec)
+    digest = spec_digest(spec, options.spec_bytes)
     fixed = fixed_tables(tables) if options.storage == "int16" else None
     header = f"{prefix}.h"
     common = {
         "version": __version__, "boom_comment": comment_text(spec.name),
-        "spec_sha256": digest, "r": tables.r, "z": tables.z, "cells": tables.cells,
+        "spec_sha256": digest, "digest_how": digest_how(options),
+        "r": tables.r, "z": tables.z, "cells": tables.cells,
         "bound_m": tables.error_bound_m, "bound_kind": bound_description(tables),
         "achieved_m": tables.achieved_error_m, "jump_count": tables.jump_count,
         "clip_m": tables.d3_clip,
         "p": prefix, "P": prefix.upper(), "header": header, "guard": f"{prefix.upper()}_H",
         "fixed": fixed is not None,
+        **package_context(spec, tables, prefix, digest, fixed is not None),
     }
     bounds: dict[str, float] = {}
     if fixed is None:
@@ -192,7 +215,15 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
                                       mm=grid_in_mm(tables), **common)
     harness = render("c/harness.c.j2", **common)
     files["verify/harness.c"] = harness
-    return CPackage(files, prefix, tables, fixed, digest, bounds)
+    return CPackage(files, prefix, tables, fixed, digest, bounds, common["digest_how"], common)
+
+
+def package_context(spec: BoomSpec, tables: ScheduleTables, prefix: str, digest: str,
+                    fixed: bool) -> dict:
+    """Template context of the conventions, the calibratable constants and the EPK."""
+    model = control.PumpModel.from_spec(spec)
+    return cal_context(spec, tables, prefix, digest, __version__, c_float, fixed,
+                       None if model is None else model.flow)
 
 
 def _pump(spec: BoomSpec) -> dict | None:

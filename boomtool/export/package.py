@@ -87,10 +87,14 @@ class ExportResult:
 
 def export_c(spec: BoomSpec, out_dir: Path, storage: str = "float32", tolerance: float = 0.005,
              max_bytes: int = 64 * 1024, prefix: str | None = None,
-             verify: bool = False, node_values: str = "minimax") -> ExportResult:
-    """Write the C package for ``spec`` to ``out_dir`` (and verify it if asked)."""
+             verify: bool = False, node_values: str = "minimax",
+             spec_bytes: bytes | None = None, spec_file: str | None = None,
+             pow2_spacing: bool = False) -> ExportResult:
+    """Write the C package for ``spec`` to ``out_dir`` (and verify it if asked); spec_bytes and
+    spec_file: the spec file's bytes and name, which the provenance hash covers."""
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage=storage,
-                            prefix=prefix, node_values=node_values)
+                            prefix=prefix, node_values=node_values, spec_bytes=spec_bytes,
+                            spec_file=spec_file, pow2_spacing=pow2_spacing)
     pkg = build_c_package(spec, options)
     out_dir = Path(out_dir)
     for name, text in sorted(pkg.files.items()):
@@ -137,11 +141,13 @@ class StExportResult:
 
 def export_st(spec: BoomSpec, out_dir: Path, tolerance: float = 0.005,
               max_bytes: int = 64 * 1024, prefix: str | None = None,
-              a2l: bool = False, node_values: str = "minimax") -> StExportResult:
+              a2l: bool = False, node_values: str = "minimax",
+              spec_bytes: bytes | None = None, spec_file: str | None = None) -> StExportResult:
     """Write ``<prefix>.st`` (IEC 61131-3 function block) for ``spec`` to ``out_dir``, and
     ``<prefix>.a2l`` describing its tables if ``a2l``."""
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage="float32",
-                            prefix=prefix, node_values=node_values)
+                            prefix=prefix, node_values=node_values, spec_bytes=spec_bytes,
+                            spec_file=spec_file)
     pkg = build_st_package(spec, options)
     files = dict(pkg.files)
     if a2l:
@@ -165,8 +171,9 @@ def export_a2l(spec: BoomSpec, result: ExportResult) -> ExportResult:
 def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = False,
                   storage: str = "float32", tolerance: float = 0.005,
                   max_bytes: int = 64 * 1024, prefix: str | None = None,
-                  verify: bool = False,
-                  node_values: str = "minimax") -> ExportResult | StExportResult:
+                  verify: bool = False, node_values: str = "minimax",
+                  spec_bytes: bytes | None = None, spec_file: str | None = None,
+                  pow2_spacing: bool = False) -> ExportResult | StExportResult:
     """The ``export`` command: C (optionally verified) or Structured Text, plus the A2L."""
     if target == "st":
         if verify:
@@ -176,9 +183,11 @@ def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = 
             raise ExportError(f"--target st writes REAL (float32) tables; --fixed {storage} is "
                               f"only available for --target c")
         return export_st(spec, out_dir, tolerance=tolerance, max_bytes=max_bytes, prefix=prefix,
-                         a2l=a2l, node_values=node_values)
+                         a2l=a2l, node_values=node_values, spec_bytes=spec_bytes,
+                         spec_file=spec_file)
     if target != "c":
         raise ExportError(f"unknown export target {target!r}; use c or st")
     result = export_c(spec, out_dir, storage=storage, tolerance=tolerance, max_bytes=max_bytes,
-                      prefix=prefix, verify=verify, node_values=node_values)
+                      prefix=prefix, verify=verify, node_values=node_values,
+                      spec_bytes=spec_bytes, spec_file=spec_file, pow2_spacing=pow2_spacing)
     return export_a2l(spec, result) if a2l else result

@@ -23,6 +23,7 @@ from boomtool.export.c_code import (
     build_tables,
     c_identifier,
     comment_text,
+    digest_how,
     spec_digest,
 )
 from boomtool.export.tables import TABLE_NAMES, FixedTables, ScheduleTables
@@ -48,6 +49,7 @@ class StPackage:
     fb_name: str
     tables: ScheduleTables
     spec_sha256: str
+    digest_how: str = ""
 
     @property
     def table_bytes(self) -> int:
@@ -78,7 +80,8 @@ def st_real(value: float) -> str:
 
 def provenance_comment(file: str, boom_name: str, digest: str, tables: ScheduleTables,
                        fixed: FixedTables | None = None, fixed_bounds: dict | None = None,
-                       extra_flags: str = "", delimiters: tuple[str, str] = ("/*", "*/")) -> str:
+                       extra_flags: str = "", delimiters: tuple[str, str] = ("/*", "*/"),
+                       digest_how: str = "") -> str:
     """The C export's provenance header (``templates/c/provenance.j2``) for another file: the
     same fields, the regenerate command with ``extra_flags``, and the comment ``delimiters``
     (``("(*", "*)")`` for Structured Text). Spec strings go through :func:`st_comment_text`,
@@ -100,7 +103,8 @@ def provenance_comment(file: str, boom_name: str, digest: str, tables: ScheduleT
                   z=tables.z, cells=tables.cells, scaling=scaling,
                   bound_m=tables.error_bound_m, bound_kind=bound_description(tables),
                   achieved_m=tables.achieved_error_m, clip_m=tables.d3_clip,
-                  jump_count=tables.jump_count, fixed_bound_line=bound_line)
+                  jump_count=tables.jump_count, fixed_bound_line=bound_line,
+                  digest_how=digest_how)
     if extra_flags:
         text = text.replace(_COMMAND_ANCHOR, f"{_COMMAND_ANCHOR} {extra_flags}", 1)
     lines = text.rstrip("\n").split("\n")
@@ -123,7 +127,8 @@ def _rows(values: np.ndarray, per_line: int = 6) -> list[str]:
     return lines
 
 
-def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str) -> str:
+def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
+              digest_how: str = "") -> str:
     """The ``.st`` text for ``tables`` (float32 values of the float64 samples)."""
     for name in TABLE_NAMES:
         if not np.all(np.isfinite(tables.table(name))):
@@ -135,7 +140,7 @@ def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str) 
     return render(
         "st/schedule.st.j2",
         provenance=provenance_comment(file, boom_name, digest, tables, extra_flags="--target st",
-                                      delimiters=("(*", "*)")),
+                                      delimiters=("(*", "*)"), digest_how=digest_how),
         fb=fb_name, r=tables.r, z=tables.z, cells=tables.cells,
         r0=st_real(tables.r.start), z0=st_real(tables.z.start),
         inv_hr=st_real(1.0 / tables.r.step), inv_hz=st_real(1.0 / tables.z.step),
@@ -154,6 +159,7 @@ def build_st_package(spec: BoomSpec, options: ExportOptions | None = None) -> St
                           f"{options.storage!r} is only available for the C export")
     tables = build_tables(spec, options)
     prefix = c_identifier(options.prefix or spec.name)
-    digest = spec_digest(spec)
-    text = render_st(tables, prefix, spec.name, digest)
-    return StPackage({f"{prefix}.st": text}, prefix, f"{prefix}_schedule", tables, digest)
+    digest = spec_digest(spec, options.spec_bytes)
+    how = digest_how(options)
+    text = render_st(tables, prefix, spec.name, digest, how)
+    return StPackage({f"{prefix}.st": text}, prefix, f"{prefix}_schedule", tables, digest, how)

@@ -63,15 +63,19 @@ _GROW = 1.04
 _WORTH_SHRINKING = 0.93
 
 
-def mm_axis(start: float, step: float, count: int) -> Axis:
+def mm_axis(start: float, step: float, count: int, pow2: bool = False) -> Axis:
     """An axis on whole millimetres (start rounded down, step up), so the fixed-point variant's
-    integer-mm index search uses exactly the same nodes; it still covers the range."""
-    return Axis(math.floor(start * 1000.0) / 1000.0, _mm_step(step), count)
+    integer-mm index search uses exactly the same nodes; it still covers the range. ``pow2``:
+    the step is rounded up to a power of two millimetres (the int16 index is then a shift)."""
+    return Axis(math.floor(start * 1000.0) / 1000.0, _mm_step(step, pow2), count)
 
 
-def _mm_step(step: float) -> float:
+def _mm_step(step: float, pow2: bool = False) -> float:
     """The step :func:`mm_axis` uses for ``step`` [m]."""
-    return math.ceil(step * 1000.0) / 1000.0
+    if not pow2:
+        return math.ceil(step * 1000.0) / 1000.0
+    mm = max(math.ceil(step * 1000.0), 1)
+    return (1 << (mm - 1).bit_length()) / 1000.0
 
 
 def _grids(max_cells: int):
@@ -83,14 +87,15 @@ def _grids(max_cells: int):
 
 def choose_grid(curv: tuple[float, float], r_range: tuple[float, float],
                 z_range: tuple[float, float], tolerance: float, max_cells: int,
-                ratio: float = 1.0) -> tuple[Axis, Axis, bool]:
+                ratio: float = 1.0, pow2: bool = False) -> tuple[Axis, Axis, bool]:
     """The grid with the fewest nodes whose predicted error ratio·B meets ``tolerance`` [m]
     within ``max_cells`` nodes per table; if none does, the one with the smallest B that fits.
     Returns (r axis, z axis, whether the prediction meets the tolerance)."""
     lr, lz = r_range[1] - r_range[0], z_range[1] - z_range[0]
     best_fit, best_any = None, None
     for nr, nz in _grids(max_cells):
-        bound = a_priori_bound(curv, _mm_step(lr / (nr - 1)), _mm_step(lz / (nz - 1)))
+        bound = a_priori_bound(curv, _mm_step(lr / (nr - 1), pow2),
+                               _mm_step(lz / (nz - 1), pow2))
         if ratio * bound <= tolerance:
             key = (nr * nz, bound)
             if best_fit is None or key < best_fit[0]:
@@ -99,8 +104,8 @@ def choose_grid(curv: tuple[float, float], r_range: tuple[float, float],
             best_any = ((bound, nr * nz), nr, nz)
     chosen = best_fit or best_any
     _, nr, nz = chosen
-    return (mm_axis(r_range[0], lr / (nr - 1), nr), mm_axis(z_range[0], lz / (nz - 1), nz),
-            best_fit is not None)
+    return (mm_axis(r_range[0], lr / (nr - 1), nr, pow2),
+            mm_axis(z_range[0], lz / (nz - 1), nz, pow2), best_fit is not None)
 
 
 def _interpolation_matrix(r: Axis, z: Axis, rs: np.ndarray, zs: np.ndarray):
@@ -270,7 +275,8 @@ def tabulate(schedule: Schedule, r: Axis, z: Axis, node_values: str = "sampled",
 
 def design_tables(schedule: Schedule, r_range: tuple[float, float],
                   z_range: tuple[float, float], tolerance: float, max_bytes: int,
-                  storage: str = "float32", node_values: str = "minimax") -> ScheduleTables:
+                  storage: str = "float32", node_values: str = "minimax",
+                  pow2: bool = False) -> ScheduleTables:
     """The smallest tables (three, one grid) whose d3 error bound meets ``tolerance`` [m]
     within ``max_bytes``; if none does, the most accurate ones that fit.
 
@@ -284,11 +290,11 @@ def design_tables(schedule: Schedule, r_range: tuple[float, float],
     curv = curvature(schedule, r_range, z_range)
     max_cells = max(16, max_bytes // (3 * ENTRY_BYTES[storage]))
     if node_values == "sampled":
-        r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells)
+        r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells, pow2=pow2)
         return tabulate(schedule, r, z, "sampled", tolerance)
     ratio, best, tried, stage1 = _FIRST_RATIO, None, set(), {}
     for _ in range(_MAX_TRIES):
-        r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells, ratio)
+        r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells, ratio, pow2)
         if (r.count, z.count) in tried:
             break
         tried.add((r.count, z.count))
@@ -302,14 +308,14 @@ def design_tables(schedule: Schedule, r_range: tuple[float, float],
         if tables.error_bound_m <= tolerance:
             # met: one more try only if the measured ratio promises a clearly smaller grid
             smaller_r, smaller_z, _ = choose_grid(curv, r_range, z_range, tolerance,
-                                                  max_cells, measured)
+                                                  max_cells, measured, pow2)
             if smaller_r.count * smaller_z.count > _WORTH_SHRINKING * tables.cells:
                 break
             ratio = measured
         else:
             ratio = measured * _GROW
     if best.error_bound_m > tolerance:  # after misses: the grid that sampled nodes meet
-        r, z, meets = choose_grid(curv, r_range, z_range, tolerance, max_cells, 1.0)
+        r, z, meets = choose_grid(curv, r_range, z_range, tolerance, max_cells, 1.0, pow2)
         if meets and (r.count, z.count) not in tried:
             tables = tabulate(schedule, r, z, "minimax", tolerance, unique=False,
                               stage1_cache=stage1)

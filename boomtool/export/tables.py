@@ -237,6 +237,31 @@ def bilinear_lookup(tables: ScheduleTables, r: np.ndarray, z: np.ndarray,
     return d3, out[1], out[2], (fr | fz)
 
 
+def law_lookup(tables: ScheduleTables, r: np.ndarray, z: np.ndarray,
+               dtype=np.float32) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(d3, f, g, flags) as the control step's schedule (C ``<prefix>_schedule_law``): d3 as
+    :func:`bilinear_lookup` gives it, and (f, g) the gradient of that bilinear d3 surface itself
+    from the cell's four nodes, f = (v1 − v0)/h_r, g = ((b − a) + w_r((d − c) − (b − a)))/h_z,
+    zero where the d3 clip is active. Only the d3 table is read, so an edited d3 table keeps the
+    law consistent (the gradient the step uses is the gradient of the d3 it tracks)."""
+    ir, wr, fr = prelookup(tables.r, r, dtype)
+    iz, wz, fz = prelookup(tables.z, z, dtype)
+    t = tables.d3.astype(dtype)
+    a, b = t[ir, iz], t[ir, iz + 1]
+    c, d = t[ir + 1, iz], t[ir + 1, iz + 1]
+    v0 = a + wz * (b - a)
+    v1 = c + wz * (d - c)
+    d3 = (v0 + wr * (v1 - v0)).astype(dtype)
+    f = ((v1 - v0) * dtype(1.0 / tables.r.step)).astype(dtype)
+    g = (((b - a) + wr * ((d - c) - (b - a))) * dtype(1.0 / tables.z.step)).astype(dtype)
+    lo, hi = (dtype(v) for v in tables.d3_clip)
+    clipped = (d3 < lo) | (d3 > hi)
+    d3 = np.minimum(np.maximum(d3, lo), hi).astype(dtype)
+    f = np.where(clipped, dtype(0), f).astype(dtype)
+    g = np.where(clipped, dtype(0), g).astype(dtype)
+    return d3, f, g, (fr | fz)
+
+
 @dataclass(frozen=True)
 class FixedTables:
     """int16 versions of the three tables with their Q formats; the weight format is Q15."""
@@ -326,8 +351,9 @@ def grid_in_mm(tables: ScheduleTables) -> tuple[int, int, int, int]:
 
 
 class TableTwinSchedule:
-    """The exported tables as a :class:`boomtool.schedule.Schedule` (float64 bilinear lookup):
-    the numpy twin of the ECU's schedule, used to drive the Python side of back-to-back tests."""
+    """The exported tables as a :class:`boomtool.schedule.Schedule` (float64): the numpy twin
+    of the ECU step's schedule (:func:`law_lookup`: d3 from the d3 table, the gradient of that
+    surface), used to drive the Python side of back-to-back tests."""
 
     def __init__(self, tables: ScheduleTables):
         self.tables = tables
@@ -335,11 +361,10 @@ class TableTwinSchedule:
     def evaluate(self, r: np.ndarray, z: np.ndarray):
         from boomtool.schedule import ScheduleValue
 
-        d3, f, g, _ = bilinear_lookup(self.tables, np.asarray(r, dtype=float),
-                                      np.asarray(z, dtype=float), dtype=np.float64)
+        d3, f, g, _ = law_lookup(self.tables, np.asarray(r, dtype=float),
+                                 np.asarray(z, dtype=float), dtype=np.float64)
         return ScheduleValue(d3, f, g)
 
     def evaluate_scalar(self, r: float, z: float) -> tuple[float, float, float]:
-        d3, f, g, _ = bilinear_lookup(self.tables, np.array([r]), np.array([z]),
-                                      dtype=np.float64)
+        d3, f, g, _ = law_lookup(self.tables, np.array([r]), np.array([z]), dtype=np.float64)
         return float(d3[0]), float(f[0]), float(g[0])

@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table
@@ -103,18 +104,60 @@ void golden_boom_schedule(float r, float z, golden_boom_schedule_t *out)
     out->flags = pl.flags;
 }
 
+/*
+ * The law's schedule: d3 interpolated in the d3 table (and clipped) as golden_boom_schedule does,
+ * with the gradient of that bilinear surface itself, from the same four nodes:
+ * dd3/dr = (v1 - v0) / h_r, dd3/dz = ((b - a) + w_r ((d - c) - (b - a))) / h_z, and 0 where the
+ * clip is active. So the step's gradient is always the gradient of the d3 it tracks, whatever a
+ * calibration tool writes into golden_boom_d3_table (the gradient tables are not used by the step).
+ */
+void golden_boom_schedule_law(float r, float z, golden_boom_schedule_t *out)
+{
+    static const float d3_min = 0.0f;
+    static const float d3_max = 1.39999998f;
+    golden_boom_prelookup_t pl;
+    uint32_t k;
+    float a;
+    float b;
+    float c;
+    float d;
+    float v0;
+    float v1;
+    float d3;
+    golden_boom_prelookup(r, z, &pl);
+    k = ((uint32_t)pl.ir * GOLDEN_BOOM_NZ) + (uint32_t)pl.iz;
+    a = golden_boom_d3_table[k];
+    b = golden_boom_d3_table[k + 1U];
+    c = golden_boom_d3_table[k + GOLDEN_BOOM_NZ];
+    d = golden_boom_d3_table[k + GOLDEN_BOOM_NZ + 1U];
+    v0 = a + (pl.wz * (b - a));
+    v1 = c + (pl.wz * (d - c));
+    d3 = v0 + (pl.wr * (v1 - v0));
+    out->d3_dr = (v1 - v0) * golden_boom_inv_hr;
+    out->d3_dz = ((b - a) + (pl.wr * ((d - c) - (b - a)))) * golden_boom_inv_hz;
+    if (d3 < d3_min) {
+        d3 = d3_min;
+        out->d3_dr = 0.0f;
+        out->d3_dz = 0.0f;
+    } else if (d3 > d3_max) {
+        d3 = d3_max;
+        out->d3_dr = 0.0f;
+        out->d3_dz = 0.0f;
+    } else {
+        /* inside the schedule's range */
+    }
+    out->d3 = d3;
+    out->flags = pl.flags;
+}
+
 /* ------------------------------------------------------------------ control step */
 
 /* Boom constants, SI. Joint order: slew, boom, jib, extension. */
 static const float golden_boom_d0 = 1.60000002f;
 static const float golden_boom_d1 = 3.70000005f;
 static const float golden_boom_d2 = 3.24000001f;
-static const float golden_boom_lower[4] = { -3.31612563f, 0.139626339f, 0.0349065848f, 0.0f };
-static const float golden_boom_upper[4] = { 3.31612563f, 2.14675498f, 3.10668612f, 1.39999998f };
-static const float golden_boom_speed_pos[4] = { 0.69813168f, 0.879999995f, 1.23000002f, 0.419999987f };
-static const float golden_boom_speed_neg[4] = { 0.69813168f, 0.879999995f, 1.23000002f, 0.419999987f };
-static const float golden_boom_braking[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
-static const float golden_boom_gain = 20.0f;      /* d3 tracking gain [1/s] */
+/* calibratable (in golden_boom_data.c, see the header): golden_boom_lower, golden_boom_upper,
+ * golden_boom_speed_pos, golden_boom_speed_neg, golden_boom_braking, golden_boom_gain */
 static const float golden_boom_singular_sin = 0.00872653536f;
 static const float golden_boom_creep = 0.0199999996f;
 static const float golden_boom_null_eps = 1.00000001e-07f;
@@ -338,7 +381,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
         out->flags = GOLDEN_BOOM_STEP_INPUT_INVALID;
         return;
     }
-    golden_boom_schedule(r, z, &sch);
+    golden_boom_schedule_law(r, z, &sch);
     flags = sch.flags;
     if (fabsf(s2) < golden_boom_singular_sin) {
         flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_SINGULAR);
@@ -421,4 +464,51 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     }
     out->d3_schedule = sch.d3;
     out->flags = flags;
+}
+
+
+/* ------------------------------------------------------------------ integration */
+
+float golden_boom_m_q[4];
+float golden_boom_m_cmd[3];
+float golden_boom_m_speed[4];
+float golden_boom_m_scale;
+float golden_boom_m_d3_schedule;
+uint8_t golden_boom_m_saturated;
+uint8_t golden_boom_m_blocked;
+uint8_t golden_boom_m_flags;
+
+void golden_boom_control_task(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
+                          golden_boom_output_t *out)
+{
+    uint32_t i;
+    golden_boom_control_step(state, cmd, out);
+    for (i = 0U; i < 4U; i++) {
+        golden_boom_m_q[i] = state->q[i];
+        golden_boom_m_speed[i] = out->speed[i];
+    }
+    golden_boom_m_cmd[0] = cmd->r_dot;
+    golden_boom_m_cmd[1] = cmd->z_dot;
+    golden_boom_m_cmd[2] = cmd->slew_rate;
+    golden_boom_m_scale = out->scale;
+    golden_boom_m_d3_schedule = out->d3_schedule;
+    golden_boom_m_saturated = out->saturated;
+    golden_boom_m_blocked = out->blocked;
+    golden_boom_m_flags = out->flags;
+}
+
+void golden_boom_sensor_to_model(const float reading[4], golden_boom_state_t *state)
+{
+    uint32_t i;
+    for (i = 0U; i < 4U; i++) {
+        state->q[i] = (golden_boom_sensor_sign[i] * reading[i]) + golden_boom_sensor_offset[i];
+    }
+}
+
+void golden_boom_model_to_actuator(const float speed[4], float actuator[4])
+{
+    uint32_t i;
+    for (i = 0U; i < 4U; i++) {
+        actuator[i] = golden_boom_sensor_sign[i] * speed[i];
+    }
 }

@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table
@@ -21,6 +22,52 @@
 #define GOLDEN_BOOM_H
 
 #include <stdint.h>
+
+/* The NaN and infinity guards of this package need IEEE 754 semantics: finite-math
+ * optimisations (-ffast-math, -ffinite-math-only) would silently remove them. */
+#if defined(__FAST_MATH__)
+#error "golden_boom.h: do not compile with -ffast-math (it removes the NaN guards)"
+#endif
+#if defined(__FINITE_MATH_ONLY__)
+#if __FINITE_MATH_ONLY__ != 0
+#error "golden_boom.h: do not compile with -ffinite-math-only (it removes the NaN guards)"
+#endif
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*
+ * Conventions (boomtool's model convention; SI units: rad, m, rad/s, m/s).
+ * Joint order in every array: slew, boom, jib, extension.
+ * q[0] slew (theta0) [rad]: 0 = the spec's slew zero (x axis of the crane frame);
+ *     positive = counter-clockwise seen from above (right hand about +z);
+ *     limits -3.31613 .. 3.31613 rad (-190 .. 190 deg); spec zero offset 0 rad (0 deg)
+ * q[1] boom (theta1) [rad]: 0 = main boom pointing straight up (from the vertical);
+ *     positive = boom lowers towards and below the horizontal (tip moves out);
+ *     limits 0.139626 .. 2.14675 rad (8 .. 123 deg); spec zero offset 0 rad (0 deg)
+ * q[2] jib (theta2) [rad]: 0 = jib in line with the main boom (relative angle);
+ *     positive = jib folds down/in, the same sense as theta1 (jib from vertical = theta1 + theta2);
+ *     limits 0.0349066 .. 3.10669 rad (2 .. 178 deg); spec zero offset 0 rad (0 deg)
+ * q[3] extension (d3) [m]: 0 = extension fully retracted (jib length d2 to the tip);
+ *     positive = extension slides out;
+ *     limits 0 .. 1.4 m; spec zero offset 0 m
+ * Tip: r = d1 sin(theta1) + (d2 + d3) sin(theta1 + theta2) [m] from the slew axis,
+ *      z = d0 + d1 cos(theta1) + (d2 + d3) cos(theta1 + theta2) [m] above the slewing bearing;
+ *      d0 = 1.6 m, d1 = 3.7 m, d2 = 3.24 m.
+ * Sensors: q = golden_boom_sensor_sign[i] * reading[i] + golden_boom_sensor_offset[i]
+ *      (golden_boom_sensor_to_model); joint speeds back to the actuators' sense:
+ *      v_actuator[i] = golden_boom_sensor_sign[i] * speed[i] (golden_boom_model_to_actuator).
+ *      Defaults: sign +1, offset = the spec's zero offset (position = reading + zero_offset).
+ * Call period: golden_boom_control_step is a pure velocity law (no state between calls); it was
+ *      verified at T = 1 ms (the simulator's step). The only period-dependent constant is the
+ *      d3 tracking gain k = 20 1/s: call it with k * T <= 0.2 (T <= 10 ms).
+ * State: golden_boom_state_t holds q[4] in the convention above (after golden_boom_sensor_to_model);
+ *      golden_boom_command_t the tip velocity command; golden_boom_output_t the joint speeds.
+ * Calibration: the constants below marked "calibratable" and the tables live in
+ *      golden_boom_data.c: link that file into the calibration segment (see golden_boom.a2l).
+ */
 
 #define GOLDEN_BOOM_NR 7U
 #define GOLDEN_BOOM_NZ 11U
@@ -58,7 +105,7 @@ typedef struct {
 } golden_boom_schedule_t;
 
 typedef struct {
-    float q[4];   /* joint positions: rad, rad, rad, m */
+    float q[4];   /* joint positions: rad, rad, rad, m (model convention, see above) */
 } golden_boom_state_t;
 
 typedef struct {
@@ -69,7 +116,7 @@ typedef struct {
 } golden_boom_command_t;
 
 typedef struct {
-    float speed[4];      /* joint speeds: rad/s, rad/s, rad/s, m/s */
+    float speed[4];      /* joint speeds: rad/s, rad/s, rad/s, m/s (model convention) */
     float scale;         /* scale applied to the tip command, 0 .. 1 */
     float d3_schedule;   /* the schedule's extension here [m] */
     uint8_t saturated;   /* bit i: joint i at its speed limit */
@@ -80,11 +127,47 @@ typedef struct {
 void golden_boom_prelookup(float r, float z, golden_boom_prelookup_t *out);
 float golden_boom_interp(const float table[], const golden_boom_prelookup_t *pl);
 void golden_boom_schedule(float r, float z, golden_boom_schedule_t *out);
+/* d3 and the gradient of the bilinear d3 surface itself (the law's gradient, see the source) */
+void golden_boom_schedule_law(float r, float z, golden_boom_schedule_t *out);
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
                           golden_boom_output_t *out);
+/* golden_boom_control_step, and a copy of its inputs and outputs in the golden_boom_m_* measurement
+ * variables below (for the calibration tool); call this one from the task */
+void golden_boom_control_task(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
+                          golden_boom_output_t *out);
+/* sensor readings (the sensors' own zero and sense) to the model convention */
+void golden_boom_sensor_to_model(const float reading[4], golden_boom_state_t *state);
+/* model-convention joint speeds to the actuators' (sensors') sense */
+void golden_boom_model_to_actuator(const float speed[4], float actuator[4]);
+
+/* calibratable constants (golden_boom_data.c); SI units, joint order as above */
+extern const float golden_boom_speed_pos[4]; /* largest speed in the positive direction */
+extern const float golden_boom_speed_neg[4]; /* largest speed in the negative direction (> 0) */
+extern const float golden_boom_braking[4]; /* braking zone: width before a limit where the speed limit tapers to 0 */
+extern const float golden_boom_lower[4]; /* software lower position limit (model convention) */
+extern const float golden_boom_upper[4]; /* software upper position limit (model convention) */
+extern const float golden_boom_sensor_sign[4]; /* sensor sign: q = sign * reading + offset (+1 or -1) */
+extern const float golden_boom_sensor_offset[4]; /* sensor zero offset: q at reading 0 */
+extern const float golden_boom_gain; /* d3 tracking gain k [1/s]: needs k * call period <= 0.2 */
+
+/* measurement variables, written by golden_boom_control_task */
+extern float golden_boom_m_q[4];           /* input state [rad, m] */
+extern float golden_boom_m_cmd[3];         /* input r_dot, z_dot [m/s], slew_rate [rad/s] */
+extern float golden_boom_m_speed[4];       /* output joint speeds [rad/s, m/s] */
+extern float golden_boom_m_scale;          /* output scale, 0 .. 1 */
+extern float golden_boom_m_d3_schedule;    /* d3 set-point of the schedule [m] */
+extern uint8_t golden_boom_m_saturated;    /* bit i: joint i at its speed limit */
+extern uint8_t golden_boom_m_blocked;      /* bit i: a position limit stopped joint i */
+extern uint8_t golden_boom_m_flags;        /* GOLDEN_BOOM_FLAG_*, GOLDEN_BOOM_STEP_* (4: singular) */
 
 extern const float golden_boom_d3_table[GOLDEN_BOOM_CELLS];
 extern const float golden_boom_d3_dr_table[GOLDEN_BOOM_CELLS];
 extern const float golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS];
+/* EPK: identifies the calibration data layout (golden_boom.a2l MOD_PAR EPK) */
+extern const char golden_boom_epk[49];
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* GOLDEN_BOOM_H */

@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 1.39 m, 7 nodes;
  *              z = -5.055 .. 9.835 m, step 1.489 m, 11 nodes
  * Layout:      table[ir * 11 + iz], r-major (z varies fastest); 77 entries per table
@@ -17,6 +18,8 @@
  *              check; sampled node values, a-priori h^2/8 curvature bound
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
+/* Calibration data: link this file into the calibration segment (one memory segment, in this
+ * order: the tables, the constants, the EPK; see golden_boom.a2l). */
 #include "golden_boom.h"
 
 /* extension d3 [m] */
@@ -70,3 +73,21 @@ const float golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS] = {
     0.0f, 0.0f, 0.0f, 0.0f, 0.0f
 };
 
+/* calibratable: largest speed in the positive direction */
+const float golden_boom_speed_pos[4] = { 0.69813168f, 0.879999995f, 1.23000002f, 0.419999987f };
+/* calibratable: largest speed in the negative direction (> 0) */
+const float golden_boom_speed_neg[4] = { 0.69813168f, 0.879999995f, 1.23000002f, 0.419999987f };
+/* calibratable: braking zone: width before a limit where the speed limit tapers to 0 */
+const float golden_boom_braking[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
+/* calibratable: software lower position limit (model convention) */
+const float golden_boom_lower[4] = { -3.31612563f, 0.139626339f, 0.0349065848f, 0.0f };
+/* calibratable: software upper position limit (model convention) */
+const float golden_boom_upper[4] = { 3.31612563f, 2.14675498f, 3.10668612f, 1.39999998f };
+/* calibratable: sensor sign: q = sign * reading + offset (+1 or -1) */
+const float golden_boom_sensor_sign[4] = { 1.0f, 1.0f, 1.0f, 1.0f };
+/* calibratable: sensor zero offset: q at reading 0 */
+const float golden_boom_sensor_offset[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
+/* calibratable: d3 tracking gain k [1/s]: needs k * call period <= 0.2 */
+const float golden_boom_gain = 20.0f;
+
+const char golden_boom_epk[49] = "golden_boom boomtool 0.1.0 b44503a77b428807 7x11";

@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table

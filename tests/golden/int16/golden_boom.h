@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table
@@ -22,6 +23,41 @@
 #define GOLDEN_BOOM_H
 
 #include <stdint.h>
+
+/* The NaN and infinity guards of this package need IEEE 754 semantics: finite-math
+ * optimisations (-ffast-math, -ffinite-math-only) would silently remove them. */
+#if defined(__FAST_MATH__)
+#error "golden_boom.h: do not compile with -ffast-math (it removes the NaN guards)"
+#endif
+#if defined(__FINITE_MATH_ONLY__)
+#if __FINITE_MATH_ONLY__ != 0
+#error "golden_boom.h: do not compile with -ffinite-math-only (it removes the NaN guards)"
+#endif
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*
+ * Conventions (boomtool's model convention; SI units: rad, m, rad/s, m/s).
+ * Joint order in every array: slew, boom, jib, extension.
+ * q[0] slew (theta0) [rad]: 0 = the spec's slew zero (x axis of the crane frame);
+ *     positive = counter-clockwise seen from above (right hand about +z);
+ *     limits -3.31613 .. 3.31613 rad (-190 .. 190 deg); spec zero offset 0 rad (0 deg)
+ * q[1] boom (theta1) [rad]: 0 = main boom pointing straight up (from the vertical);
+ *     positive = boom lowers towards and below the horizontal (tip moves out);
+ *     limits 0.139626 .. 2.14675 rad (8 .. 123 deg); spec zero offset 0 rad (0 deg)
+ * q[2] jib (theta2) [rad]: 0 = jib in line with the main boom (relative angle);
+ *     positive = jib folds down/in, the same sense as theta1 (jib from vertical = theta1 + theta2);
+ *     limits 0.0349066 .. 3.10669 rad (2 .. 178 deg); spec zero offset 0 rad (0 deg)
+ * q[3] extension (d3) [m]: 0 = extension fully retracted (jib length d2 to the tip);
+ *     positive = extension slides out;
+ *     limits 0 .. 1.4 m; spec zero offset 0 m
+ * Tip: r = d1 sin(theta1) + (d2 + d3) sin(theta1 + theta2) [m] from the slew axis,
+ *      z = d0 + d1 cos(theta1) + (d2 + d3) cos(theta1 + theta2) [m] above the slewing bearing;
+ *      d0 = 1.6 m, d1 = 3.7 m, d2 = 3.24 m.
+ */
 
 #define GOLDEN_BOOM_NR 11U
 #define GOLDEN_BOOM_NZ 15U
@@ -65,5 +101,11 @@ void golden_boom_schedule(int32_t r_mm, int32_t z_mm, golden_boom_schedule_t *ou
 extern const int16_t golden_boom_d3_table[GOLDEN_BOOM_CELLS];
 extern const int16_t golden_boom_d3_dr_table[GOLDEN_BOOM_CELLS];
 extern const int16_t golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS];
+/* EPK: identifies the calibration data layout (golden_boom.a2l MOD_PAR EPK) */
+extern const char golden_boom_epk[50];
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* GOLDEN_BOOM_H */

@@ -4,6 +4,7 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: b44503a77b428807fa8b5a983c73a6290af256de32993f844778dacb45890f0e
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table
@@ -18,6 +19,8 @@
  *              int16 lookup vs float bilinear: d3 <= 0.161 mm, gradients <= 0.000165
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
+/* Calibration data: link this file into the calibration segment (one memory segment, in this
+ * order: the tables, the constants, the EPK; see golden_boom.a2l). */
 #include "golden_boom.h"
 
 /* extension d3 [m], Q1.14 */
@@ -116,3 +119,4 @@ const int16_t golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS] = {
     0, 0, 0
 };
 
+const char golden_boom_epk[50] = "golden_boom boomtool 0.1.0 b44503a77b428807 11x15";

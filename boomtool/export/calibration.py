@@ -1,0 +1,174 @@
+"""The calibratable constants of the C export and the joint conventions it states.
+
+Every constant a machine engineer tunes (speed limits, braking zones, position limits, the d3
+tracking gain, the pump flow, the sensor signs and zero offsets) is one ``const`` object with
+external linkage in ``<prefix>_data.c`` (the calibration segment, next to the tables), declared
+``extern`` in the header, read by the step at run time, and described in the A2L as a
+CHARACTERISTIC (one VALUE per joint element, with the joint's own unit).
+
+Sensor convention (one rule for every joint): ``q = sign * reading + offset`` with the spec's
+``zero_offset`` as offset and sign +1 (the spec's convention: ``position = reading +
+zero_offset``; a URDF's axis sense is already folded into it by the URDF reader). Speeds go back
+to the actuator's sense as ``v_actuator = sign * v``. Both are calibratable, so an encoder that
+counts the other way is fixed on the machine without regenerating.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from boomtool.export.tables import ScheduleTables
+from boomtool.spec import JOINT_NAMES, BoomSpec
+
+#: What zero and the positive direction of each joint mean (boomtool's convention).
+JOINT_CONVENTIONS = {
+    "slew": ("theta0", "rad", "the spec's slew zero (x axis of the crane frame)",
+             "counter-clockwise seen from above (right hand about +z)"),
+    "boom": ("theta1", "rad", "main boom pointing straight up (from the vertical)",
+             "boom lowers towards and below the horizontal (tip moves out)"),
+    "jib": ("theta2", "rad", "jib in line with the main boom (relative angle)",
+            "jib folds down/in, the same sense as theta1 (jib from vertical = theta1 + theta2)"),
+    "extension": ("d3", "m", "extension fully retracted (jib length d2 to the tip)",
+                  "extension slides out"),
+}
+
+
+@dataclass(frozen=True)
+class CalParam:
+    """One calibratable C object: ``const float <prefix>_<name>[count]`` (count 0: a scalar).
+
+    values: SI values, one per element; units: per element, the physical unit the A2L shows
+    (``deg``-based units are converted from rad by the A2L's COMPU_METHOD); limits: per element
+    (lower, upper) in SI; element_names: A2L name suffix per element; text: description."""
+
+    name: str
+    values: tuple[float, ...]
+    units: tuple[str, ...]
+    limits: tuple[tuple[float, float], ...]
+    element_names: tuple[str, ...]
+    text: str
+    scalar: bool = False
+
+    @property
+    def count(self) -> int:
+        return len(self.values)
+
+
+def _per_joint(spec: BoomSpec, name: str, text: str, values, unit_of, limits) -> CalParam:
+    joints = [spec.joints[n] for n in JOINT_NAMES]
+    return CalParam(name, tuple(float(v) for v in values),
+                    tuple(unit_of(j) for j in joints), tuple(limits(j) for j in joints),
+                    JOINT_NAMES, text)
+
+
+def _angle(j) -> bool:
+    return j.kind == "revolute"
+
+
+def calibration_params(spec: BoomSpec, pump_flow: float | None) -> list[CalParam]:
+    """The calibratable constants of the float C export, in file order."""
+    joints = [spec.joints[n] for n in JOINT_NAMES]
+
+    def speed_unit(j):
+        return "deg/s" if _angle(j) else "m/s"
+
+    def pos_unit(j):
+        return "deg" if _angle(j) else "m"
+
+    def speed_limits(j):
+        return (0.0, 3.0 * max(j.speed_pos, j.speed_neg))
+
+    def range_limits(j):  # a calibration may narrow the spec's range (float32 margin)
+        margin = 1e-6 * (j.upper - j.lower) + 1e-9
+        return (j.lower - margin, j.upper + margin)
+
+    def zone_limits(j):
+        return (0.0, 0.5 * (j.upper - j.lower))
+
+    def offset_limits(j):
+        return (-2.0 * math.pi, 2.0 * math.pi) if _angle(j) else (-10.0, 10.0)
+
+    out = [
+        _per_joint(spec, "speed_pos", "largest speed in the positive direction",
+                   [j.speed_pos for j in joints], speed_unit, speed_limits),
+        _per_joint(spec, "speed_neg", "largest speed in the negative direction (> 0)",
+                   [j.speed_neg for j in joints], speed_unit, speed_limits),
+        _per_joint(spec, "braking", "braking zone: width before a limit where the speed "
+                   "limit tapers to 0", [j.braking_zone for j in joints], pos_unit,
+                   zone_limits),
+        _per_joint(spec, "lower", "software lower position limit (model convention)",
+                   [j.lower for j in joints], pos_unit, range_limits),
+        _per_joint(spec, "upper", "software upper position limit (model convention)",
+                   [j.upper for j in joints], pos_unit, range_limits),
+        _per_joint(spec, "sensor_sign", "sensor sign: q = sign * reading + offset (+1 or -1)",
+                   [1.0] * 4, lambda j: "1", lambda j: (-1.0, 1.0)),
+        _per_joint(spec, "sensor_offset", "sensor zero offset: q at reading 0",
+                   [j.zero_offset for j in joints], pos_unit, offset_limits),
+        CalParam("gain", (float(spec.control.tracking_gain),), ("1/s",), ((0.0, 100.0),),
+                 ("",), "d3 tracking gain k [1/s]: needs k * call period <= 0.2", scalar=True),
+    ]
+    if pump_flow is not None:
+        out.append(CalParam("pump_flow", (float(pump_flow),), ("L/min",),
+                            ((0.0, 3.0 * float(pump_flow)),), ("",),
+                            "pump flow shared by all functions", scalar=True))
+    return out
+
+
+def conventions_lines(spec: BoomSpec) -> list[str]:
+    """Header comment lines: per joint its symbol, unit, zero, positive direction, the spec's
+    zero offset and the limits."""
+    lines = []
+    for i, name in enumerate(JOINT_NAMES):
+        j = spec.joints[name]
+        symbol, unit, zero, positive = JOINT_CONVENTIONS[name]
+        if unit == "rad":
+            offset = f"{j.zero_offset:.9g} rad ({math.degrees(j.zero_offset):.6g} deg)"
+            limits = (f"{j.lower:.6g} .. {j.upper:.6g} rad "
+                      f"({math.degrees(j.lower):.6g} .. {math.degrees(j.upper):.6g} deg)")
+        else:
+            offset = f"{j.zero_offset:.9g} m"
+            limits = f"{j.lower:.6g} .. {j.upper:.6g} m"
+        lines += [f"q[{i}] {name} ({symbol}) [{unit}]: 0 = {zero};",
+                  f"    positive = {positive};",
+                  f"    limits {limits}; spec zero offset {offset}"]
+    return lines
+
+
+def cal_segment_bytes(tables: ScheduleTables, params: list[CalParam], entry_bytes: int,
+                      epk_bytes: int) -> int:
+    """Bytes the calibration objects of ``<prefix>_data.c`` take, in file order with natural
+    (4-byte) alignment: the three tables, the constants, the EPK string."""
+    size = 3 * tables.cells * entry_bytes
+    size = (size + 3) // 4 * 4
+    size += 4 * sum(p.count for p in params)
+    return size + epk_bytes
+
+
+def epk_text(prefix: str, version: str, digest: str, tables: ScheduleTables) -> str:
+    """The EPK string: prefix, tool version, spec hash (first 16 hex digits) and grid, so a
+    calibration tool refuses data of another build."""
+    return f"{prefix} boomtool {version} {digest[:16]} {tables.r.count}x{tables.z.count}"
+
+
+def cal_context(spec: BoomSpec, tables: ScheduleTables, prefix: str, digest: str,
+                version: str, c_float, fixed: bool, pump_flow: float | None) -> dict:
+    """Template context for the header and the data file: conventions, geometry, call-period
+    rule, the calibratable constants (none for the int16 variant, which has no step) and the
+    EPK. ``c_float`` formats a float32 literal."""
+    params = [] if fixed else calibration_params(spec, pump_flow)
+    cal = []
+    for c in params:
+        init = ", ".join(c_float(v) for v in c.values)
+        cal.append({"name": c.name, "scalar": c.scalar, "count": c.count, "text": c.text,
+                    "init": init if c.scalar else "{ " + init + " }"})
+    epk = epk_text(prefix, version, digest, tables)
+    gain = spec.control.tracking_gain
+    g = spec.geometry
+    return {
+        "conventions": conventions_lines(spec),
+        "geometry": tuple(f"{v:.9g}" for v in (g.column_height, g.boom_length, g.jib_length)),
+        "gain": f"{gain:.6g}",
+        "period_max_ms": f"{200.0 / gain:.3g}" if gain > 0 else "any",
+        "cal": cal, "cal_params": params, "epk": epk, "epk_len": len(epk) + 1,
+    }
