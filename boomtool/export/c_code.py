@@ -17,6 +17,7 @@ from boomtool.export.tables import (
     TABLE_NAMES,
     FixedTables,
     ScheduleTables,
+    fixed_axis,
     fixed_error_bound,
     fixed_tables,
     grid_in_mm,
@@ -159,6 +160,9 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
     options = options or ExportOptions()
     if options.storage not in ("float32", "int16"):
         raise ExportError(f"unknown storage {options.storage!r}; use float32 or int16")
+    if options.pow2_spacing and options.storage != "int16":
+        raise ExportError("--pow2-spacing applies to the integer lookup: use it with "
+                          "--fixed int16")
     tables = build_tables(spec, options)
     prefix = c_identifier(options.prefix or spec.name)
     digest = spec_digest(spec, options.spec_bytes)
@@ -189,7 +193,8 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
         common["formats"] = fixed.formats
         common["scaling"] = ("int16 Q formats: " + ", ".join(
             f"{n} {fixed.formats[n].name} (LSB {fixed.formats[n].lsb:.3g})" for n in TABLE_NAMES)
-            + "; weights Q15; round to nearest, ties away from zero")
+            + "; weights Q15; nodes rounded to nearest (ties away from 0), interpolation to "
+            "nearest (ties up); no division")
         common["fixed_bound_line"] = (
             "\n *              int16 lookup vs float bilinear: d3 <= "
             f"{bounds['d3'] * 1000:.3g} mm, gradients <= "
@@ -211,8 +216,13 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
         files[f"{prefix}.c"] = render("c/boom.c.j2", file=f"{prefix}.c",
                                       c=_constants(spec, tables), pump=_pump(spec), **common)
     else:
+        axes = {"r": fixed_axis(tables.r, "r"), "z": fixed_axis(tables.z, "z")}
+        pow2 = all(a.shift is not None for a in axes.values())
+        if options.pow2_spacing and not pow2:
+            raise ExportError("--pow2-spacing: the grid's steps are not powers of two mm")
         files[f"{prefix}.c"] = render("c/boom_fixed.c.j2", file=f"{prefix}.c",
-                                      mm=grid_in_mm(tables), **common)
+                                      mm=grid_in_mm(tables), ax=axes,
+                                      pow2=options.pow2_spacing, **common)
     harness = render("c/harness.c.j2", **common)
     files["verify/harness.c"] = harness
     return CPackage(files, prefix, tables, fixed, digest, bounds, common["digest_how"], common)

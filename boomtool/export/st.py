@@ -92,7 +92,8 @@ def provenance_comment(file: str, boom_name: str, digest: str, tables: ScheduleT
     else:
         scaling = ("int16 Q formats: " + ", ".join(
             f"{n} {fixed.formats[n].name} (LSB {fixed.formats[n].lsb:.3g})" for n in TABLE_NAMES)
-            + "; weights Q15; round to nearest, ties away from zero")
+            + "; weights Q15; nodes rounded to nearest (ties away from 0), interpolation to "
+            "nearest (ties up); no division")
         bounds = fixed_bounds or {}
         bound_line = ("" if not bounds else
                       "\n *              int16 lookup vs float bilinear: d3 <= "

@@ -285,25 +285,81 @@ def fixed_tables(tables: ScheduleTables) -> FixedTables:
 
 
 WEIGHT_ONE = 32768  # Q15 weight of 1.0
+#: Largest span of an int16 grid axis [mm]: keeps every product of the integer lookup in 32 bits.
+MAX_SPAN_MM = 65535
 
 
-def _div_round(num: np.ndarray, den: int) -> np.ndarray:
-    """Integer division rounding to nearest, ties away from zero (as the C helper)."""
-    num = num.astype(np.int64)
-    q = (np.abs(num) + den // 2) // den
-    return np.where(num < 0, -q, q)
+def round_q15(num: np.ndarray) -> np.ndarray:
+    """round(num / 2^15), ties towards +inf, as the C's ``round_q15`` (an unsigned shift of the
+    offset value): floor((num + 2^14) / 2^15)."""
+    return (np.asarray(num, dtype=np.int64) + (1 << 14)) >> 15
 
 
-def fixed_prelookup(axis: Axis, x_mm: np.ndarray, step_mm: int,
-                    start_mm: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Integer index search: input in mm (int32), cell index and Q15 weight."""
+@dataclass(frozen=True)
+class FixedAxis:
+    """Constants of the division-free integer index search along one axis (mm).
+
+    i = (u·mul) >> s (exact floor(u / step) for every u in [0, span]); weight of the remainder
+    e: (e·wmul + 2^15) >> 16, wmul = round(2^31 / step). With a power-of-two step 2^shift: i =
+    u >> shift, weight e << (15 − shift) (shift is None otherwise)."""
+
+    name: str
+    start: int
+    step: int
+    count: int
+    span: int
+    s: int
+    mul: int
+    wmul: int
+    shift: int | None
+
+    def index_weight(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        u = np.asarray(u, dtype=np.int64)
+        if self.shift is not None:
+            i = np.minimum(u >> self.shift, self.count - 2)
+            return i, (u - (i << self.shift)) << (15 - self.shift)
+        i = np.minimum((u * self.mul) >> self.s, self.count - 2)
+        e = u - i * self.step
+        return i, (e * self.wmul + (1 << 15)) >> 16
+
+
+def fixed_axis(axis: Axis, name: str) -> FixedAxis:
+    """The integer index-search constants for ``axis`` (on whole mm); ExportError if the axis
+    spans more than :data:`MAX_SPAN_MM` or the multiply-shift is not exact for every u."""
+    from boomtool.errors import ExportError
+
+    start, step = round(axis.start * 1000.0), round(axis.step * 1000.0)
+    span = step * (axis.count - 1)
+    if span > MAX_SPAN_MM or step < 1:
+        raise ExportError(f"the int16 lookup's {name} axis spans {span / 1000.0:.3f} m (step "
+                          f"{step} mm); the integer arithmetic needs at most "
+                          f"{MAX_SPAN_MM / 1000.0:.3f} m per axis")
+    if abs(start) + span >= 2**31 - 1:
+        raise ExportError(f"the int16 lookup's {name} axis starts at {start} mm, out of int32")
+    shift = step.bit_length() - 1 if step & (step - 1) == 0 and step <= WEIGHT_ONE else None
+    s = 0
+    while (axis.count - 1) * (1 << (s + 1)) + span < 2**32 and s < 31:
+        s += 1
+    mul = -(-(1 << s) // step)
+    wmul = ((1 << 31) + step // 2) // step
+    out = FixedAxis(name, start, step, axis.count, span, s, mul, wmul, shift)
+    u = np.arange(span + 1, dtype=np.int64)
+    if shift is None and (np.any((u * mul) >> s != u // step) or np.any(u * mul >= 2**32)):
+        raise ExportError(f"no exact 32-bit multiply-shift index search for the {name} axis "
+                          f"(step {step} mm, span {span} mm)")
+    return out
+
+
+def fixed_prelookup(axis: Axis, x_mm: np.ndarray, step_mm: int, start_mm: int,
+                    name: str = "grid") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integer index search (the C's twin): input in mm (int32), cell index and Q15 weight."""
+    fa = fixed_axis(axis, name)
+    assert (fa.step, fa.start) == (step_mm, start_mm)
     x = np.asarray(x_mm, dtype=np.int64)
-    top = step_mm * (axis.count - 1)
     u = x - start_mm
-    clipped = (u < 0) | (u > top)
-    u = np.clip(u, 0, top)
-    i = np.minimum(u // step_mm, axis.count - 2)
-    w = ((u - i * step_mm) * WEIGHT_ONE + step_mm // 2) // step_mm
+    clipped = (u < 0) | (u > fa.span)
+    u = np.clip(u, 0, fa.span)
+    i, w = fa.index_weight(u)
     return i, w, np.where(clipped, FLAG_CLIPPED, 0)
 
 
@@ -312,16 +368,16 @@ def fixed_lookup(tables: ScheduleTables, fixed: FixedTables, r_mm: np.ndarray, z
     """Raw int16 outputs of the fixed-point lookup (the C's integer twin) and the flags.
 
     grid_mm = (r_start_mm, r_step_mm, z_start_mm, z_step_mm)."""
-    ir, wr, fr = fixed_prelookup(tables.r, r_mm, grid_mm[1], grid_mm[0])
-    iz, wz, fz = fixed_prelookup(tables.z, z_mm, grid_mm[3], grid_mm[2])
+    ir, wr, fr = fixed_prelookup(tables.r, r_mm, grid_mm[1], grid_mm[0], "r")
+    iz, wz, fz = fixed_prelookup(tables.z, z_mm, grid_mm[3], grid_mm[2], "z")
     out = {}
     for name in TABLE_NAMES:
         t = fixed.raw[name].astype(np.int64)
         a, b = t[ir, iz], t[ir, iz + 1]
         c, d = t[ir + 1, iz], t[ir + 1, iz + 1]
-        v0 = a + _div_round((b - a) * wz, WEIGHT_ONE)
-        v1 = c + _div_round((d - c) * wz, WEIGHT_ONE)
-        out[name] = v0 + _div_round((v1 - v0) * wr, WEIGHT_ONE)
+        v0 = a + round_q15((b - a) * wz)
+        v1 = c + round_q15((d - c) * wz)
+        out[name] = v0 + round_q15((v1 - v0) * wr)
     lo, hi = fixed.d3_clip_raw
     out["d3"] = np.clip(out["d3"], lo, hi)
     return out, fr | fz
@@ -329,8 +385,9 @@ def fixed_lookup(tables: ScheduleTables, fixed: FixedTables, r_mm: np.ndarray, z
 
 def fixed_error_bound(tables: ScheduleTables, fixed: FixedTables) -> dict[str, float]:
     """A-priori error of the int16 lookup against the float tables' bilinear value, per table:
-    quantisation of the nodes (½ LSB) + three rounded divisions (3 × ½ LSB) + the weight's
-    rounding (½ LSB of Q15 times the largest neighbour difference, twice)."""
+    quantisation of the nodes (½ LSB) + three rounded shifts (3 × ½ LSB) + the weight's
+    error (1 LSB of Q15: rounding plus the multiply-shift's, times the largest neighbour
+    difference, twice)."""
     out = {}
     for name in TABLE_NAMES:
         fmt = fixed.formats[name]
@@ -338,7 +395,7 @@ def fixed_error_bound(tables: ScheduleTables, fixed: FixedTables) -> dict[str, f
         diff = max(int(np.max(np.abs(np.diff(raw, axis=0)))),
                    int(np.max(np.abs(np.diff(raw, axis=1)))), 1)
         lsb = fmt.lsb
-        out[name] = lsb * (0.5 + 1.5) + 2 * (0.5 / WEIGHT_ONE) * diff * lsb
+        out[name] = lsb * (0.5 + 1.5) + 2 * (1.0 / WEIGHT_ONE) * diff * lsb
     return out
 
 

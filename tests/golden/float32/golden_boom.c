@@ -39,7 +39,7 @@ static void golden_boom_axis(float x, float x0, float inv_h, uint16_t n, uint16_
     float t;
     float top = (float)((uint16_t)(n - 1U));
     uint16_t i;
-    if (isnan(x)) {
+    if (isnan(x) != 0) {
         *index = 0U;
         *weight = 0.0f;
         *flags = (uint8_t)(*flags | GOLDEN_BOOM_FLAG_NAN);
@@ -202,7 +202,7 @@ static uint8_t golden_boom_bit(uint32_t i)
  * the smallest crossing of a lower and an upper line (closed form, see docs/control.md).
  */
 static void golden_boom_exact(const float p[3], const float n[3], const float lo[3],
-                          const float hi[3], const float planes[][3], uint32_t n_planes,
+                          const float hi[3], float planes[][3], uint32_t n_planes,
                           float lambda_pref, float s_max, float *s_out, float *lambda_out)
 {
     float lower[GOLDEN_BOOM_MAX_LINES][2];
@@ -418,7 +418,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     if (slew > hi[0]) {
         slew = hi[0];
     }
-    golden_boom_exact(p, n, &lo[1], &hi[1], (const float (*)[3])planes, n_planes, lambda_pref,
+    golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
                   slew_cap, &scale, &lam);
     for (i = 0U; i < 3U; i++) {
         planar[i] = (scale * p[i]) + (lam * n[i]);

@@ -11,67 +11,96 @@
  * Tables:      d3 [m], d3_dr = dd3/dr [1], d3_dz = dd3/dz [1]; gradients sampled from the
  *              schedule's analytic gradient, not differentiated from the d3 table
  * Units:       inputs r, z in m (fixed point: int32 mm); angles rad, speeds rad/s and m/s
- * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; round to nearest, ties away from zero
+ * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; nodes rounded to nearest (ties away from 0), interpolation to nearest (ties up); no division
  * Extrapolation: inputs outside the grid are clipped to it (flag CLIPPED); NaN gives the
  *              value at the grid's first node (flag NAN); nothing reads outside a table
  * Error bound: d3 lookup vs exact schedule <= 955 mm, achieved 278 mm on a dense
  *              check; sampled node values, a-priori h^2/8 curvature bound
- *              int16 lookup vs float bilinear: d3 <= 0.161 mm, gradients <= 0.000165
+ *              int16 lookup vs float bilinear: d3 <= 0.2 mm, gradients <= 0.000209
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
 #include "golden_boom.h"
 
 /*
  * Fixed-point lookup: inputs in int32 millimetres, weights Q15, tables int16 in the Q formats of
- * the header, all intermediates int32. Rounding: to nearest, ties away from zero, by
- * golden_boom_div_round; no shifts of signed values. No overflow for any input: inputs are clipped
- * to the grid before any subtraction, |(b - a) * w| <= 65534 * 32768 < 2^31.
+ * the header, all intermediates 32-bit. No division anywhere and no shift of a signed value:
+ * - index search: i = (u * M) >> S with M = ceil(2^S / h), exact for every u in the grid's
+ *   span (checked for every u when the code was generated); the Q15 weight of the remainder
+ *   e = u - i h is (e * W + 2^15) >> 16 with W = round(2^31 / h), within 1 LSB of e 2^15 / h;
+ * - interpolation: a + round((b - a) w / 2^15) with the rounding shift done on the unsigned
+ *   offset value (ties round up, towards +inf); |(b - a) w| <= 65534 * 32768 < 2^31.
+ * No overflow for any input: inputs are clipped to the grid before any subtraction; the grid
+ * spans at most 65535 mm per axis (checked at generation), so every product fits 32 bits.
  */
 static const int32_t golden_boom_r0_mm = 0;
-static const int32_t golden_boom_hr_mm = 834;
 static const int32_t golden_boom_z0_mm = -5055;
-static const int32_t golden_boom_hz_mm = 1064;
-#define GOLDEN_BOOM_WEIGHT_ONE 32768
+#define GOLDEN_BOOM_HALF_SHIFT15 0x80004000U
+#define GOLDEN_BOOM_OFFSET_SHIFT15 65536
 
-static int32_t golden_boom_div_round(int32_t num, int32_t den)
+/* round(num / 2^15), ties towards +inf, for |num| < 2^31 - 2^16: shifts only unsigned values */
+static int32_t golden_boom_round_q15(int32_t num)
 {
-    int32_t out;
-    if (num >= 0) {
-        out = (num + (den / 2)) / den;
-    } else {
-        out = -((-num + (den / 2)) / den);
-    }
-    return out;
+    uint32_t biased = (uint32_t)num + GOLDEN_BOOM_HALF_SHIFT15;
+    uint32_t shifted = biased >> 15U;
+    int32_t out = (int32_t)shifted;
+    return out - GOLDEN_BOOM_OFFSET_SHIFT15;
 }
 
-static void golden_boom_axis(int32_t x, int32_t x0, int32_t h, uint16_t n, uint16_t *index,
-                         int32_t *weight, uint8_t *flags)
+/* u: offset from the axis start clipped to [0, span]; sets CLIPPED when x was outside */
+static uint32_t golden_boom_offset(int32_t x, int32_t x0, uint32_t span, uint8_t *flags)
 {
-    int32_t top = h * (int32_t)(n - 1U);
-    int32_t u;
-    int32_t i;
+    int32_t top = (int32_t)span;
+    uint32_t u;
     if (x < x0) {
-        u = 0;
+        u = 0U;
         *flags = (uint8_t)(*flags | GOLDEN_BOOM_FLAG_CLIPPED);
-    } else if (x > (x0 + top)) {
-        u = top;
+    } else if ((x - x0) > top) {
+        u = span;
         *flags = (uint8_t)(*flags | GOLDEN_BOOM_FLAG_CLIPPED);
     } else {
-        u = x - x0;
+        int32_t d = x - x0;
+        u = (uint32_t)d;
     }
-    i = u / h;
-    if (i > (int32_t)(n - 2U)) {
-        i = (int32_t)(n - 2U);
+    return u;
+}
+
+/* index search along r: step 834 mm, 11 nodes, span 8340 mm */
+static void golden_boom_axis_r(int32_t x, uint16_t *index, int32_t *weight, uint8_t *flags)
+{
+    uint32_t u = golden_boom_offset(x, golden_boom_r0_mm, 8340U, flags);
+    uint32_t i = (u * 321866U) >> 28U;
+    uint32_t e;
+    uint32_t w;
+    if (i > 9U) {
+        i = 9U;
     }
+    e = u - (i * 834U);
+    w = ((e * 2574920U) + 32768U) >> 16U;
     *index = (uint16_t)i;
-    *weight = (((u - (i * h)) * GOLDEN_BOOM_WEIGHT_ONE) + (h / 2)) / h;
+    *weight = (int32_t)w;
+}
+
+/* index search along z: step 1064 mm, 15 nodes, span 14896 mm */
+static void golden_boom_axis_z(int32_t x, uint16_t *index, int32_t *weight, uint8_t *flags)
+{
+    uint32_t u = golden_boom_offset(x, golden_boom_z0_mm, 14896U, flags);
+    uint32_t i = (u * 252289U) >> 28U;
+    uint32_t e;
+    uint32_t w;
+    if (i > 13U) {
+        i = 13U;
+    }
+    e = u - (i * 1064U);
+    w = ((e * 2018312U) + 32768U) >> 16U;
+    *index = (uint16_t)i;
+    *weight = (int32_t)w;
 }
 
 void golden_boom_prelookup(int32_t r_mm, int32_t z_mm, golden_boom_prelookup_t *out)
 {
     out->flags = 0U;
-    golden_boom_axis(r_mm, golden_boom_r0_mm, golden_boom_hr_mm, (uint16_t)GOLDEN_BOOM_NR, &out->ir, &out->wr, &out->flags);
-    golden_boom_axis(z_mm, golden_boom_z0_mm, golden_boom_hz_mm, (uint16_t)GOLDEN_BOOM_NZ, &out->iz, &out->wz, &out->flags);
+    golden_boom_axis_r(r_mm, &out->ir, &out->wr, &out->flags);
+    golden_boom_axis_z(z_mm, &out->iz, &out->wz, &out->flags);
 }
 
 int16_t golden_boom_interp(const int16_t table[], const golden_boom_prelookup_t *pl)
@@ -81,9 +110,9 @@ int16_t golden_boom_interp(const int16_t table[], const golden_boom_prelookup_t 
     int32_t b = (int32_t)table[k + 1U];
     int32_t c = (int32_t)table[k + GOLDEN_BOOM_NZ];
     int32_t d = (int32_t)table[k + GOLDEN_BOOM_NZ + 1U];
-    int32_t v0 = a + golden_boom_div_round((b - a) * pl->wz, GOLDEN_BOOM_WEIGHT_ONE);
-    int32_t v1 = c + golden_boom_div_round((d - c) * pl->wz, GOLDEN_BOOM_WEIGHT_ONE);
-    return (int16_t)(v0 + golden_boom_div_round((v1 - v0) * pl->wr, GOLDEN_BOOM_WEIGHT_ONE));
+    int32_t v0 = a + golden_boom_round_q15((b - a) * pl->wz);
+    int32_t v1 = c + golden_boom_round_q15((d - c) * pl->wz);
+    return (int16_t)(v0 + golden_boom_round_q15((v1 - v0) * pl->wr));
 }
 
 void golden_boom_schedule(int32_t r_mm, int32_t z_mm, golden_boom_schedule_t *out)

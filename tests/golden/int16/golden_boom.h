@@ -11,12 +11,12 @@
  * Tables:      d3 [m], d3_dr = dd3/dr [1], d3_dz = dd3/dz [1]; gradients sampled from the
  *              schedule's analytic gradient, not differentiated from the d3 table
  * Units:       inputs r, z in m (fixed point: int32 mm); angles rad, speeds rad/s and m/s
- * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; round to nearest, ties away from zero
+ * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; nodes rounded to nearest (ties away from 0), interpolation to nearest (ties up); no division
  * Extrapolation: inputs outside the grid are clipped to it (flag CLIPPED); NaN gives the
  *              value at the grid's first node (flag NAN); nothing reads outside a table
  * Error bound: d3 lookup vs exact schedule <= 955 mm, achieved 278 mm on a dense
  *              check; sampled node values, a-priori h^2/8 curvature bound
- *              int16 lookup vs float bilinear: d3 <= 0.161 mm, gradients <= 0.000165
+ *              int16 lookup vs float bilinear: d3 <= 0.2 mm, gradients <= 0.000209
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
 #ifndef GOLDEN_BOOM_H
