@@ -2,8 +2,10 @@
 and the interpolation error against the exact schedule at the default grid.
 
 Run: python benchmarks/bench_export.py
-Targets (issue 5): <= 20 ns per lookup, <= 200 ns per control step, tables <= 8 KiB with
-<= 5 mm error. Exports the paper boom (its own one-circle schedule, and the schedule fitted at a
+Targets (issues 5, 13): <= 20 ns per lookup, <= 200 ns per control step, tables <= 8 KiB with
+<= 5 mm error. "lookup" times <prefix>_schedule (three tables), "law" <prefix>_schedule_law
+(d3 and its cell gradient, what the step uses); int16 rows with "pow2" use --pow2-spacing.
+Exports the paper boom (its own one-circle schedule, and the schedule fitted at a
 1 m/s design speed) with the default options (5 mm, 64 KiB cap) and with an 8 KiB cap, float32
 and int16, with minimax (default) and sampled d3 node values; compiles a timing loop with -O2
 and reports the best of 5 runs. "bound" is the claimed d3 error bound (a priori for sampled
@@ -37,7 +39,8 @@ TIMING_FLOAT = r"""
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec; }
 int main(void) {
-  const int n = 2000000; volatile float sink = 0.0f; double best_l = 1e9, best_s = 1e9;
+  const int n = 2000000; volatile float sink = 0.0f;
+  double best_l = 1e9, best_s = 1e9, best_w = 1e9;
   for (int rep = 0; rep < 5; rep++) {
     double t0 = now();
     for (int i = 0; i < n; i++) {
@@ -51,8 +54,15 @@ int main(void) {
                             0.3f + 2.5f * (float)(i % 97) / 97.0f, 0.7f * (float)(i % 7) / 7.0f}};
       PREFIX_command_t c = {1.0f, -0.5f, 0.0f, 0U}; PREFIX_output_t o;
       PREFIX_control_step(&st, &c, &o); sink += o.speed[1] + o.scale; }
-    t1 = now(); if (t1 - t0 < best_s) best_s = t1 - t0; }
-  printf("%.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9); return sink > 1e30f; }
+    t1 = now(); if (t1 - t0 < best_s) best_s = t1 - t0;
+    t0 = now();
+    for (int i = 0; i < n; i++) {
+      PREFIX_schedule_t s; float r = 0.5f + 7.0f * (float)(i % 997) / 997.0f;
+      float z = -4.0f + 8.0f * (float)(i % 991) / 991.0f; PREFIX_schedule_law(r, z, &s);
+      sink += s.d3 + s.d3_dr + s.d3_dz; }
+    t1 = now(); if (t1 - t0 < best_w) best_w = t1 - t0; }
+  printf("%.2f %.2f %.2f\n", best_l / n * 1e9, best_s / (n / 10) * 1e9, best_w / n * 1e9);
+  return sink > 1e30f; }
 """
 
 TIMING_FIXED = r"""
@@ -97,25 +107,31 @@ def main() -> None:
     print("paper boom: generated C at -O2 (best of 5)")
     print(f"  {'schedule':<18} {'storage':<8} {'nodes':<8} {'cap':>6} {'grid':>9} {'bytes':>6} "
           f"{'bound':>8} {'a-priori':>9} {'achieved':>9} {'design':>7} {'lookup':>8} {'step':>8}"
-          f"  target")
-    for label, boom in (("paper one-circle", spec), ("fitted at 1 m/s", fitted)):
-        for storage in ("float32", "int16"):
-            for cap in (64 * 1024, 8 * 1024):
-                for nodes in ("minimax", "sampled"):
-                    t0 = time.perf_counter()
-                    pkg = build_c_package(boom, ExportOptions(storage=storage, max_bytes=cap,
-                                                              node_values=nodes))
-                    design = time.perf_counter() - t0
-                    t = pkg.tables
-                    times = time_package(pkg, storage == "int16")
-                    step = f"{times[1]:6.1f}ns" if len(times) > 1 else "     -  "
-                    met = pkg.table_bytes <= 8 * 1024 and t.error_bound_m <= 0.005
-                    print(f"  {label:<18} {storage:<8} {nodes:<8} {cap:>6} "
-                          f"{t.r.count:>4}x{t.z.count:<4} {pkg.table_bytes:>6} "
-                          f"{t.error_bound_m * 1e3:6.2f}mm {t.a_priori_bound_m * 1e3:7.2f}mm "
-                          f"{t.achieved_error_m * 1e3:7.2f}mm "
-                          f"{design:6.1f}s {times[0]:6.1f}ns {step}  "
-                          f"{'met' if met else '-'}")
+          f" {'law':>8}  target")
+    rows = [(label, boom, storage, cap, nodes, False)
+            for label, boom in (("paper one-circle", spec), ("fitted at 1 m/s", fitted))
+            for storage in ("float32", "int16") for cap in (64 * 1024, 8 * 1024)
+            for nodes in ("minimax", "sampled")]
+    rows += [("fitted at 1 m/s", fitted, "int16", cap, "minimax", True)
+             for cap in (64 * 1024, 8 * 1024)]
+    for label, boom, storage, cap, nodes, pow2 in rows:
+        t0 = time.perf_counter()
+        pkg = build_c_package(boom, ExportOptions(storage=storage, max_bytes=cap,
+                                                  node_values=nodes,
+                                                  pow2_spacing=pow2))
+        design = time.perf_counter() - t0
+        t = pkg.tables
+        times = time_package(pkg, storage == "int16")
+        step = f"{times[1]:6.1f}ns" if len(times) > 1 else "     -  "
+        law = f"{times[2]:6.1f}ns" if len(times) > 2 else "     -  "
+        met = pkg.table_bytes <= 8 * 1024 and t.error_bound_m <= 0.005
+        kind = f"{storage}{' pow2' if pow2 else ''}"
+        print(f"  {label:<18} {kind:<8} {nodes:<8} {cap:>6} "
+              f"{t.r.count:>4}x{t.z.count:<4} {pkg.table_bytes:>6} "
+              f"{t.error_bound_m * 1e3:6.2f}mm {t.a_priori_bound_m * 1e3:7.2f}mm "
+              f"{t.achieved_error_m * 1e3:7.2f}mm "
+              f"{design:6.1f}s {times[0]:6.1f}ns {step} {law}  "
+              f"{'met' if met else '-'}")
 
     solver_spread(spec)
 
