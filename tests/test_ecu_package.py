@@ -297,7 +297,16 @@ def test_a2l_constants_read_back_from_the_elf(truck, tmp_path):
             assert physical == pytest.approx(expected, rel=1e-6, abs=1e-9), ch.name
             assert ch.lowerLimit <= physical <= ch.upperLimit, ch.name
             checked += 1
-    assert checked == 4 * 7 + 2  # 7 per-joint arrays, the gain and the pump flow
+    assert checked == 4 * 9 + 2  # 9 per-joint arrays, the gain and the pump flow
+    for curve in res.package.context["cal_curves"]:
+        for k, joint in enumerate(JOINT_NAMES):
+            ch = Characteristic(session, f"{prefix}_{curve.name}_{joint}")
+            assert ch.type == "CURVE" and ch.address != 0
+            raw = np.frombuffer(rodata, dtype="<f4", count=len(curve.rows[k]),
+                                offset=ch.address - base)
+            np.testing.assert_allclose(raw, curve.rows[k], rtol=1e-7)
+            (axis,) = ch.axisDescriptions
+            assert axis.fixAxisParDist.numberapo == len(curve.rows[k])
     speed = Characteristic(session, f"{prefix}_speed_pos_boom")
     assert speed.compuMethod.unit == "deg/s"
     assert speed.lowerLimit == 0.0
@@ -471,3 +480,93 @@ def test_multiply_shift_index_is_exact_or_refused(step, count):
 def test_pow2_spacing_needs_int16(paper_spec, tmp_path):
     with pytest.raises(ExportError, match="--fixed int16"):
         export_c(paper_spec, tmp_path, pow2_spacing=True, **SMALL)
+
+
+# ---------------------------------------------------------------- valve layer
+
+
+def test_valve_model_directions_dead_band_and_rated_flow():
+    from boomtool.hydraulics import joint_displacement
+    from boomtool.valves import (
+        DEAD_BAND_MA,
+        FULL_FLOW_MA,
+        MIN_FRACTION,
+        ValveModel,
+        valve_commands,
+    )
+
+    spec = load_spec(TRUCK)
+    model = ValveModel.from_spec(spec)
+    assert ValveModel.from_spec(load_spec(PAPER)) is None  # no hydraulics section
+    q = np.array([0.0, 1.2, 1.5, 0.8])
+    limits = np.array([[spec.joints[n].speed_pos, spec.joints[n].speed_neg] for n in JOINT_NAMES])
+    for i in range(4):
+        speeds = np.zeros((5, 4))
+        rated_here = valve_commands(spec, model, q, np.eye(4)[i] * limits[i, 0]).fraction[i]
+        start = 1.001 * MIN_FRACTION / rated_here * limits[i, 0]  # just above closed
+        speeds = np.zeros((6, 4))
+        speeds[:, i] = [0.0, 1e-9, 0.5 * limits[i, 0], -0.5 * limits[i, 1], -10.0, start]
+        out = valve_commands(spec, model, np.tile(q, (6, 1)), speeds)
+        cmd = out.command_ma[:, i]
+        assert cmd[0] == 0.0 and cmd[1] == 0.0  # tiny speeds keep the valve closed
+        assert cmd[5] == pytest.approx(DEAD_BAND_MA, rel=0.01)  # oil starts: the dead band
+        assert DEAD_BAND_MA < cmd[2] < FULL_FLOW_MA
+        assert -FULL_FLOW_MA < cmd[3] < -DEAD_BAND_MA
+        assert cmd[4] == -FULL_FLOW_MA  # beyond the rated flow: clipped
+        np.testing.assert_array_equal(np.delete(out.command_ma, i, axis=1), 0.0)
+    # at the position of the largest displacement, the speed limit needs the rated flow
+    for i, name in enumerate(JOINT_NAMES):
+        j = spec.joints[name]
+        grid = np.zeros((401, 4))
+        grid[:, i] = np.linspace(j.lower, j.upper, 401)
+        pos, _ = joint_displacement(spec, grid)
+        best = grid[int(np.argmax(pos[:, i]))]
+        speed = np.zeros(4)
+        speed[i] = j.speed_pos
+        out = valve_commands(spec, model, best, speed)
+        assert out.command_ma[i] == pytest.approx(FULL_FLOW_MA, rel=1e-9)
+        assert out.flow[i] == pytest.approx(model.rated_pos[i], rel=1e-12)
+
+
+def test_valve_command_c_matches_python(truck, tmp_path):
+    from boomtool.valves import ValveModel, valve_commands
+
+    spec, res, out = truck
+    prefix = res.package.prefix
+    (tmp_path / "valves.c").write_text(f"""#include "{prefix}.h"
+#include <stdio.h>
+int main(void)
+{{
+    float q[4];
+    float v[4];
+    float c[4];
+    while (scanf("%f %f %f %f %f %f %f %f", &q[0], &q[1], &q[2], &q[3], &v[0], &v[1], &v[2],
+                 &v[3]) == 8) {{
+        {prefix}_valve_command(q, v, c);
+        printf("%.9g %.9g %.9g %.9g\\n", (double)c[0], (double)c[1], (double)c[2], (double)c[3]);
+    }}
+    return 0;
+}}
+""")
+    exe = tmp_path / "valves"
+    _compile(out, [tmp_path / "valves.c", *_package_sources(out, prefix)], exe,
+             flags=STRICT_FLAGS)
+    rng = np.random.default_rng(11)
+    lower = np.array([spec.joints[n].lower for n in JOINT_NAMES])
+    upper = np.array([spec.joints[n].upper for n in JOINT_NAMES])
+    limit = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
+                      for n in JOINT_NAMES])
+    q = rng.uniform(lower, upper, (3000, 4)).astype(np.float32)
+    v = (rng.uniform(-1.3, 1.3, (3000, 4)) * limit).astype(np.float32)
+    v[::7, 2] = 0.0
+    v[5::11, 1] = np.nan
+    text = "\n".join(" ".join(f"{x:.9g}" for x in (*a, *b)) for a, b in zip(q, v, strict=True))
+    done = subprocess.run([str(exe)], input=text + "\n", capture_output=True, text=True,
+                          check=True)
+    got = np.array([[float(x) for x in line.split()] for line in done.stdout.splitlines()])
+    expected = valve_commands(spec, ValveModel.from_spec(spec), q.astype(float),
+                              np.nan_to_num(v.astype(float), nan=0.0)).command_ma
+    assert got.shape == expected.shape
+    assert np.max(np.abs(got - expected)) < 0.05  # mA (float32 against float64)
+    assert np.all(got[5::11, 1] == 0.0)  # NaN speed: no command
+    assert np.count_nonzero(got) > 0.8 * got.size

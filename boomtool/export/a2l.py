@@ -51,6 +51,7 @@ from boomtool.export.tables import (
     ScheduleTables,
     q_format_for,
 )
+from boomtool.spec import JOINT_NAMES
 from boomtool.templating import render
 
 #: ASAP2 data type and record layout name for each storage type.
@@ -95,7 +96,8 @@ def _axis_ctx(axis: Axis, name: str) -> dict:
 
 
 #: physical unit -> internal (SI) per physical unit, for the constants' COMPU_METHODs
-UNIT_FACTORS = {"deg": math.pi / 180.0, "deg/s": math.pi / 180.0, "L/min": 1.0 / 60000.0}
+UNIT_FACTORS = {"deg": math.pi / 180.0, "deg/s": math.pi / 180.0, "L/min": 1.0 / 60000.0,
+                "%": 0.01}
 
 #: measurement variables of the float C: (symbol suffix, count, A2L type, unit per element,
 #: (lower, upper) physical, text); per-joint units follow the joint order
@@ -126,10 +128,21 @@ def _physical(unit: str, si: float) -> float:
 
 
 def calibration_a2l_context(prefix: str, params, epk: str, cal_bytes: int,
-                            measurements: bool) -> dict:
+                            measurements: bool, curves=()) -> dict:
     """A2L context of the calibratable constants (one VALUE per element, SYMBOL_LINK with the
-    element's byte offset), the measurement variables, their COMPU_METHODs and the EPK."""
-    units, values, meas = set(), [], []
+    element's byte offset), the valve flow curves (one CURVE per joint and direction, X axis
+    the flow fraction in %), the measurement variables, their COMPU_METHODs and the EPK."""
+    units, values, meas, curve_ctx = set(), [], [], []
+    for c in curves:
+        units.update(("mA", "%"))
+        points = len(c.rows[0])
+        for k, joint in enumerate(JOINT_NAMES):
+            curve_ctx.append({"name": f"{prefix}_{c.name}_{joint}", "symbol": f"{prefix}_{c.name}",
+                              "offset": 4 * points * k, "compu": _compu_name(prefix, "mA"),
+                              "axis_compu": _compu_name(prefix, "%"), "points": points,
+                              "distance": 100 // (points - 1),
+                              "text": a2l_string(f"{joint}: {c.text}"),
+                              "lower": "0", "upper": "2000"})
     for c in params:
         for k in range(c.count):
             unit = c.units[k]
@@ -163,7 +176,7 @@ def calibration_a2l_context(prefix: str, params, epk: str, cal_bytes: int,
               "text": f"internal SI = {a2l_number(UNIT_FACTORS.get(u, 1.0))} * physical [{u}]"}
              for u in sorted(units)]
     return {"values": values, "measurements": meas, "compu": compu, "epk": epk,
-            "cal_bytes": cal_bytes, "ram_bytes": RAM_BYTES}
+            "cal_bytes": cal_bytes, "ram_bytes": RAM_BYTES, "curves": curve_ctx}
 
 
 def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
@@ -198,7 +211,8 @@ def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
         datatype=A2L_TYPES[storage], layout=f"RL_{prefix}_{A2L_TYPES[storage]}_ROW_DIR",
         x_axis=_axis_ctx(tables.z, "z"), y_axis=_axis_ctx(tables.r, "r"),
         characteristics=characteristics,
-        **(calibration or {"values": [], "measurements": [], "compu": [], "epk": ""}),
+        **(calibration or {"values": [], "measurements": [], "compu": [], "epk": "",
+                           "curves": []}),
     )
 
 
@@ -208,10 +222,11 @@ def a2l_for_c(boom_name: str, pkg: CPackage) -> str:
     ctx = pkg.context
     entry = 4 if pkg.fixed is None else 2
     params = ctx.get("cal_params", [])
+    curves = ctx.get("cal_curves", [])
     cal = calibration_a2l_context(
         pkg.prefix, params, ctx.get("epk", ""),
-        cal_segment_bytes(pkg.tables, params, entry, ctx.get("epk_len", 0)),
-        measurements=pkg.fixed is None) if ctx else None
+        cal_segment_bytes(pkg.tables, params, entry, ctx.get("epk_len", 0), curves),
+        measurements=pkg.fixed is None, curves=curves) if ctx else None
     return render_a2l(pkg.tables, pkg.prefix, boom_name, pkg.spec_sha256, symbols, pkg.fixed,
                       pkg.fixed_bounds, extra_flags="--a2l", calibration=cal,
                       digest_how=pkg.digest_how)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from boomtool.export.tables import ScheduleTables
 from boomtool.spec import JOINT_NAMES, BoomSpec
+from boomtool.valves import CURVE_POINTS, MIN_FRACTION, ValveModel
 
 #: What zero and the positive direction of each joint mean (boomtool's convention).
 JOINT_CONVENTIONS = {
@@ -112,7 +113,34 @@ def calibration_params(spec: BoomSpec, pump_flow: float | None) -> list[CalParam
         out.append(CalParam("pump_flow", (float(pump_flow),), ("L/min",),
                             ((0.0, 3.0 * float(pump_flow)),), ("",),
                             "pump flow shared by all functions", scalar=True))
+        valves = ValveModel.from_spec(spec)
+        for direction in ("pos", "neg"):
+            rated = getattr(valves, f"rated_{direction}")
+            out.append(CalParam(f"valve_rated_{direction}", tuple(rated), ("L/min",) * 4,
+                                tuple((0.0, 3.0 * max(rated)) for _ in rated), JOINT_NAMES,
+                                f"valve section: rated flow, {direction} direction (the flow "
+                                f"at the speed limit)"))
     return out
+
+
+@dataclass(frozen=True)
+class CalCurve:
+    """A calibratable flow curve per joint: ``const float <prefix>_<name>[4][CURVE_POINTS]``,
+    the valve command [mA] at flow fractions 0, 1/(n-1), .., 1 of the rated flow."""
+
+    name: str
+    rows: tuple[tuple[float, ...], ...]
+    text: str
+
+
+def valve_curves(spec: BoomSpec) -> list[CalCurve]:
+    """The valve flow curves (none without hydraulics)."""
+    valves = ValveModel.from_spec(spec)
+    if valves is None:
+        return []
+    return [CalCurve(f"valve_curve_{d}", getattr(valves, f"curve_{d}"),
+                     f"valve command [mA] vs flow fraction, {d} direction (first point: dead "
+                     f"band)") for d in ("pos", "neg")]
 
 
 def conventions_lines(spec: BoomSpec) -> list[str]:
@@ -136,12 +164,13 @@ def conventions_lines(spec: BoomSpec) -> list[str]:
 
 
 def cal_segment_bytes(tables: ScheduleTables, params: list[CalParam], entry_bytes: int,
-                      epk_bytes: int) -> int:
+                      epk_bytes: int, curves: list[CalCurve] | tuple = ()) -> int:
     """Bytes the calibration objects of ``<prefix>_data.c`` take, in file order with natural
-    (4-byte) alignment: the three tables, the constants, the EPK string."""
+    (4-byte) alignment: the three tables, the constants, the curves, the EPK string."""
     size = 3 * tables.cells * entry_bytes
     size = (size + 3) // 4 * 4
     size += 4 * sum(p.count for p in params)
+    size += 4 * sum(len(c.rows) * len(c.rows[0]) for c in curves)
     return size + epk_bytes
 
 
@@ -162,6 +191,10 @@ def cal_context(spec: BoomSpec, tables: ScheduleTables, prefix: str, digest: str
         init = ", ".join(c_float(v) for v in c.values)
         cal.append({"name": c.name, "scalar": c.scalar, "count": c.count, "text": c.text,
                     "init": init if c.scalar else "{ " + init + " }"})
+    curves = [] if fixed or pump_flow is None else valve_curves(spec)
+    curve_ctx = [{"name": c.name, "text": c.text, "points": CURVE_POINTS,
+                  "init": "{ " + ", ".join("{ " + ", ".join(c_float(v) for v in row) + " }"
+                                           for row in c.rows) + " }"} for c in curves]
     epk = epk_text(prefix, version, digest, tables)
     gain = spec.control.tracking_gain
     g = spec.geometry
@@ -171,4 +204,6 @@ def cal_context(spec: BoomSpec, tables: ScheduleTables, prefix: str, digest: str
         "gain": f"{gain:.6g}",
         "period_max_ms": f"{200.0 / gain:.3g}" if gain > 0 else "any",
         "cal": cal, "cal_params": params, "epk": epk, "epk_len": len(epk) + 1,
+        "curves": curve_ctx, "cal_curves": curves, "curve_points": CURVE_POINTS,
+        "min_fraction": c_float(MIN_FRACTION),
     }
