@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from boomtool.control import Controller, control_step
@@ -460,6 +460,7 @@ def test_int16_default_spacing_has_no_division(paper_spec):
 
 @settings(max_examples=60, deadline=None)
 @given(step=st.integers(1, 20000), count=st.integers(4, 400))
+@example(step=815, count=65)  # found by hypothesis: a plain multiply-shift cannot be exact
 def test_multiply_shift_index_is_exact_or_refused(step, count):
     axis = Axis(-1.234, step / 1000.0, count)
     span = step * (count - 1)

@@ -299,9 +299,12 @@ def round_q15(num: np.ndarray) -> np.ndarray:
 class FixedAxis:
     """Constants of the division-free integer index search along one axis (mm).
 
-    i = (u·mul) >> s (exact floor(u / step) for every u in [0, span]); weight of the remainder
-    e: (e·wmul + 2^15) >> 16, wmul = round(2^31 / step). With a power-of-two step 2^shift: i =
-    u >> shift, weight e << (15 − shift) (shift is None otherwise)."""
+    i = (u·mul) >> s with mul = floor(2^s / step), s = 16 > log2(span), is floor(u / step) or
+    one less (u·mul < 2^32 because the span is below 2^16): one correction (if the remainder
+    e = u − i·step reaches step, i + 1) makes it exact, which :func:`fixed_axis` checks for
+    every u. Weight of the remainder: (e·wmul + 2^15) >> 16, wmul = round(2^31 / step). With a
+    power-of-two step 2^shift: i = u >> shift, weight e << (15 − shift) (shift is None
+    otherwise)."""
 
     name: str
     start: int
@@ -318,7 +321,9 @@ class FixedAxis:
         if self.shift is not None:
             i = np.minimum(u >> self.shift, self.count - 2)
             return i, (u - (i << self.shift)) << (15 - self.shift)
-        i = np.minimum((u * self.mul) >> self.s, self.count - 2)
+        i = (u * self.mul) >> self.s
+        i = np.where(u - i * self.step >= self.step, i + 1, i)
+        i = np.minimum(i, self.count - 2)
         e = u - i * self.step
         return i, (e * self.wmul + (1 << 15)) >> 16
 
@@ -337,14 +342,14 @@ def fixed_axis(axis: Axis, name: str) -> FixedAxis:
     if abs(start) + span >= 2**31 - 1:
         raise ExportError(f"the int16 lookup's {name} axis starts at {start} mm, out of int32")
     shift = step.bit_length() - 1 if step & (step - 1) == 0 and step <= WEIGHT_ONE else None
-    s = 0
-    while (axis.count - 1) * (1 << (s + 1)) + span < 2**32 and s < 31:
-        s += 1
-    mul = -(-(1 << s) // step)
+    s = 16
+    mul = (1 << s) // step
     wmul = ((1 << 31) + step // 2) // step
     out = FixedAxis(name, start, step, axis.count, span, s, mul, wmul, shift)
     u = np.arange(span + 1, dtype=np.int64)
-    if shift is None and (np.any((u * mul) >> s != u // step) or np.any(u * mul >= 2**32)):
+    i, _ = out.index_weight(u)
+    if (np.any(i != np.minimum(u // step, axis.count - 2)) or int(span) * mul >= 2**32
+            or step * wmul >= 2**32):
         raise ExportError(f"no exact 32-bit multiply-shift index search for the {name} axis "
                           f"(step {step} mm, span {span} mm)")
     return out

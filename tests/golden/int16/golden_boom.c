@@ -24,9 +24,10 @@
 /*
  * Fixed-point lookup: inputs in int32 millimetres, weights Q15, tables int16 in the Q formats of
  * the header, all intermediates 32-bit. No division anywhere and no shift of a signed value:
- * - index search: i = (u * M) >> S with M = ceil(2^S / h), exact for every u in the grid's
- *   span (checked for every u when the code was generated); the Q15 weight of the remainder
- *   e = u - i h is (e * W + 2^15) >> 16 with W = round(2^31 / h), within 1 LSB of e 2^15 / h;
+ * - index search: i = (u * M) >> 16 with M = floor(2^16 / h) is floor(u / h) or one less
+ *   (u < 2^16); one correction (i + 1 if u - i h >= h) makes it exact (checked for every u in
+ *   the span when the code was generated); the Q15 weight of the remainder e = u - i h is
+ *   (e * W + 2^15) >> 16 with W = round(2^31 / h), within 1 LSB of e 2^15 / h;
  * - interpolation: a + round((b - a) w / 2^15) with the rounding shift done on the unsigned
  *   offset value (ties round up, towards +inf); |(b - a) w| <= 65534 * 32768 < 2^31.
  * No overflow for any input: inputs are clipped to the grid before any subtraction; the grid
@@ -68,9 +69,12 @@ static uint32_t golden_boom_offset(int32_t x, int32_t x0, uint32_t span, uint8_t
 static void golden_boom_axis_r(int32_t x, uint16_t *index, int32_t *weight, uint8_t *flags)
 {
     uint32_t u = golden_boom_offset(x, golden_boom_r0_mm, 8340U, flags);
-    uint32_t i = (u * 321866U) >> 28U;
-    uint32_t e;
+    uint32_t i = (u * 78U) >> 16U;
+    uint32_t e = u - (i * 834U);
     uint32_t w;
+    if (e >= 834U) {
+        i = i + 1U;
+    }
     if (i > 9U) {
         i = 9U;
     }
@@ -84,9 +88,12 @@ static void golden_boom_axis_r(int32_t x, uint16_t *index, int32_t *weight, uint
 static void golden_boom_axis_z(int32_t x, uint16_t *index, int32_t *weight, uint8_t *flags)
 {
     uint32_t u = golden_boom_offset(x, golden_boom_z0_mm, 14896U, flags);
-    uint32_t i = (u * 252289U) >> 28U;
-    uint32_t e;
+    uint32_t i = (u * 61U) >> 16U;
+    uint32_t e = u - (i * 1064U);
     uint32_t w;
+    if (e >= 1064U) {
+        i = i + 1U;
+    }
     if (i > 13U) {
         i = 13U;
     }
