@@ -4,24 +4,60 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table
  * Tables:      d3 [m], d3_dr = dd3/dr [1], d3_dz = dd3/dz [1]; gradients sampled from the
  *              schedule's analytic gradient, not differentiated from the d3 table
  * Units:       inputs r, z in m (fixed point: int32 mm); angles rad, speeds rad/s and m/s
- * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; round to nearest, ties away from zero
+ * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; nodes rounded to nearest (ties away from 0), interpolation to nearest (ties up); no division
  * Extrapolation: inputs outside the grid are clipped to it (flag CLIPPED); NaN gives the
  *              value at the grid's first node (flag NAN); nothing reads outside a table
  * Error bound: d3 lookup vs exact schedule <= 955 mm, achieved 278 mm on a dense
  *              check; sampled node values, a-priori h^2/8 curvature bound
- *              int16 lookup vs float bilinear: d3 <= 0.161 mm, gradients <= 0.000165
+ *              int16 lookup vs float bilinear: d3 <= 0.2 mm, gradients <= 0.000209
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
 #ifndef GOLDEN_BOOM_H
 #define GOLDEN_BOOM_H
 
 #include <stdint.h>
+
+/* The NaN and infinity guards of this package need IEEE 754 semantics: finite-math
+ * optimisations (-ffast-math, -ffinite-math-only) would silently remove them. */
+#if defined(__FAST_MATH__)
+#error "golden_boom.h: do not compile with -ffast-math (it removes the NaN guards)"
+#endif
+#if defined(__FINITE_MATH_ONLY__)
+#if __FINITE_MATH_ONLY__ != 0
+#error "golden_boom.h: do not compile with -ffinite-math-only (it removes the NaN guards)"
+#endif
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/*
+ * Conventions (boomtool's model convention; SI units: rad, m, rad/s, m/s).
+ * Joint order in every array: slew, boom, jib, extension.
+ * q[0] slew (theta0) [rad]: 0 = the spec's slew zero (x axis of the crane frame);
+ *     positive = counter-clockwise seen from above (right hand about +z);
+ *     limits -3.31613 .. 3.31613 rad (-190 .. 190 deg); spec zero offset 0 rad (0 deg)
+ * q[1] boom (theta1) [rad]: 0 = main boom pointing straight up (from the vertical);
+ *     positive = boom lowers towards and below the horizontal (tip moves out);
+ *     limits 0.139626 .. 2.14675 rad (8 .. 123 deg); spec zero offset 0 rad (0 deg)
+ * q[2] jib (theta2) [rad]: 0 = jib in line with the main boom (relative angle);
+ *     positive = jib folds down/in, the same sense as theta1 (jib from vertical = theta1 + theta2);
+ *     limits 0.0349066 .. 3.10669 rad (2 .. 178 deg); spec zero offset 0 rad (0 deg)
+ * q[3] extension (d3) [m]: 0 = extension fully retracted (jib length d2 to the tip);
+ *     positive = extension slides out;
+ *     limits 0 .. 1.4 m; spec zero offset 0 m
+ * Tip: r = d1 sin(theta1) + (d2 + d3) sin(theta1 + theta2) [m] from the slew axis,
+ *      z = d0 + d1 cos(theta1) + (d2 + d3) cos(theta1 + theta2) [m] above the slewing bearing;
+ *      d0 = 1.6 m, d1 = 3.7 m, d2 = 3.24 m.
+ */
 
 #define GOLDEN_BOOM_NR 11U
 #define GOLDEN_BOOM_NZ 15U
@@ -67,5 +103,11 @@ void golden_boom_schedule(int32_t r_mm, int32_t z_mm, golden_boom_schedule_t *ou
 extern const int16_t golden_boom_d3_table[GOLDEN_BOOM_CELLS];
 extern const int16_t golden_boom_d3_dr_table[GOLDEN_BOOM_CELLS];
 extern const int16_t golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS];
+/* EPK: identifies the calibration data layout (golden_boom.a2l MOD_PAR EPK) */
+extern const char golden_boom_epk[50];
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* GOLDEN_BOOM_H */

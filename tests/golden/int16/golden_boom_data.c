@@ -4,20 +4,23 @@
  *
  * Boom:        golden-boom
  * Spec SHA-256: 8f8c070a270dd76ae2bd7d294e9e67f118891d53462c44bb37dc6ff38c2255d6
+ *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
  * Layout:      table[ir * 15 + iz], r-major (z varies fastest); 165 entries per table
  * Tables:      d3 [m], d3_dr = dd3/dr [1], d3_dz = dd3/dz [1]; gradients sampled from the
  *              schedule's analytic gradient, not differentiated from the d3 table
  * Units:       inputs r, z in m (fixed point: int32 mm); angles rad, speeds rad/s and m/s
- * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; round to nearest, ties away from zero
+ * Scaling:     int16 Q formats: d3 Q1.14 (LSB 6.1e-05), d3_dr Q1.14 (LSB 6.1e-05), d3_dz Q1.14 (LSB 6.1e-05); weights Q15; nodes rounded to nearest (ties away from 0), interpolation to nearest (ties up); no division
  * Extrapolation: inputs outside the grid are clipped to it (flag CLIPPED); NaN gives the
  *              value at the grid's first node (flag NAN); nothing reads outside a table
  * Error bound: d3 lookup vs exact schedule <= 955 mm, achieved 278 mm on a dense
  *              check; sampled node values, a-priori h^2/8 curvature bound
- *              int16 lookup vs float bilinear: d3 <= 0.161 mm, gradients <= 0.000165
+ *              int16 lookup vs float bilinear: d3 <= 0.2 mm, gradients <= 0.000209
  * Clipping:    the interpolated d3 is clipped to the schedule's range [0, 1.4] m
  */
+/* Calibration data: link this file into the calibration segment (one memory segment, in this
+ * order: the tables, the constants, the EPK; see golden_boom.a2l). */
 #include "golden_boom.h"
 
 /* extension d3 [m], Q1.14 */
@@ -116,3 +119,4 @@ const int16_t golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS] = {
     0, 0, 0
 };
 
+const char golden_boom_epk[50] = "golden_boom boomtool 0.1.0 8f8c070a270dd76a 11x15";
