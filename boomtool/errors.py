@@ -5,6 +5,8 @@ Every user-facing error names the file, the field path, the bad value and the ru
 
 from __future__ import annotations
 
+import reprlib
+import unicodedata
 from dataclasses import dataclass
 
 
@@ -21,7 +23,8 @@ class Problem:
     rule: str
 
     def __str__(self) -> str:
-        where = f"{self.source}: {self.path}" if self.path else self.source
+        source, path = printable(self.source), printable(self.path)
+        where = f"{source}: {path}" if path else source
         if self.value is _NO_VALUE:
             return f"{where}: {self.rule}"
         return f"{where}: {_short(self.value)}: {self.rule}"
@@ -36,9 +39,53 @@ _NO_VALUE = _NoValue()
 NO_VALUE: object = _NO_VALUE
 
 
+class _ShortRepr(reprlib.Repr):
+    """A repr that stops early: a few items per container, a few levels, short strings, so a
+    value that aliases expand to 10⁹ items (or a 10⁴⁰⁰ integer) is never formatted in full."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.maxlevel, self.maxdict, self.maxlist, self.maxtuple = 3, 4, 6, 6
+        self.maxset = self.maxfrozenset = self.maxdeque = self.maxarray = 6
+        self.maxstring, self.maxother, self.maxlong = 70, 70, 40
+
+    def repr_float(self, value: float, level: int) -> str:
+        # 15 significant digits: what a user wrote (118), not the conversion's 118.00000000000001
+        return repr(float(f"{value:.15g}"))
+
+
+_SHORT = _ShortRepr()
+
+
 def _short(value: object, limit: int = 60) -> str:
-    text = repr(value)
+    text = value if isinstance(value, _Quoted) else _SHORT.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class _Quoted(str):
+    """Text shown as the value as it is (already formatted, e.g. ``'<a mapping>'``)."""
+
+
+def quoted(text: str) -> object:
+    """A problem value shown verbatim (no repr quotes)."""
+    return _Quoted(printable(text))
+
+
+def printable(text: str, limit: int = 200) -> str:
+    """``text`` safe for a terminal: control characters, lone surrogates and other invisible
+    characters as escapes (``\\x1b``, ``\\ud800``), at most ``limit`` characters."""
+    text = str(text)
+    if len(text) > limit:
+        text = text[: limit - 3] + "..."
+    if text.isprintable():
+        return text
+    out = []
+    for ch in text:
+        if ch.isprintable() and unicodedata.category(ch) != "Cs":
+            out.append(ch)
+        else:
+            out.append(repr(ch)[1:-1] if ch != "'" else ch)
+    return "".join(out)
 
 
 class BoomtoolError(Exception):

@@ -47,6 +47,41 @@ PREFERRED: dict[str, str] = {
 }
 
 
+#: Plausible magnitudes per dimension, SI: (smallest non-zero, largest). A value outside is an
+#: error (it is a typo, a unit mix-up or an attack, not a crane): beyond the largest it would
+#: overflow or dominate float32 arithmetic in the generated code; a non-zero value below the
+#: smallest is a denormal or a unit slip (1e-300 m/s) that float32 rounds to 0. Generous on
+#: purpose, so that no real crane is refused; documented in docs/spec-format.md.
+PLAUSIBLE: dict[str, tuple[float, float]] = {
+    "length": (1e-6, 1e3),              # 1 µm .. 1 km
+    "angle": (1e-9, 20 * math.pi),      # .. ten turns
+    "speed": (1e-6, 100.0),             # 1 µm/s .. 100 m/s
+    "angular_speed": (1e-6, 100.0),     # rad/s
+    "accel": (1e-6, 1e4),               # m/s²
+    "angular_accel": (1e-6, 1e4),       # rad/s²
+    "pressure": (1.0, 1e10),            # 1 Pa .. 100,000 bar
+    "force": (1e-3, 1e10),              # N
+    "torque": (1e-3, 1e11),             # N·m
+    "mass": (1e-6, 1e8),                # kg
+    "gain": (1e-6, 1e5),                # 1/s
+    "time": (1e-9, 1e6),                # s
+    "flow": (1e-12, 10.0),              # m³/s (10 m³/s is 600,000 l/min)
+    "volume_per_angle": (1e-12, 100.0),  # m³/rad
+    "volume_per_length": (1e-12, 100.0),  # m³/m
+}
+
+
+def plausibility_rule(value_si: float, dimension: str, unit: str) -> str | None:
+    """The rule ``value_si`` breaks, in ``unit`` (the file's unit), or None if plausible."""
+    low, high = PLAUSIBLE[dimension]
+    factor = DIMENSIONS[dimension][unit]
+    magnitude = abs(value_si)
+    if math.isfinite(magnitude) and (magnitude == 0.0 or low <= magnitude <= high):
+        return None
+    return (f"is out of the plausible range for a {dimension.replace('_', ' ')}: "
+            f"{low / factor:g} .. {high / factor:g} (_{unit}) in magnitude")
+
+
 def deg(value_rad: float) -> float:
     """Radians to degrees (for display)."""
     return value_rad * 180.0 / math.pi

@@ -78,8 +78,16 @@ def test_bool_is_not_a_number(paper_mapping):
 def test_unknown_key_lists_valid_keys(paper_mapping):
     paper_mapping["joints"]["jib"]["sped_rad_per_s"] = 1.0
     line = one_problem(paper_mapping)
-    assert line.startswith("boom.yaml: joints.jib.sped_rad_per_s: 1.0: unknown key; valid keys:")
-    assert "speed_rad_per_s" in line
+    assert line.startswith("boom.yaml: joints.jib.sped_rad_per_s: 1.0: unknown key; did you "
+                           "mean speed_rad_per_s? valid keys:")
+    assert "upper_deg" in line
+
+
+def test_misspelled_section_suggests_the_nearest(paper_mapping):
+    paper_mapping["joints"]["jb"] = paper_mapping["joints"].pop("jib")
+    lines = problems_of(paper_mapping)
+    assert any(line.startswith("boom.yaml: joints.jb: ") and "did you mean jib?" in line
+               for line in lines), lines
 
 
 def test_missing_required_quantity(paper_mapping):

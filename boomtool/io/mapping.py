@@ -9,15 +9,17 @@ writes preferred units.
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
+import unicodedata
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from boomtool import units
-from boomtool.errors import NO_VALUE, Problem, SpecError
+from boomtool.errors import NO_VALUE, Problem, SpecError, quoted
 from boomtool.kinematics import reachable_mask
 from boomtool.spec import (
     JOINT_NAMES,
@@ -42,6 +44,32 @@ FORMAT_VERSION = 1
 _MISSING = object()
 #: Geometry and schedule lengths are matched to this tolerance [m].
 LENGTH_TOL = 1e-6
+#: Most nodes per axis of a table schedule (the fit writes at most 256).
+MAX_TABLE_COUNT = 1000
+#: Most waypoints per cycle.
+MAX_WAYPOINTS = 1000
+#: Longest name or text field [characters].
+MAX_TEXT = 10_000
+#: Bidirectional-text controls (they reorder what a reader sees: "Trojan source").
+_BIDI = set("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def text_rule(text: str, multiline: bool = False) -> str | None:
+    """Why ``text`` cannot be a name (control characters, lone surrogates, unassigned code
+    points, line separators, bidirectional controls, over MAX_TEXT long); None if it can.
+    ``multiline`` allows newlines and tabs."""
+    if len(text) > MAX_TEXT:
+        return f"must be at most {MAX_TEXT} characters long"
+    for i, ch in enumerate(text):
+        if multiline and ch in "\n\t":
+            continue
+        kind = unicodedata.category(ch)
+        if kind in ("Cc", "Cs", "Cn", "Zl", "Zp") or ch in _BIDI:
+            what = {"Cc": "a control character", "Cs": "a lone surrogate"}.get(
+                kind, "an invisible or unassigned character")
+            return (f"must not contain {what} (U+{ord(ch):04X} at position {i + 1}); names "
+                    f"end up in C, HTML, XML and terminals")
+    return None
 
 
 class Reader:
@@ -68,12 +96,15 @@ class Reader:
         return dict(value)
 
     def check_keys(self, data: Mapping, path: str, allowed: set[str] | list[str]) -> None:
-        """A problem for every key of ``data`` not in ``allowed`` (typos are errors)."""
+        """A problem for every key of ``data`` not in ``allowed`` (typos are errors), with the
+        nearest valid key when one is close."""
         for key in data:
             if key not in allowed:
                 choices = ", ".join(sorted(allowed))
+                near = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
+                hint = f"did you mean {near[0]}? " if near else ""
                 self.problem(_join(path, str(key)), data[key],
-                             f"unknown key; valid keys: {choices}")
+                             f"unknown key; {hint}valid keys: {choices}")
 
     def number(
         self,
@@ -85,6 +116,9 @@ class Reader:
     ) -> float | None:
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.problem(path, value, f"must be a number, not {_type_name(value)}")
+            return None
+        if isinstance(value, int) and abs(value) > 10**300:
+            self.problem(path, value, "is out of range (more than 10^300)")
             return None
         number = float(value)
         if not math.isfinite(number):
@@ -98,7 +132,8 @@ class Reader:
             return None
         return number
 
-    def integer(self, data: Mapping, key: str, path: str, minimum: int) -> int | None:
+    def integer(self, data: Mapping, key: str, path: str, minimum: int,
+                maximum: int | None = None) -> int | None:
         full = _join(path, key)
         if key not in data:
             self.problem(full, NO_VALUE, "is required")
@@ -110,9 +145,13 @@ class Reader:
         if value < minimum:
             self.problem(full, value, f"must be at least {minimum}")
             return None
+        if maximum is not None and value > maximum:
+            self.problem(full, value, f"must be at most {maximum}")
+            return None
         return value
 
-    def string(self, data: Mapping, key: str, path: str, default: object = _MISSING) -> str | None:
+    def string(self, data: Mapping, key: str, path: str, default: object = _MISSING,
+               multiline: bool = False) -> str | None:
         full = _join(path, key)
         if key not in data or data[key] is None:
             if default is _MISSING:
@@ -122,6 +161,10 @@ class Reader:
         value = data[key]
         if not isinstance(value, str):
             self.problem(full, value, f"must be a string, not {_type_name(value)}")
+            return None
+        rule = text_rule(value, multiline)
+        if rule is not None:
+            self.problem(full, value, rule)
             return None
         return value
 
@@ -169,10 +212,23 @@ class Reader:
                                      nonnegative=nonnegative)
                 if number is None:
                     return None
-                out.append(units.to_si(number, dimension, keys[key]))
+                out.append(self.si(number, dimension, keys[key], f"{full}[{i}]", item))
+                if out[-1] is None:
+                    return None
             return out
         number = self.number(value, full, positive=positive, nonnegative=nonnegative)
-        return None if number is None else units.to_si(number, dimension, keys[key])
+        return None if number is None else self.si(number, dimension, keys[key], full, value)
+
+    def si(self, number: float, dimension: str, unit: str, path: str,
+           written: object) -> float | None:
+        """``number`` [unit] in SI, or None with a problem quoting the value as ``written`` if
+        it overflows or lies outside :data:`boomtool.units.PLAUSIBLE`."""
+        value = units.to_si(number, dimension, unit)
+        rule = units.plausibility_rule(value, dimension, unit)
+        if rule is not None:
+            self.problem(path, written, rule)
+            return None
+        return value
 
 
 def quantity_keys(base: str, dimension: str) -> set[str]:
@@ -510,7 +566,8 @@ def _read_table(reader: Reader, data: Mapping, path: str,
     for axis in ("r", "z"):
         start = reader.quantity(data, f"{axis}_start", "length", path)
         stop = reader.quantity(data, f"{axis}_stop", "length", path)
-        count = reader.integer(data, f"{axis}_count", path, minimum=4)
+        count = reader.integer(data, f"{axis}_count", path, minimum=4,
+                               maximum=MAX_TABLE_COUNT)
         if start is not None and stop is not None and stop <= start:
             reader.problem(_join(path, f"{axis}_stop_m"), stop,
                            f"must be greater than {axis}_start ({start:g} m)")
@@ -594,6 +651,10 @@ def _read_points(reader: Reader, item: Mapping,
     if not isinstance(raw, list) or len(raw) < 2:
         reader.problem(full, raw, "must be a list of at least two [r, z] points")
         return None
+    if len(raw) > MAX_WAYPOINTS:
+        reader.problem(full, quoted(f"<{len(raw)} points>"), f"must have at most {MAX_WAYPOINTS} "
+                       f"waypoints (split the cycle)")
+        return None
     points = []
     for i, pt in enumerate(raw):
         if not isinstance(pt, list) or len(pt) != 2:
@@ -603,8 +664,11 @@ def _read_points(reader: Reader, item: Mapping,
         z = reader.number(pt[1], f"{full}[{i}][1]")
         if r is None or z is None:
             return None
-        factor = units.to_si(1.0, "length", keys[key])
-        points.append((r * factor, z * factor))
+        r = reader.si(r, "length", keys[key], f"{full}[{i}][0]", pt[0])
+        z = reader.si(z, "length", keys[key], f"{full}[{i}][1]", pt[1])
+        if r is None or z is None:
+            return None
+        points.append((r, z))
     for i in range(1, len(points)):
         if math.dist(points[i - 1], points[i]) < 1e-3:
             reader.problem(f"{full}[{i}]", list(points[i]),
@@ -637,8 +701,10 @@ TOP_KEYS = {"boomtool_spec", "metadata", "geometry", "joints", "lift", "schedule
 
 
 def read_hydraulics(reader: Reader, data: Mapping, path: str,
-                    lift: LiftSpec | None) -> HydraulicsSpec | None:
-    """Pump flow and per-joint displacements; boom and jib may come from their cylinders."""
+                    lift: LiftSpec | None, lift_failed: bool = False) -> HydraulicsSpec | None:
+    """Pump flow and per-joint displacements; boom and jib may come from their cylinders.
+    ``lift_failed``: the lift section had problems (already reported), so a missing boom or
+    jib displacement is not reported as well (its cylinder may be what failed)."""
     reader.check_keys(data, path, quantity_keys("pump_flow", "flow") | {"displacement"})
     n_before = len(reader.problems)
     flow = reader.quantity(data, "pump_flow", "flow", path, positive=True)
@@ -659,7 +725,8 @@ def read_hydraulics(reader: Reader, data: Mapping, path: str,
             disp[name] = Displacement(pos, neg)
     cylinders = {n for n, a in (lift.actuators if lift else {}).items() if isinstance(a, Cylinder)}
     for name in ("boom", "jib", "extension"):
-        if name not in disp and name not in cylinders:
+        excused = lift_failed and name != "extension"
+        if name not in disp and name not in cylinders and not excused:
             unit = "l_per_m" if name == "extension" else "l_per_rad"
             reader.problem(_join(dpath, name), NO_VALUE,
                            f"is required: the pump flow limit needs every planar joint's oil "
@@ -701,7 +768,7 @@ def spec_from_mapping(
         name = reader.string(meta, "name", "metadata")
         if name is not None and not name.strip():
             reader.problem("metadata.name", name, "must not be empty")
-        fields = {k: reader.string(meta, k, "metadata", default="")
+        fields = {k: reader.string(meta, k, "metadata", default="", multiline=k == "notes")
                   for k in ("manufacturer", "variant", "notes")}
         if name is not None and all(v is not None for v in fields.values()):
             metadata = Metadata(name=name, **fields)
@@ -745,7 +812,8 @@ def spec_from_mapping(
     hydraulics = None
     hyd_data = reader.section(data, "hydraulics", "", required=False)
     if hyd_data is not None:
-        hydraulics = read_hydraulics(reader, hyd_data, "hydraulics", lift)
+        hydraulics = read_hydraulics(reader, hyd_data, "hydraulics", lift,
+                                     lift_failed=lift_data is not None and lift is None)
     if geometry is not None and len(joints) == len(JOINT_NAMES) and cycles:
         check_cycles_reachable(reader, geometry, joints, cycles, "cycles")
     if reader.problems:
