@@ -28,7 +28,18 @@ class LibraryError(click.ClickException):
 
 
 class BoomtoolGroup(click.Group):
-    """Turns library errors raised by any command into :class:`LibraryError`."""
+    """Turns library errors raised by any command into :class:`LibraryError`; lists each
+    command's whole first sentence in ``--help`` (click would cut it at 45 characters)."""
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, cmd.get_short_help_str(limit=10_000)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context) -> object:
         try:
@@ -41,7 +52,48 @@ class BoomtoolGroup(click.Group):
             raise LibraryError(f"{exc.filename or ''}: {exc.strerror or exc}") from None
 
 
-@click.group(cls=BoomtoolGroup, context_settings={"help_option_names": ["-h", "--help"]})
+class FiniteFloat(click.FloatRange):
+    """A float option within a range that also refuses NaN and infinity (``--speed nan``)."""
+
+    name = "finite float"
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        import math
+
+        number = click.FLOAT.convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return super().convert(number, param, ctx)
+
+
+class OutputPath(click.Path):
+    """An output file or folder, checked before any computation: not empty (``-o ""`` would
+    mean the current folder), not a folder where a file is wanted (or the reverse), inside a
+    folder that can be written."""
+
+    def __init__(self, folder: bool = False):
+        super().__init__(path_type=Path)
+        self.folder = folder
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        if isinstance(value, str) and not value.strip():
+            self.fail("must not be empty (give a file or folder name)", param, ctx)
+        path = super().convert(value, param, ctx)
+        kind = "folder" if self.folder else "file"
+        if path.exists() and path.is_dir() != self.folder:
+            self.fail(f"{path}: is {'a file' if self.folder else 'a folder'}; give a {kind} "
+                      f"name", param, ctx)
+        target = path.resolve()
+        parent = target if (self.folder and target.exists()) else target.parent
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            self.fail(f"{path}: cannot write into {parent}", param, ctx)
+        return path
+
+
+@click.group(cls=BoomtoolGroup, context_settings={"help_option_names": ["-h", "--help"],
+                                                  "max_content_width": 100})
 @click.version_option(__version__, prog_name="boomtool")
 def cli() -> None:
     """Design and tuning of boom-tip control for redundant hydraulic knuckle booms."""
@@ -74,7 +126,7 @@ def validate(specs: tuple[Path, ...], as_json: bool) -> None:
             else:
                 click.echo(f"FAIL {r['file']}: {len(r['problems'])} problem(s)")
                 for line in r["problems"]:
-                    click.echo(f"  {line}", err=True)
+                    click.echo(f"  {line}")
     if not all(r["valid"] for r in results):
         sys.exit(1)
 
@@ -89,11 +141,18 @@ def schema() -> None:
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(), required=True,
               help="Output file: .yaml/.yml or .urdf.")
-def convert(spec: Path, output: Path) -> None:
+@click.option("--force", is_flag=True, help="Allow OUTPUT to be SPEC itself (its comments are "
+                                            "lost).")
+def convert(spec: Path, output: Path, force: bool) -> None:
     """Write SPEC in the other format (YAML <-> URDF); URDF keeps geometry and limits only."""
     from boomtool.io.loader import load_spec, save_spec
+
+    if not force and output.exists() and spec.exists() and os.path.samefile(spec, output):
+        raise click.BadParameter(f"{output} is the input SPEC; converting onto it would "
+                                 f"overwrite it and its comments (add --force to do so)",
+                                 param_hint="-o/--output")
 
     header = f"converted from {spec.name} by boomtool {__version__}"
     save_spec(load_spec(spec), output, header=header)
@@ -105,12 +164,14 @@ def convert(spec: Path, output: Path) -> None:
 @click.option("--cycle", "cycle_names", multiple=True,
               help="Cycle to run (the spec's or a built-in one); repeatable. Default: the spec's "
                    "cycles, or the built-in forwarder cycles.")
-@click.option("--speed", type=float, default=None, help="Commanded tip speed [m/s] (overrides).")
-@click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step [s].")
+@click.option("--speed", type=FiniteFloat(0, 100, min_open=True), default=None,
+              help="Commanded tip speed [m/s] (overrides).")
+@click.option("--dt", type=FiniteFloat(1e-6, 0.1), default=1e-3, show_default=True,
+              help="Time step [s].")
 @click.option("--mode", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
               help="Velocity saturation: exact (largest feasible scale) or the paper's rule.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
-@click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
+@click.option("-o", "--output", type=OutputPath(), default=None,
               help="Write the full time series as CSV.")
 def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: float, mode: str,
              as_json: bool, output: Path | None) -> None:
@@ -124,6 +185,7 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
     boom = load_spec(spec)
     cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
               else standard_cycles(boom))
+    _check_steps(cycles, speed, dt)
     result = sim.simulate(boom, cycles, mode=mode, speed=speed, dt=dt)
     if output is not None:
         write_atomic(output, series_to_csv(result))
@@ -140,7 +202,8 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form: the paper's two-circle zones or a table.")
-@click.option("--design-speed", type=float, default=None,
+@click.option("--design-speed", type=FiniteFloat(0, 100, min_open=True, max_open=True),
+              default=None,
               help="Tip speed [m/s] at which the schedule must not ask the extension for more "
                    "than its speed limit.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
@@ -149,7 +212,7 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
               default=(25, 25), show_default=True, help="Table nodes along r and z.")
 @click.option("--tradeoff", default="", help="Comma-separated design speeds [m/s]: also fit "
                                              "circles for each and print capacity against speed.")
-@click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
+@click.option("-o", "--output", type=OutputPath(), default=None,
               help="Write the spec with the fitted schedule (YAML).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def fit(spec: Path, method: str, design_speed: float | None, grid: int,
@@ -197,13 +260,13 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(folder=True), required=True,
               help="Output directory.")
 @click.option("--verify", is_flag=True, help="Compile the C and compare it with the Python "
                                              "model back to back; exit 1 if a tolerance breaks.")
 @click.option("--fixed", type=click.Choice(["int16"]), default=None,
               help="Tables in int16 Q formats with an integer lookup (instead of float32).")
-@click.option("--tolerance-mm", type=click.FloatRange(0.01, 1000), default=5.0,
+@click.option("--tolerance-mm", type=FiniteFloat(0.01, 1000), default=5.0,
               show_default=True, help="Target d3 interpolation error of the tables [mm].")
 @click.option("--max-table-bytes", type=click.IntRange(256, 2**26), default=64 * 1024,
               show_default=True, help="Size cap of the three tables together [bytes].")
@@ -239,7 +302,7 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(), required=True,
               help="Report file: .html (one self-contained page) or .pdf.")
 @click.option("--format", "fmt", type=click.Choice(["html", "pdf"]), default=None,
               help="Output format; default from the output file's extension.")
@@ -269,11 +332,12 @@ def report(spec: Path, output: Path, fmt: str | None, cycle_names: tuple[str, ..
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path), required=False)
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(folder=True), required=True,
               help="Output directory for the tuned spec, C package, reports and results.")
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form to fit.")
-@click.option("--design-speed", type=float, default=None,
+@click.option("--design-speed", type=FiniteFloat(0, 100, min_open=True, max_open=True),
+              default=None,
               help="Tip speed [m/s] the schedule must suit without saturating the extension.")
 @click.option("--grid", type=click.IntRange(20, 1000), default=200, show_default=True,
               help="Capacity map resolution (cells per axis).")
@@ -297,7 +361,7 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: float | Non
 @click.argument("specs", nargs=-1, required=True)
 @click.option("--criteria", type=click.Path(path_type=Path), default=None,
               help="YAML thresholds: defaults: {...}, variants: {name: {..., gates: {...}}}.")
-@click.option("--junit", type=click.Path(path_type=Path), default=None,
+@click.option("--junit", type=OutputPath(), default=None,
               help="Write JUnit XML (a testsuite per variant, a testcase per gate).")
 @click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Variants checked in parallel processes.")
@@ -331,7 +395,8 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--cycle", "cycle_names", multiple=True,
               help="Cycle (the spec's or a built-in one); repeatable. Default: the standard ones.")
-@click.option("--speed", type=float, default=None, help="Commanded tip speed [m/s].")
+@click.option("--speed", type=FiniteFloat(0, 100, min_open=True), default=None,
+              help="Commanded tip speed [m/s].")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
 def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
             as_json: bool) -> None:
@@ -344,6 +409,7 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
     boom = load_spec(spec)
     cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
               else standard_cycles(boom))
+    _check_steps(cycles, speed, 1e-3)
     results = [compare_cycle(boom, c, speed=speed) for c in cycles]
     if as_json:
         _emit_json(comparison_to_json(boom.name, results))
@@ -351,6 +417,16 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
         click.echo(f"{boom.name}: strategies against the schedule-free lower bound")
         for r in results:
             click.echo(format_comparison(r))
+
+
+def _check_steps(cycles, speed: float | None, dt: float) -> None:
+    """A usage error (exit 2) if --speed/--dt would make the simulation too long."""
+    from boomtool.budget import BudgetError, check_simulation
+
+    try:
+        check_simulation(cycles, speed, dt)
+    except BudgetError as exc:
+        raise click.UsageError(f"--dt/--speed: {exc}") from None
 
 
 def _load_for_fit(path: Path):

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from boomtool import budget
 from boomtool.errors import ExportError
 from boomtool.export.a2l import a2l_for_c, a2l_for_st
 from boomtool.export.c_code import CPackage, ExportOptions, build_c_package
@@ -85,10 +87,35 @@ class ExportResult:
         return "\n".join(lines)
 
 
+def bounded_max_bytes(spec: BoomSpec, tolerance: float, max_bytes: int, storage: str,
+                      node_values: str) -> int:
+    """``max_bytes`` limited to what :data:`boomtool.budget.MAX_TABLE_NODES` nodes per table
+    take; BudgetError (before any table is allocated) if even the optimistic estimate of the
+    nodes the tolerance needs within ``max_bytes`` is beyond that limit."""
+    from boomtool.export.c_code import table_domain
+    from boomtool.export.tables import ENTRY_BYTES, curvature
+    from boomtool.schedule import make_schedule
+
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ExportError(f"the table tolerance must be a positive number of metres, not "
+                          f"{tolerance!r}")
+    entry = 3 * ENTRY_BYTES.get(storage, 4)
+    if spec.schedule is None:
+        return max_bytes
+    r_range, z_range = table_domain(spec)
+    curv = curvature(make_schedule(spec.schedule), r_range, z_range)
+    ratio = 0.25 if node_values == "minimax" else 1.0  # lowest certified/a-priori measured
+    needed = budget.table_nodes_needed(curv, r_range[1] - r_range[0], z_range[1] - z_range[0],
+                                       tolerance, ratio)
+    budget.check_table_nodes(min(needed, max_bytes // entry), tolerance, max_bytes)
+    return min(max_bytes, budget.MAX_TABLE_NODES * entry)
+
+
 def export_c(spec: BoomSpec, out_dir: Path, storage: str = "float32", tolerance: float = 0.005,
              max_bytes: int = 64 * 1024, prefix: str | None = None,
              verify: bool = False, node_values: str = "minimax") -> ExportResult:
     """Write the C package for ``spec`` to ``out_dir`` (and verify it if asked)."""
+    max_bytes = bounded_max_bytes(spec, tolerance, max_bytes, storage, node_values)
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage=storage,
                             prefix=prefix, node_values=node_values)
     pkg = build_c_package(spec, options)
@@ -140,6 +167,7 @@ def export_st(spec: BoomSpec, out_dir: Path, tolerance: float = 0.005,
               a2l: bool = False, node_values: str = "minimax") -> StExportResult:
     """Write ``<prefix>.st`` (IEC 61131-3 function block) for ``spec`` to ``out_dir``, and
     ``<prefix>.a2l`` describing its tables if ``a2l``."""
+    max_bytes = bounded_max_bytes(spec, tolerance, max_bytes, "float32", node_values)
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage="float32",
                             prefix=prefix, node_values=node_values)
     pkg = build_st_package(spec, options)

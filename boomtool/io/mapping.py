@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from boomtool import units
+from boomtool import budget, units
 from boomtool.errors import NO_VALUE, Problem, SpecError, quoted
 from boomtool.kinematics import reachable_mask
 from boomtool.spec import (
@@ -634,6 +634,12 @@ def read_cycles(reader: Reader, data: object, path: str) -> tuple[Cycle, ...]:
             continue
         cycles.append(Cycle(name=name, waypoints=points, speed=speed,
                             slew=tuple(slew) if slew is not None else None))
+    total = sum(budget.ideal_time(c) for c in cycles)
+    if total > budget.MAX_CYCLES_TIME_S:
+        reader.problem(path, quoted(f"<{total:.4g} s of cycle time>"),
+                       f"the cycles may take at most {budget.MAX_CYCLES_TIME_S:g} s together at "
+                       f"their speeds (so that every command simulating them stays bounded); "
+                       f"raise their speeds or shorten them")
     return tuple(cycles)
 
 
