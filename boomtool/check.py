@@ -33,7 +33,7 @@ from xml.etree import ElementTree as ET
 import numpy as np
 
 from boomtool.cycles import standard_cycles
-from boomtool.errors import BoomtoolError, SpecError
+from boomtool.errors import BoomtoolError, SpecError, printable
 from boomtool.simulate import simulate_cycle
 from boomtool.spec import JOINT_NAMES, BoomSpec
 
@@ -149,15 +149,13 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
     try:
         spec = load_spec(path)
     except SpecError as exc:
-        gates = [GateResult("valid", False, float(len(exc.problems)), 0.0,
-                            f"{len(exc.problems)} problem(s): " + "; ".join(
-                                str(p) for p in exc.problems[:3]))]
-        gates += [GateResult(g, False, None, None, "not run: the spec is invalid")
-                  for g in GATES[1:]]
-        return VariantResult(name, str(path), tuple(gates))
+        return invalid_variant(path, f"{len(exc.problems)} problem(s): " + "; ".join(
+            str(p) for p in exc.problems[:3]), float(len(exc.problems)))
+    except BoomtoolError as exc:
+        return invalid_variant(path, str(exc))
     name = spec.name
     thresholds, enabled = criteria.for_variant(name)
-    results = [GateResult("valid", True, 0.0, 0.0)]
+    results = [GateResult("valid", True, None, None)]
     spec, fit_note = _with_schedule(spec)
     results += _capacity_gates(spec, thresholds, fit_note)
     results += _cycle_gates(spec, thresholds)
@@ -169,6 +167,16 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
         else:
             final.append(gate)
     return VariantResult(name, str(path), tuple(final))
+
+
+def invalid_variant(path: str, message: str, problems: float | None = None,
+                    name: str | None = None) -> VariantResult:
+    """The row of a variant that could not be checked: ``valid`` fails with ``message``
+    (``problems``: how many), every other gate is not run."""
+    gates = [GateResult("valid", False, problems, None, printable(message, limit=2000))]
+    gates += [GateResult(g, False, None, None, "not run: the spec is invalid")
+              for g in GATES[1:]]
+    return VariantResult(printable(name or Path(path).stem), str(path), tuple(gates))
 
 
 def _with_schedule(spec: BoomSpec) -> tuple[BoomSpec, str]:
@@ -282,7 +290,7 @@ def spec_paths(arguments: list[str]) -> list[str]:
     """Files to check: each argument, or for a directory every .yaml/.yml/.urdf in it, less the
     URDFs that a YAML in the same directory takes its geometry from (they are part of that
     variant, not variants of their own)."""
-    import yaml
+    from boomtool.io.yaml_spec import read_yaml
 
     out: list[str] = []
     for arg in arguments:
@@ -295,9 +303,9 @@ def spec_paths(arguments: list[str]) -> list[str]:
         for p in files:
             if p.suffix.lower() == ".urdf":
                 continue
-            try:
-                data = yaml.safe_load(p.read_text())
-            except (OSError, yaml.YAMLError):
+            try:  # bounded, never blocks on a FIFO; a bad file is reported by its own row
+                data = read_yaml(p)
+            except (OSError, BoomtoolError):
                 continue
             geometry = data.get("geometry") if isinstance(data, dict) else None
             if isinstance(geometry, dict) and isinstance(geometry.get("urdf"), str):
@@ -307,11 +315,52 @@ def spec_paths(arguments: list[str]) -> list[str]:
 
 
 def run_checks(paths: list[str], criteria: Criteria, jobs: int = 1) -> list[VariantResult]:
-    """Check every variant, in ``jobs`` processes; results in the order of ``paths``."""
+    """Check every variant, in ``jobs`` processes; results in the order of ``paths``. A variant
+    that crashes (an unexpected exception, a worker killed) is one failing row, never the end
+    of the run; two variants with the same name fail both (criteria select by name)."""
     if jobs <= 1 or len(paths) <= 1:
-        return [check_variant(p, criteria) for p in paths]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(check_variant, paths, [criteria] * len(paths)))
+        results = [_guarded(check_variant, p, criteria) for p in paths]
+    else:
+        from concurrent.futures.process import BrokenProcessPool
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(_guarded, check_variant, p, criteria) for p in paths]
+            results = []
+            for path, future in zip(paths, futures, strict=True):
+                try:
+                    results.append(future.result())
+                except BrokenProcessPool:
+                    results.append(invalid_variant(path, "the check's worker process died "
+                                                         "(out of memory or killed)"))
+    return flag_duplicate_names(results)
+
+
+def _guarded(check, path: str, criteria: Criteria) -> VariantResult:
+    """``check(path, criteria)``, with any exception turned into the variant's failing row."""
+    try:
+        return check(path, criteria)
+    except Exception as exc:  # one bad variant must not end the run (the row names the error)
+        return invalid_variant(path, f"internal error while checking: {type(exc).__name__}: "
+                                     f"{exc}"[:500])
+
+
+def flag_duplicate_names(results: list[VariantResult]) -> list[VariantResult]:
+    """Variants sharing a name fail ``valid`` (criteria files select variants by name)."""
+    by_name: dict[str, list[str]] = {}
+    for r in results:
+        by_name.setdefault(r.variant, []).append(r.path)
+    out = []
+    for r in results:
+        others = [p for p in by_name[r.variant] if p != r.path]
+        if not others:
+            out.append(r)
+            continue
+        message = (f"the variant name {r.variant!r} is also used by {', '.join(others)}; "
+                   f"give each variant its own metadata.name")
+        gates = [GateResult("valid", False, g.value, None, "; ".join(
+            m for m in (g.message, message) if m)) if g.gate == "valid" else g for g in r.gates]
+        out.append(VariantResult(r.variant, r.path, tuple(gates)))
+    return out
 
 
 def format_table(results: list[VariantResult]) -> str:
@@ -348,21 +397,34 @@ def to_json(results: list[VariantResult]) -> dict:
         for r in results]}
 
 
+def junit_failure_text(g: GateResult) -> str:
+    """A failed gate's JUnit text: the measured value and threshold where the gate has them
+    (never ``None``), then the message."""
+    figures = []
+    if g.value is not None:
+        figures.append(f"measured {g.value:.6g}")
+    if g.threshold is not None:
+        figures.append(f"threshold {g.threshold:.6g}")
+    return ", ".join(figures) + (": " if figures else "") + printable(g.message, limit=4000)
+
+
 def to_junit(results: list[VariantResult]) -> str:
     """JUnit XML: a testsuite per variant, a testcase per gate (turned-off gates skipped)."""
     root = ET.Element("testsuites", name="boomtool check",
                       tests=str(sum(len(r.gates) for r in results)),
                       failures=str(sum(g.passed is False for r in results for g in r.gates)))
     for r in results:
-        suite = ET.SubElement(root, "testsuite", name=r.variant, tests=str(len(r.gates)),
+        suite = ET.SubElement(root, "testsuite", name=printable(r.variant),
+                              tests=str(len(r.gates)),
                               failures=str(sum(g.passed is False for g in r.gates)),
                               skipped=str(sum(g.passed is None for g in r.gates)))
         ET.SubElement(suite, "properties")
         for g in r.gates:
-            case = ET.SubElement(suite, "testcase", name=g.gate, classname=r.variant)
+            case = ET.SubElement(suite, "testcase", name=g.gate, classname=printable(r.variant))
             if g.passed is False:
-                failure = ET.SubElement(case, "failure", message=g.message, type="gate")
-                failure.text = (f"measured {g.value!r}, threshold {g.threshold!r}: {g.message}")
+                failure = ET.SubElement(case, "failure", message=printable(g.message, 4000),
+                                        type="gate")
+                failure.text = junit_failure_text(g)
             elif g.passed is None:
                 ET.SubElement(case, "skipped", message="gate turned off by the criteria file")
     ET.indent(root)
