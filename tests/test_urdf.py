@@ -698,8 +698,22 @@ def test_doctype_refused(tmp_path):
 
 
 def test_entity_refused(tmp_path):
-    text = '<!ENTITY x "y">' + chain_urdf(base_chain())
-    assert "must not contain a DOCTYPE or ENTITY" in one_problem(write(tmp_path, text))
+    text = '<!ENTITY x "y">' + chain_urdf(base_chain())  # outside a DTD: not even XML
+    assert one_problem(write(tmp_path, text)).startswith("boom.urdf: line 1, column 2: "
+                                                         "malformed XML")
+    text = ('<?xml version="1.0"?>\n<!DOCTYPE robot [\n<!ENTITY x "y">]>\n'
+            + chain_urdf(base_chain()))
+    assert one_problem(write(tmp_path, text)).startswith(
+        "boom.urdf: line 2: '<!DOCTYPE': a URDF must not contain a DOCTYPE or ENTITY")
+
+
+def test_doctype_in_comment_or_cdata_is_text(tmp_path):
+    body = chain_urdf(base_chain())
+    head, _, tail = body.partition(">")
+    text = (head + "><!-- <!DOCTYPE robot [<!ENTITY x 'y'>]> -->"
+            + "<![CDATA[<!DOCTYPE x>]]>" + tail)
+    assert "<!DOCTYPE" in text
+    read_urdf(write(tmp_path, text))
 
 
 def test_billion_laughs_refused_quickly(tmp_path):

@@ -57,15 +57,17 @@ the prismatic joint, whose motion is then q_ext along the unit axis).
 Rounding: adding a zero offset rounds, so a boom or jib limit within 1e-12 rad of the model's
 bounds (±π for the boom, 0 and π for the jib) is put exactly on the bound.
 
-Security: the text is refused before parsing if it contains ``<!DOCTYPE`` or ``<!ENTITY`` (a URDF
-needs no DTD), so entity expansion ("billion laughs") and external entities cannot happen; the
-lxml parser is also configured not to load DTDs, resolve entities or use the network.
+Security: a URDF needs no DTD, so one is refused. A first pass with expat (parameter entities
+never parsed, stopped at the document type declaration, before any entity is declared, let alone
+expanded) finds a real ``<!DOCTYPE`` (not one inside a comment or CDATA, which a text search
+would also find); so entity expansion ("billion laughs") and external entities cannot happen.
+The lxml parser that builds the tree is also configured not to load DTDs, resolve entities or
+use the network, and its result is checked for a DTD once more.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -75,7 +77,7 @@ import numpy as np
 
 from boomtool.errors import NO_VALUE, Problem, SpecError
 from boomtool.io.files import read_text
-from boomtool.io.mapping import Reader, check_joint_ranges
+from boomtool.io.mapping import Reader, check_joint_ranges, text_rule
 from boomtool.spec import JOINT_NAMES, BoomSpec, ControlSpec, Geometry, JointSpec, Metadata
 
 if TYPE_CHECKING:
@@ -92,7 +94,6 @@ ROLES: tuple[tuple[str, str], ...] = (
     ("slew", "revolute"), ("boom", "revolute"), ("jib", "revolute"), ("extension", "prismatic"),
 )
 _ORDINAL = ("1st", "2nd", "3rd", "4th")
-_DTD_PATTERN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 _FLIP_HINT = ("flip the axis (e.g. 0 -1 0 -> 0 1 0) and negate and swap the limits "
               "(lower, upper -> -upper, -lower)")
 
@@ -147,17 +148,40 @@ def _xml_parser() -> etree.XMLParser:
                            remove_pis=True, recover=False, encoding="utf-8")
 
 
+class _DoctypeFound(Exception):
+    def __init__(self, line: int):
+        self.line = line
+
+
+def _refuse_dtd(data: bytes, source: str) -> None:
+    """SpecError if ``data`` has a document type declaration (found by expat, which stops there:
+    no entity is declared or expanded); malformed XML is left to lxml to report."""
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate()
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+
+    def found(*_: object) -> None:
+        raise _DoctypeFound(parser.CurrentLineNumber)
+
+    parser.StartDoctypeDeclHandler = found
+    parser.EntityDeclHandler = found
+    try:
+        parser.Parse(data, True)
+    except _DoctypeFound as exc:
+        raise SpecError([Problem(source, f"line {exc.line}", "<!DOCTYPE",
+                                 "a URDF must not contain a DOCTYPE or ENTITY declaration "
+                                 "(refused before any entity is declared: entities could "
+                                 "expand without bound or read other files)")]) from None
+    except expat.ExpatError:
+        pass
+
+
 def _parse_xml(text: str, source: str) -> etree._Element:
-    """The root element of ``text``; refuses any DTD before parsing, malformed XML after."""
+    """The root element of ``text``; refuses any DTD (first pass), malformed XML (lxml)."""
     from lxml import etree
 
-    match = _DTD_PATTERN.search(text)
-    if match:
-        line = text.count("\n", 0, match.start()) + 1
-        raise SpecError([Problem(source, f"line {line}", match.group(0),
-                                 "a URDF must not contain a DOCTYPE or ENTITY declaration "
-                                 "(refused unparsed: entities could expand without bound or "
-                                 "read other files)")])
+    _refuse_dtd(text.encode("utf-8"), source)
     try:
         root = etree.fromstring(text.encode("utf-8"), _xml_parser())
     except etree.XMLSyntaxError as exc:
@@ -224,6 +248,8 @@ def _parse_elements(root: etree._Element, reader: Reader
     if name is None or not name.strip():
         reader.problem("robot.name", NO_VALUE if name is None else name,
                        "is required: <robot name=\"...\">")
+    elif text_rule(name) is not None:
+        reader.problem("robot.name", name, text_rule(name))
     links: list[str] = []
     for i, element in enumerate(root.findall("link")):
         label = _label("link", element, i)
