@@ -396,7 +396,7 @@ def test_written_urdf_says_what_it_cannot_hold():
 
 def test_awkward_robot_name_is_escaped(tmp_path):
     spec = load_urdf_spec(TRUCK_URDF)
-    name = 'a "b" <c> & ---d\n-'
+    name = 'a "b" <c> & ---d -'  # (control characters such as a newline are refused)
     odd = BoomSpec(metadata=Metadata(name=name), geometry=spec.geometry, joints=spec.joints)
     text = spec_to_urdf(odd)
     comment = text[text.index("<!--") + 4:text.index("-->")]
