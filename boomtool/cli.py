@@ -349,12 +349,14 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: float | Non
 
     result = run_tune(spec, output, method=method, design_speed=design_speed, grid=grid,
                       log=lambda line: click.echo(line, err=True))
+    if not result.verified:
+        checks = result.results["export"].get("verification", {})
+        click.echo(f"error: the export verification failed; nothing was written to {output}\n"
+                   + json.dumps(checks, indent=2), err=True)
+        sys.exit(1)
     click.echo(f"wrote {len(result.files)} files to {output}:")
     for name in result.files:
         click.echo(f"  {name}")
-    if not result.verified:
-        click.echo("error: the export verification failed (see results.json)", err=True)
-        sys.exit(1)
 
 
 @cli.command()
@@ -476,8 +478,19 @@ class _progress:
             self.bar.__exit__(*exc)
 
 
+def _terminate(signum: int, _frame: object) -> None:
+    """SIGTERM/SIGHUP as an exception, so staging and temporary folders are cleaned up on the
+    way out (as for Ctrl-C); exit status 128 + signal number, as the shell reports it."""
+    raise SystemExit(128 + signum)
+
+
 def main() -> None:
     """Console-script entry point."""
+    import signal
+
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _terminate)
     try:
         cli()
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly, as Unix tools do

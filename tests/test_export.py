@@ -111,13 +111,14 @@ def test_corrupted_table_is_caught(paper_mapping, tmp_path):
     assert any("d3: C vs numpy" in n for n in failed), failed
 
 
-@pytest.mark.parametrize("name", ['*/ int evil; /*', 'x"\n#include <stdio.h>\n', "123 for",
-                                  "Ünïcödé kran ✓", "auto"])
+@pytest.mark.parametrize("name", ['*/ int evil; /*', 'x" ??/ #include <stdio.h> ??/', "123 for",
+                                  "Ünïcödé kran ✓", "auto", "a???/b ??= ??' ??("])
 def test_names_cannot_break_the_c(paper_mapping, tmp_path, name):
     spec = small_spec(paper_mapping, name=name)
     res = export_c(spec, tmp_path, verify=True, **SMALL)
     assert res.verification.passed
     assert res.package.prefix.isidentifier()
+    assert not any("??" in text for text in res.package.files.values()), "a trigraph"
 
 
 def test_identifier_and_literal_helpers():
@@ -154,7 +155,8 @@ def test_export_cli_json_and_verify(tmp_path):
     assert data["storage"] == "float32"
     assert data["table_bytes"] <= 4000
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
-        ["paper_forwarder.h", "paper_forwarder.c", "paper_forwarder_data.c", "verify"])
+        [".boomtool-manifest.json", "paper_forwarder.h", "paper_forwarder.c",
+         "paper_forwarder_data.c", "verify"])
 
 
 def test_export_cli_without_schedule_exits_1(tmp_path):

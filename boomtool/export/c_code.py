@@ -73,10 +73,11 @@ def c_identifier(name: str, limit: int = 24) -> str:
 
 
 def comment_text(text: str, limit: int = 120) -> str:
-    """Any string made safe inside a C block comment: printable ASCII, no comment delimiters."""
-    safe = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in text)
+    """Any string made safe inside a C block comment: printable ASCII, no comment delimiters,
+    no trigraphs (``??/`` is a backslash under -std=c99 and would splice the next line)."""
+    safe = "".join(ch if 32 <= ord(ch) < 127 else "_" for ch in text)
     safe = safe.replace("*/", "* /").replace("/*", "/ *").replace("\\", "/")
-    return safe[:limit]
+    return re.sub(r"\?(?=\?)", "? ", safe[:limit])
 
 
 def c_float(value: float) -> str:

@@ -12,7 +12,7 @@ from boomtool.export.a2l import a2l_for_c, a2l_for_st
 from boomtool.export.c_code import CPackage, ExportOptions, build_c_package
 from boomtool.export.st import StPackage, build_st_package
 from boomtool.export.verify import VerifyReport, verify_package
-from boomtool.io.files import write_atomic
+from boomtool.io.files import StagedFolder, write_atomic
 from boomtool.spec import BoomSpec
 
 
@@ -69,8 +69,12 @@ class ExportResult:
     def text(self) -> str:
         s = self.summary()
         t = self.package.tables
-        lines = [f"wrote {len(s['files'])} files to {self.out_dir} ({s['storage']}, grid "
-                 f"{t.r.count} x {t.z.count}, tables {s['table_bytes']} bytes)",
+        failed = self.verification is not None and not self.verification.passed
+        what = (f"verification FAILED: nothing written to {self.out_dir} (would be "
+                f"{len(s['files'])} files, " if failed else
+                f"wrote {len(s['files'])} files to {self.out_dir} (")
+        lines = [f"{what}{s['storage']}, grid {t.r.count} x {t.z.count}, tables "
+                 f"{s['table_bytes']} bytes)",
                  error_line(t, self.tolerance)]
         if t.jump_count:
             lines.append(f"  the schedule itself is discontinuous in {t.jump_count} table cells "
@@ -113,17 +117,37 @@ def bounded_max_bytes(spec: BoomSpec, tolerance: float, max_bytes: int, storage:
 
 def export_c(spec: BoomSpec, out_dir: Path, storage: str = "float32", tolerance: float = 0.005,
              max_bytes: int = 64 * 1024, prefix: str | None = None,
-             verify: bool = False, node_values: str = "minimax") -> ExportResult:
-    """Write the C package for ``spec`` to ``out_dir`` (and verify it if asked)."""
+             verify: bool = False, node_values: str = "minimax", a2l: bool = False,
+             staged: bool = True) -> ExportResult:
+    """Write the C package for ``spec`` (and ``<prefix>.a2l`` if ``a2l``) to ``out_dir``,
+    verified first if ``verify``: built in a staging folder and moved into place only when
+    complete and (if asked) verified, replacing only what boomtool wrote there before
+    (:class:`boomtool.io.files.StagedFolder`); a failed verification moves nothing.
+    ``staged=False`` writes straight into ``out_dir`` (a caller's own staging folder)."""
     max_bytes = bounded_max_bytes(spec, tolerance, max_bytes, storage, node_values)
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage=storage,
                             prefix=prefix, node_values=node_values)
     pkg = build_c_package(spec, options)
+    if a2l:
+        name = f"{pkg.prefix}.a2l"
+        pkg = replace(pkg, files={**pkg.files, name: a2l_for_c(spec.name, pkg)})
     out_dir = Path(out_dir)
-    for name, text in sorted(pkg.files.items()):
-        write_atomic(out_dir / name, text)
-    report = verify_package(spec, pkg, out_dir) if verify else None
+    if not staged:
+        write_files(out_dir, pkg.files)
+        report = verify_package(spec, pkg, out_dir) if verify else None
+        return ExportResult(pkg, out_dir, report, tolerance)
+    with StagedFolder(out_dir) as stage:
+        write_files(stage.path, pkg.files)
+        report = verify_package(spec, pkg, stage.path) if verify else None
+        if report is None or report.passed:
+            stage.commit()
     return ExportResult(pkg, out_dir, report, tolerance)
+
+
+def write_files(folder: Path, files: dict[str, str]) -> None:
+    """Write ``files`` ({relative path: text}) into ``folder``, each atomically."""
+    for name, text in sorted(files.items()):
+        write_atomic(Path(folder) / name, text)
 
 
 # ---------------------------------------------------------------- Structured Text and A2L
@@ -175,19 +199,10 @@ def export_st(spec: BoomSpec, out_dir: Path, tolerance: float = 0.005,
     if a2l:
         files[f"{pkg.prefix}.a2l"] = a2l_for_st(spec.name, pkg)
     out_dir = Path(out_dir)
-    for name, text in sorted(files.items()):
-        write_atomic(out_dir / name, text)
+    with StagedFolder(out_dir) as stage:
+        write_files(stage.path, files)
+        stage.commit()
     return StExportResult(pkg, out_dir, tolerance, tuple(sorted(files)))
-
-
-def export_a2l(spec: BoomSpec, result: ExportResult) -> ExportResult:
-    """Write ``<prefix>.a2l`` describing the C tables of ``result`` next to them; the returned
-    result lists it among the package's files."""
-    pkg = result.package
-    name = f"{pkg.prefix}.a2l"
-    text = a2l_for_c(spec.name, pkg)
-    write_atomic(Path(result.out_dir) / name, text)
-    return replace(result, package=replace(pkg, files={**pkg.files, name: text}))
 
 
 def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = False,
@@ -207,6 +222,5 @@ def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = 
                          a2l=a2l, node_values=node_values)
     if target != "c":
         raise ExportError(f"unknown export target {target!r}; use c or st")
-    result = export_c(spec, out_dir, storage=storage, tolerance=tolerance, max_bytes=max_bytes,
-                      prefix=prefix, verify=verify, node_values=node_values)
-    return export_a2l(spec, result) if a2l else result
+    return export_c(spec, out_dir, storage=storage, tolerance=tolerance, max_bytes=max_bytes,
+                    prefix=prefix, verify=verify, node_values=node_values, a2l=a2l)
