@@ -82,9 +82,9 @@ def criteria_from_mapping(data: object, source: str) -> Criteria:
         raise CriteriaError(f"{source}: {sorted(unknown)[0]}: unknown key; valid keys: "
                             f"defaults, variants")
     defaults = dict(DEFAULT_THRESHOLDS)
-    defaults.update(_thresholds(data.get("defaults") or {}, f"{source}: defaults"))
+    defaults.update(_thresholds(_section(data, "defaults", source), f"{source}: defaults"))
     variants = {}
-    for name, item in (data.get("variants") or {}).items():
+    for name, item in _section(data, "variants", source).items():
         where = f"{source}: variants.{name}"
         if not isinstance(item, Mapping):
             raise CriteriaError(f"{where}: must be a mapping of thresholds and gates")
@@ -98,6 +98,19 @@ def criteria_from_mapping(data: object, source: str) -> Criteria:
             entry["gates"] = dict(gates)
         variants[str(name)] = entry
     return Criteria(defaults, variants)
+
+
+def _section(data: Mapping, key: str, source: str) -> Mapping:
+    """``data[key]`` if it is a mapping ({} if absent or empty); CriteriaError otherwise."""
+    value = data.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        kind = {list: "a list", str: "a string"}.get(type(value), type(value).__name__)
+        raise CriteriaError(f"{source}: {key}: must be a mapping "
+                            f"({'threshold: value' if key == 'defaults' else 'variant: {...}'}),"
+                            f" not {kind}")
+    return value
 
 
 def _thresholds(data: Mapping, where: str) -> dict[str, float]:

@@ -285,13 +285,18 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
            max_table_bytes: int, prefix: str | None, as_json: bool, target: str,
            a2l: bool, node_values: str) -> None:
     """Generate C for the ECU (tables, lookup, control step) from a fitted spec."""
+    from boomtool.budget import BudgetError
     from boomtool.export.package import export_target
     from boomtool.io.loader import load_spec
 
     boom = load_spec(spec)
-    result = export_target(boom, output, target=target, a2l=a2l, storage=fixed or "float32",
-                           tolerance=tolerance_mm / 1000.0, max_bytes=max_table_bytes,
-                           prefix=prefix, verify=verify, node_values=node_values)
+    try:
+        result = export_target(boom, output, target=target, a2l=a2l,
+                               storage=fixed or "float32", tolerance=tolerance_mm / 1000.0,
+                               max_bytes=max_table_bytes, prefix=prefix, verify=verify,
+                               node_values=node_values)
+    except BudgetError as exc:
+        raise click.UsageError(f"--tolerance-mm/--max-table-bytes: {exc}") from None
     if as_json:
         _emit_json(result.summary())
     else:

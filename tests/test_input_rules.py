@@ -63,7 +63,7 @@ def test_duplicate_key_names_both_lines():
                     "given on line 2); give each key once")
 
 
-@pytest.mark.parametrize("digits", [401, 5000])
+@pytest.mark.parametrize("digits", [4001, 5000])
 def test_huge_integer_literal_is_refused_at_its_line(digits):
     line = yaml_problem("a:\n  b: " + "9" * digits + "\n")
     assert line.startswith("boom.yaml: line 2, column 6: malformed YAML: an integer of")

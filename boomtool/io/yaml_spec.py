@@ -18,8 +18,9 @@ from boomtool.io.files import read_text
 
 #: Most values (scalars, lists, mappings) a document may stand for once aliases are expanded.
 MAX_VALUES = 1_000_000
-#: Longest integer accepted [digits] (a float64 holds at most 309).
-MAX_INT_DIGITS = 400
+#: Longest integer literal parsed [digits] (Python refuses 4300; longer than 300 digits is
+#: refused later, with its field path, as beyond any float).
+MAX_INT_DIGITS = 4000
 
 _BaseLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
