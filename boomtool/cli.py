@@ -490,18 +490,27 @@ def _terminate(signum: int, _frame: object) -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. Temporary files of this run (compiler builds, check's
+    exports, the compilers' own temporaries) go into one private folder in the system temp
+    folder, removed on the way out whatever the way (also Ctrl-C, SIGTERM, SIGHUP, and children
+    killed hard)."""
+    import shutil
     import signal
+    import tempfile
 
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), _terminate)
+    run_tmp = tempfile.mkdtemp(prefix="boomtool-run-")
+    os.environ["TMPDIR"] = tempfile.tempdir = run_tmp
     try:
         cli()
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly, as Unix tools do
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         sys.exit(1)
+    finally:
+        shutil.rmtree(run_tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":

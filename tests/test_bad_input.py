@@ -441,9 +441,9 @@ def test_killed_export_leaves_nothing(tmp_path, sig):
                             env={**ENV, "TMPDIR": str(tmp)}, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(tmp.glob("boomtool-verify-*")):
+    while time.monotonic() < deadline and not list(tmp.glob("boomtool-run-*/boomtool-verify-*")):
         time.sleep(0.05)
-    assert list(tmp.glob("boomtool-verify-*")), "the verification never started"
+    assert list(tmp.glob("boomtool-run-*/boomtool-verify-*")), "the verification never started"
     time.sleep(0.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
