@@ -197,3 +197,11 @@ def test_every_bundled_spec_is_plausible():
         if path.suffix in (".yaml", ".urdf"):
             load_spec(path)
     assert PAPER.exists()
+
+
+def test_values_are_quoted_in_the_unit_the_file_used(paper_mapping):
+    boom = paper_mapping["joints"]["boom"]
+    del boom["lower_deg"], boom["upper_deg"]
+    boom["lower_rad"], boom["upper_rad"] = 2.1, 2.0
+    (line,) = problems(paper_mapping)
+    assert line == ("boom.yaml: joints.boom.lower_rad: 2.1: must be less than upper (2 rad)")

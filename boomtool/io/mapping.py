@@ -231,6 +231,17 @@ class Reader:
         return value
 
 
+def written(data: Mapping, base: str, dimension: str, si: float) -> tuple[str, object]:
+    """The key and value of quantity ``base`` as the file wrote them (``lower_rad: 2.1``), or,
+    when the file does not hold it (it came from a URDF), the preferred key and ``si`` in the
+    preferred unit to 12 significant digits."""
+    for key in units.keys_for(base, dimension):
+        if key in data:
+            return key, data[key]
+    unit = units.PREFERRED[dimension]
+    return f"{base}_{unit}", float(f"{units.from_si(si, dimension):.12g}")
+
+
 def quantity_keys(base: str, dimension: str) -> set[str]:
     return set(units.keys_for(base, dimension))
 
@@ -312,15 +323,15 @@ def read_joint(
         reader.problem(_join(path, f"{missing}_{unit}"), NO_VALUE,
                        "is required: give speed, or both speed_pos and speed_neg")
         return None
-    pos_unit = units.PREFERRED[pos]
     if lower >= upper:
-        reader.problem(_join(path, f"lower_{pos_unit}"),
-                       units.from_si(lower, pos), f"must be less than upper "
-                       f"({units.from_si(upper, pos):g} {pos_unit})")
+        key, value = written(data, "lower", pos, lower)
+        upper_key, upper_value = written(data, "upper", pos, upper)
+        reader.problem(_join(path, key), value, f"must be less than upper "
+                       f"({upper_value:g} {upper_key.removeprefix('upper_')})")
         return None
     if braking * 2 > upper - lower:
-        reader.problem(_join(path, f"braking_zone_{pos_unit}"), units.from_si(braking, pos),
-                       "must be at most half of the range upper - lower")
+        key, value = written(data, "braking_zone", pos, braking)
+        reader.problem(_join(path, key), value, "must be at most half of the range upper - lower")
         return None
     return JointSpec(name=name, kind=kind, lower=lower, upper=upper, speed_pos=speed_pos,
                      speed_neg=speed_neg, accel_max=accel, braking_zone=braking,
