@@ -474,3 +474,29 @@ def test_concurrent_exports_into_one_folder(tmp_path):
     for name in files:
         assert (out / name).read_bytes() == (alone / name).read_bytes(), name
     assert _no_stage_left(tmp_path)
+
+
+# ----------------------------------------------------------------------------- messages
+
+def test_validate_fail_and_reasons_on_one_stream(corpus):
+    result = CliRunner().invoke(cli, ["validate", str(corpus / "limits.yaml")])
+    assert result.exit_code == 1
+    assert "FAIL" in result.stdout and "must be less than upper" in result.stdout
+    assert result.stderr == ""
+
+
+def test_top_level_help_keeps_whole_sentences():
+    result = CliRunner().invoke(cli, ["--help"], terminal_width=80)
+    assert result.exit_code == 0
+    commands = result.output.split("Commands:")[1]
+    assert "..." not in commands
+    text = "".join(commands.split())  # wrapping may break lines anywhere, even after a hyphen
+    for name, command in cli.commands.items():
+        first = command.get_short_help_str(limit=10_000)
+        assert first.endswith(".") and "".join(first.split()) in text, name
+
+
+def test_escapes_are_not_echoed_raw(corpus):
+    result = CliRunner().invoke(cli, ["validate", str(corpus / "esc.yaml")])
+    assert result.exit_code == 1
+    assert "\x1b" not in result.output and "\\x1b" in result.output
