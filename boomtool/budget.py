@@ -10,6 +10,9 @@ Limits (documented in docs/spec-format.md and docs/export.md):
 - a spec's cycles take at most :data:`MAX_CYCLES_TIME_S` of ideal time together (real work
   cycles take 10-60 s), so every command that simulates them stays within the step limit at the
   default 1 ms step.
+- a fit works on at most :data:`MAX_FIT_CELLS` capacity-map cells summed over the schedules it
+  fits (``--grid`` squared, times one plus the ``--tradeoff`` speeds): a 200 x 200 circle fit
+  takes 5-10 s on a shared 2-core machine, and the time and memory grow with the cells.
 - an export's tables hold at most :data:`MAX_TABLE_NODES` nodes each (the default 64 KiB float32
   cap holds 5,461): the jump-cell scan and the minimax LP work on about 150 sub-samples per node.
 """
@@ -26,6 +29,7 @@ from boomtool.spec import Cycle
 MAX_SIM_STEPS = 500_000
 MAX_CYCLES_TIME_S = 300.0
 MAX_TABLE_NODES = 20_000
+MAX_FIT_CELLS = 240_000
 
 
 class BudgetError(BoomtoolError):
@@ -82,3 +86,12 @@ def check_table_nodes(nodes: float, tolerance: float, max_bytes: int) -> None:
                           f"bytes would need about {nodes:.3g} nodes each; the limit is "
                           f"{MAX_TABLE_NODES:,} nodes: raise --tolerance-mm or lower "
                           f"--max-table-bytes")
+
+
+def check_fit(grid: int, fits: int) -> None:
+    """BudgetError if ``fits`` schedule fits on a ``grid`` x ``grid`` map exceed MAX_FIT_CELLS."""
+    cells = grid * grid * fits
+    if cells > MAX_FIT_CELLS:
+        raise BudgetError(f"{fits} fit(s) on a {grid} x {grid} capacity map are {cells:,} cells; "
+                          f"the limit is {MAX_FIT_CELLS:,}: use a smaller --grid or fewer "
+                          f"--tradeoff speeds")

@@ -227,6 +227,7 @@ def fit(spec: Path, method: str, design_speed: float | None, grid: int,
         raise click.BadParameter("must be a tip speed in m/s, 0 < V < 100",
                                  param_hint="--design-speed")
     speeds = _parse_speeds(tradeoff)
+    _check_fit(grid, 1 + len(speeds))
     with _progress("capacity map") as progress:
         result = fitting.fit(boom, method, design_speed, grid=grid, table_size=table_size,
                              tradeoff_speeds=speeds, progress=progress)
@@ -352,6 +353,7 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: float | Non
     paper forwarder."""
     from boomtool.pipeline import tune as run_tune
 
+    _check_fit(grid, 1)
     result = run_tune(spec, output, method=method, design_speed=design_speed, grid=grid,
                       log=lambda line: click.echo(line, err=True))
     if not result.verified:
@@ -424,6 +426,16 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
         click.echo(f"{boom.name}: strategies against the schedule-free lower bound")
         for r in results:
             click.echo(format_comparison(r))
+
+
+def _check_fit(grid: int, fits: int) -> None:
+    """A usage error (exit 2) if --grid/--tradeoff would make the fit too long."""
+    from boomtool.budget import BudgetError, check_fit
+
+    try:
+        check_fit(grid, fits)
+    except BudgetError as exc:
+        raise click.UsageError(f"--grid/--tradeoff: {exc}") from None
 
 
 def _check_steps(cycles, speed: float | None, dt: float) -> None:

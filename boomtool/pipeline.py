@@ -58,15 +58,17 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     spec_path = Path(spec_path) if spec_path is not None else bundled_spec_path()
     out_dir = Path(out_dir)
     with StagedFolder(out_dir) as stage:
-        result = _tune_into(spec_path, stage.path, method, design_speed, grid, log, pdf)
+        result = _tune_into(spec_path, stage.path, method, design_speed, grid, log, pdf,
+                            shown=out_dir)
         if not result.verified:
             return replace(result, out_dir=out_dir, files=())
         return replace(result, out_dir=out_dir, files=tuple(stage.commit()))
 
 
 def _tune_into(spec_path: Path, out_dir: Path, method: str, design_speed: float | None,
-               grid: int, log: Log, pdf: bool) -> TuneResult:
-    """The steps of :func:`tune`, writing into ``out_dir`` (the staging folder)."""
+               grid: int, log: Log, pdf: bool, shown: Path) -> TuneResult:
+    """The steps of :func:`tune`, writing into ``out_dir`` (the staging folder); the report
+    names the tuned spec at its final place in ``shown``."""
     from boomtool.report import ReportOptions, write_report
 
     log(f"[1/5] loading {spec_path}")
@@ -93,9 +95,10 @@ def _tune_into(spec_path: Path, out_dir: Path, method: str, design_speed: float 
     log(f"      verification {'passed' if exported.verification.passed else 'FAILED'}")
     log("[5/5] writing the report")
     options = ReportOptions(export_summary=summary)
-    write_report(tuned_path, out_dir / "report.html", "html", options)
+    shown_spec = str(shown / "tuned.yaml")
+    write_report(tuned_path, out_dir / "report.html", "html", options, spec_name=shown_spec)
     if pdf:
-        write_report(tuned_path, out_dir / "report.pdf", "pdf", options)
+        write_report(tuned_path, out_dir / "report.pdf", "pdf", options, spec_name=shown_spec)
     results = {"fit": fit_to_json(spec.name, method, fitted), "simulate": sim_to_json(sim),
                "export": summary}
     write_atomic(out_dir / "results.json", json.dumps(results, indent=2, allow_nan=False) + "\n")

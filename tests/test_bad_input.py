@@ -242,6 +242,10 @@ USAGE_CASES: list[tuple[str, list[str], str]] = [
     ("tune-o-file", ["tune", "{paper}", "-o", "{paper}"], "--output"),
     ("convert-onto-itself", ["convert", "{copy}", "-o", "{copy}"], "--force"),
     ("fit-tradeoff-nan", ["fit", "{paper}", "--tradeoff", "nan"], "--tradeoff"),
+    ("fit-grid-1000", ["fit", "{paper}", "--grid", "1000"], "--grid"),
+    ("fit-many-tradeoffs", ["fit", "{paper}", "--tradeoff", ",".join(["1"] * 10)],
+     "--tradeoff"),
+    ("tune-grid-1000", ["tune", "{paper}", "-o", "{out}/t", "--grid", "1000"], "--grid"),
 ]
 
 

@@ -47,9 +47,11 @@ def report_date(now: datetime | None = None) -> datetime:
 
 
 def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | None = None,
-                 options: ReportOptions | None = None) -> ReportData:
+                 options: ReportOptions | None = None,
+                 spec_name: str | None = None) -> ReportData:
     """Report on the spec at ``spec_path`` into ``output`` (format from ``fmt`` or the
-    extension); returns the report's data."""
+    extension); returns the report's data. ``spec_name``: the spec file as the report names it
+    (default ``spec_path``; tune reads it from its staging folder but names its final path)."""
     spec_path, output = Path(spec_path), Path(output)
     fmt = fmt or format_for_path(output)
     if fmt is None:
@@ -61,6 +63,7 @@ def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | 
     except OSError as exc:
         raise ReportError(f"{spec_path}: cannot read: {exc.strerror}") from None
     options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
-    data = build_report(spec, options, spec_file=str(spec_path), spec_bytes=spec_bytes)
+    data = build_report(spec, options, spec_file=spec_name or str(spec_path),
+                        spec_bytes=spec_bytes)
     write_atomic(output, render(data, fmt))
     return data
