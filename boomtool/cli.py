@@ -50,6 +50,9 @@ class BoomtoolGroup(click.Group):
             raise
         except OSError as exc:
             raise LibraryError(f"{exc.filename or ''}: {exc.strerror or exc}") from None
+        except MemoryError:  # a last line of defence: the budgets should refuse such work first
+            raise LibraryError("out of memory: the computation is too large for this machine "
+                               "(see the limits in docs/spec-format.md)") from None
 
 
 class FiniteFloat(click.FloatRange):
