@@ -15,7 +15,7 @@ from .conftest import console_script
 CORE_MODULES = ["boomtool.spec", "boomtool.kinematics", "boomtool.schedule", "boomtool.control",
                 "boomtool.simulate", "boomtool.cycles", "boomtool.summary", "boomtool.units",
                 "boomtool.errors", "boomtool.lift", "boomtool.fit", "boomtool.hydraulics",
-                "boomtool.bounds", "boomtool.strategies", "boomtool.compare"]
+                "boomtool.bounds", "boomtool.strategies", "boomtool.compare", "boomtool.budget"]
 FORBIDDEN = ["click", "yaml", "matplotlib", "jinja2", "yourdfpy"]
 
 
