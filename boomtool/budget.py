@@ -11,8 +11,9 @@ Limits (documented in docs/spec-format.md and docs/export.md):
   cycles take 10-60 s), so every command that simulates them stays within the step limit at the
   default 1 ms step.
 - a fit works on at most :data:`MAX_FIT_CELLS` capacity-map cells summed over the schedules it
-  fits (``--grid`` squared, times one plus the ``--tradeoff`` speeds): a 200 x 200 circle fit
-  takes 5-10 s on a shared 2-core machine, and the time and memory grow with the cells.
+  fits (``--grid`` squared, times one plus the ``--tradeoff`` speeds; each trade-off speed is a
+  fit of its own): a 200 x 200 circle fit took 5-7 s on a quiet 2-core machine (NOTES.md) and
+  about three times that on a loaded one; time grows with the cells.
 - an export's tables hold at most :data:`MAX_TABLE_NODES` nodes each (the default 64 KiB float32
   cap holds 5,461): the jump-cell scan and the minimax LP work on about 150 sub-samples per node.
 """
@@ -29,7 +30,7 @@ from boomtool.spec import Cycle
 MAX_SIM_STEPS = 500_000
 MAX_CYCLES_TIME_S = 300.0
 MAX_TABLE_NODES = 20_000
-MAX_FIT_CELLS = 240_000
+MAX_FIT_CELLS = 120_000
 
 
 class BudgetError(BoomtoolError):
