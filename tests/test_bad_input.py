@@ -504,3 +504,19 @@ def test_escapes_are_not_echoed_raw(corpus):
     result = CliRunner().invoke(cli, ["validate", str(corpus / "esc.yaml")])
     assert result.exit_code == 1
     assert "\x1b" not in result.output and "\\x1b" in result.output
+
+
+@pytest.mark.slow
+def test_tune_lists_and_replaces_only_its_own_files(tmp_path):
+    out = tmp_path / "pkg"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    result = CliRunner().invoke(cli, ["tune", "-o", str(out), "--grid", "40"])
+    assert result.exit_code == 0, result.output
+    listed = [line.strip() for line in result.output.splitlines()[1:]]
+    assert "notes.txt" not in listed and "tuned.yaml" in listed and "c/paper_forwarder.c" in listed
+    assert (out / "notes.txt").read_text() == "mine"
+    assert _no_stage_left(tmp_path)
+    assert ".stage-" not in (out / "report.html").read_text()
+    manifest = json.loads((out / ".boomtool-manifest.json").read_text())
+    assert sorted(manifest["files"]) == sorted(listed)
