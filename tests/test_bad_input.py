@@ -513,7 +513,7 @@ def test_tune_lists_and_replaces_only_its_own_files(tmp_path):
     (out / "notes.txt").write_text("mine")
     result = CliRunner().invoke(cli, ["tune", "-o", str(out), "--grid", "40"])
     assert result.exit_code == 0, result.output
-    listed = [line.strip() for line in result.output.splitlines()[1:]]
+    listed = [line.strip() for line in result.stdout.splitlines()[1:]]
     assert "notes.txt" not in listed and "tuned.yaml" in listed and "c/paper_forwarder.c" in listed
     assert (out / "notes.txt").read_text() == "mine"
     assert _no_stage_left(tmp_path)
