@@ -40,7 +40,7 @@ from xml.etree import ElementTree as ET
 import numpy as np
 
 from boomtool.cycles import standard_cycles
-from boomtool.errors import BoomtoolError, SpecError
+from boomtool.errors import BoomtoolError, SpecError, printable
 from boomtool.fit import CapacityMap
 from boomtool.simulate import CycleResult, simulate_cycle
 from boomtool.spec import JOINT_NAMES, BoomSpec, Cycle
@@ -124,9 +124,9 @@ def criteria_from_mapping(data: object, source: str) -> Criteria:
         raise CriteriaError(f"{source}: {sorted(unknown)[0]}: unknown key; valid keys: "
                             f"defaults, variants")
     defaults = dict(DEFAULT_THRESHOLDS)
-    defaults.update(_thresholds(data.get("defaults") or {}, f"{source}: defaults"))
+    defaults.update(_thresholds(_section(data, "defaults", source), f"{source}: defaults"))
     variants = {}
-    for name, item in (data.get("variants") or {}).items():
+    for name, item in _section(data, "variants", source).items():
         where = f"{source}: variants.{name}"
         if not isinstance(item, Mapping):
             raise CriteriaError(f"{where}: must be a mapping of thresholds and gates")
@@ -163,6 +163,19 @@ def check_variant_names(criteria: Criteria, names: list[str], source: str) -> No
     if unknown:
         raise CriteriaError(f"{source}: variants.{unknown[0]}: no such variant among the specs "
                             f"checked ({', '.join(sorted(set(names)))})")
+
+
+def _section(data: Mapping, key: str, source: str) -> Mapping:
+    """``data[key]`` if it is a mapping ({} if absent or empty); CriteriaError otherwise."""
+    value = data.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        kind = {list: "a list", str: "a string"}.get(type(value), type(value).__name__)
+        raise CriteriaError(f"{source}: {key}: must be a mapping "
+                            f"({'threshold: value' if key == 'defaults' else 'variant: {...}'}),"
+                            f" not {kind}")
+    return value
 
 
 def _thresholds(data: Mapping, where: str) -> dict[str, float]:
@@ -218,16 +231,14 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
     try:
         spec = load_spec(path)
     except SpecError as exc:
-        gates = [GateResult("valid", False, float(len(exc.problems)), 0.0,
-                            f"{len(exc.problems)} problem(s): " + "; ".join(
-                                str(p) for p in exc.problems[:3]))]
-        gates += [GateResult(g, False, None, None, "not run: the spec is invalid")
-                  for g in GATES[1:]]
-        return VariantResult(name, str(path), tuple(gates))
+        return invalid_variant(path, f"{len(exc.problems)} problem(s): " + "; ".join(
+            str(p) for p in exc.problems[:3]), float(len(exc.problems)))
+    except BoomtoolError as exc:
+        return invalid_variant(path, str(exc))
     name = spec.name
     thresholds, enabled = criteria.for_variant(name)
     evaluation = evaluate_spec(spec, thresholds)
-    results = [GateResult("valid", True, 0.0, 0.0), *evaluation.gates]
+    results = [GateResult("valid", True, None, None), *evaluation.gates]
     return VariantResult(name, str(path), apply_enabled(results, enabled), evaluation.warnings)
 
 
@@ -235,6 +246,16 @@ def apply_enabled(gates: list[GateResult], enabled: Mapping[str, bool]) -> tuple
     """Gates turned off by a criteria file keep their figures but read "turned off"."""
     return tuple(g if enabled.get(g.gate, True) else
                  GateResult(g.gate, None, g.value, g.threshold, "turned off") for g in gates)
+
+
+def invalid_variant(path: str, message: str, problems: float | None = None,
+                    name: str | None = None) -> VariantResult:
+    """The row of a variant that could not be checked: ``valid`` fails with ``message``
+    (``problems``: how many), every other gate is not run."""
+    gates = [GateResult("valid", False, problems, None, printable(message, limit=2000))]
+    gates += [GateResult(g, False, None, None, "not run: the spec is invalid")
+              for g in GATES[1:]]
+    return VariantResult(printable(name or Path(path).stem), str(path), tuple(gates))
 
 
 # ------------------------------------------------------------------ evaluating one spec
@@ -525,7 +546,7 @@ def spec_paths(arguments: list[str]) -> list[str]:
     """Files to check: each argument, or for a directory every .yaml/.yml/.urdf in it, less the
     URDFs that a YAML in the same directory takes its geometry from (they are part of that
     variant, not variants of their own)."""
-    import yaml
+    from boomtool.io.yaml_spec import read_yaml
 
     out: list[str] = []
     for arg in arguments:
@@ -538,9 +559,9 @@ def spec_paths(arguments: list[str]) -> list[str]:
         for p in files:
             if p.suffix.lower() == ".urdf":
                 continue
-            try:
-                data = yaml.safe_load(p.read_text())
-            except (OSError, yaml.YAMLError):
+            try:  # bounded, never blocks on a FIFO; a bad file is reported by its own row
+                data = read_yaml(p)
+            except (OSError, BoomtoolError):
                 continue
             geometry = data.get("geometry") if isinstance(data, dict) else None
             if isinstance(geometry, dict) and isinstance(geometry.get("urdf"), str):
@@ -550,11 +571,52 @@ def spec_paths(arguments: list[str]) -> list[str]:
 
 
 def run_checks(paths: list[str], criteria: Criteria, jobs: int = 1) -> list[VariantResult]:
-    """Check every variant, in ``jobs`` processes; results in the order of ``paths``."""
+    """Check every variant, in ``jobs`` processes; results in the order of ``paths``. A variant
+    that crashes (an unexpected exception, a worker killed) is one failing row, never the end
+    of the run; two variants with the same name fail both (criteria select by name)."""
     if jobs <= 1 or len(paths) <= 1:
-        return [check_variant(p, criteria) for p in paths]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(check_variant, paths, [criteria] * len(paths)))
+        results = [_guarded(check_variant, p, criteria) for p in paths]
+    else:
+        from concurrent.futures.process import BrokenProcessPool
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(_guarded, check_variant, p, criteria) for p in paths]
+            results = []
+            for path, future in zip(paths, futures, strict=True):
+                try:
+                    results.append(future.result())
+                except BrokenProcessPool:
+                    results.append(invalid_variant(path, "the check's worker process died "
+                                                         "(out of memory or killed)"))
+    return flag_duplicate_names(results)
+
+
+def _guarded(check, path: str, criteria: Criteria) -> VariantResult:
+    """``check(path, criteria)``, with any exception turned into the variant's failing row."""
+    try:
+        return check(path, criteria)
+    except Exception as exc:  # one bad variant must not end the run (the row names the error)
+        return invalid_variant(path, f"internal error while checking: {type(exc).__name__}: "
+                                     f"{exc}"[:500])
+
+
+def flag_duplicate_names(results: list[VariantResult]) -> list[VariantResult]:
+    """Variants sharing a name fail ``valid`` (criteria files select variants by name)."""
+    by_name: dict[str, list[str]] = {}
+    for r in results:
+        by_name.setdefault(r.variant, []).append(r.path)
+    out = []
+    for r in results:
+        others = [p for p in by_name[r.variant] if p != r.path]
+        if not others:
+            out.append(r)
+            continue
+        message = (f"the variant name {r.variant!r} is also used by {', '.join(others)}; "
+                   f"give each variant its own metadata.name")
+        gates = [GateResult("valid", False, g.value, None, "; ".join(
+            m for m in (g.message, message) if m)) if g.gate == "valid" else g for g in r.gates]
+        out.append(VariantResult(r.variant, r.path, tuple(gates)))
+    return out
 
 
 def format_table(results: list[VariantResult]) -> str:
@@ -593,21 +655,34 @@ def to_json(results: list[VariantResult]) -> dict:
         for r in results]}
 
 
+def junit_failure_text(g: GateResult) -> str:
+    """A failed gate's JUnit text: the measured value and threshold where the gate has them
+    (never ``None``), then the message."""
+    figures = []
+    if g.value is not None:
+        figures.append(f"measured {g.value:.6g}")
+    if g.threshold is not None:
+        figures.append(f"threshold {g.threshold:.6g}")
+    return ", ".join(figures) + (": " if figures else "") + printable(g.message, limit=4000)
+
+
 def to_junit(results: list[VariantResult]) -> str:
     """JUnit XML: a testsuite per variant, a testcase per gate (turned-off gates skipped)."""
     root = ET.Element("testsuites", name="boomtool check",
                       tests=str(sum(len(r.gates) for r in results)),
                       failures=str(sum(g.passed is False for r in results for g in r.gates)))
     for r in results:
-        suite = ET.SubElement(root, "testsuite", name=r.variant, tests=str(len(r.gates)),
+        suite = ET.SubElement(root, "testsuite", name=printable(r.variant),
+                              tests=str(len(r.gates)),
                               failures=str(sum(g.passed is False for g in r.gates)),
                               skipped=str(sum(g.passed is None for g in r.gates)))
         ET.SubElement(suite, "properties")
         for g in r.gates:
-            case = ET.SubElement(suite, "testcase", name=g.gate, classname=r.variant)
+            case = ET.SubElement(suite, "testcase", name=g.gate, classname=printable(r.variant))
             if g.passed is False:
-                failure = ET.SubElement(case, "failure", message=g.message, type="gate")
-                failure.text = (f"measured {g.value!r}, threshold {g.threshold!r}: {g.message}")
+                failure = ET.SubElement(case, "failure", message=printable(g.message, 4000),
+                                        type="gate")
+                failure.text = junit_failure_text(g)
             elif g.passed is None:
                 ET.SubElement(case, "skipped", message="gate turned off by the criteria file")
     ET.indent(root)

@@ -29,7 +29,18 @@ class LibraryError(click.ClickException):
 
 
 class BoomtoolGroup(click.Group):
-    """Turns library errors raised by any command into :class:`LibraryError`."""
+    """Turns library errors raised by any command into :class:`LibraryError`; lists each
+    command's whole first sentence in ``--help`` (click would cut it at 45 characters)."""
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, cmd.get_short_help_str(limit=10_000)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
     def invoke(self, ctx: click.Context) -> object:
         try:
@@ -40,9 +51,53 @@ class BoomtoolGroup(click.Group):
             raise
         except OSError as exc:
             raise LibraryError(f"{exc.filename or ''}: {exc.strerror or exc}") from None
+        except MemoryError:  # a last line of defence: the budgets should refuse such work first
+            raise LibraryError("out of memory: the computation is too large for this machine "
+                               "(see the limits in docs/spec-format.md)") from None
 
 
-@click.group(cls=BoomtoolGroup, context_settings={"help_option_names": ["-h", "--help"]})
+class FiniteFloat(click.FloatRange):
+    """A float option within a range that also refuses NaN and infinity (``--speed nan``)."""
+
+    name = "finite float"
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        import math
+
+        number = click.FLOAT.convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return super().convert(number, param, ctx)
+
+
+class OutputPath(click.Path):
+    """An output file or folder, checked before any computation: not empty (``-o ""`` would
+    mean the current folder), not a folder where a file is wanted (or the reverse), inside a
+    folder that can be written."""
+
+    def __init__(self, folder: bool = False):
+        super().__init__(path_type=Path)
+        self.folder = folder
+
+    def convert(self, value, param, ctx):  # type: ignore[no-untyped-def]
+        if isinstance(value, str) and not value.strip():
+            self.fail("must not be empty (give a file or folder name)", param, ctx)
+        path = super().convert(value, param, ctx)
+        kind = "folder" if self.folder else "file"
+        if path.exists() and path.is_dir() != self.folder:
+            self.fail(f"{path}: is {'a file' if self.folder else 'a folder'}; give a {kind} "
+                      f"name", param, ctx)
+        target = path.resolve()
+        parent = target if (self.folder and target.exists()) else target.parent
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            self.fail(f"{path}: cannot write into {parent}", param, ctx)
+        return path
+
+
+@click.group(cls=BoomtoolGroup, context_settings={"help_option_names": ["-h", "--help"],
+                                                  "max_content_width": 100})
 @click.version_option(__version__, prog_name="boomtool")
 def cli() -> None:
     """Design and tuning of boom-tip control for redundant hydraulic knuckle booms."""
@@ -75,7 +130,7 @@ def validate(specs: tuple[Path, ...], as_json: bool) -> None:
             else:
                 click.echo(f"FAIL {r['file']}: {len(r['problems'])} problem(s)")
                 for line in r["problems"]:
-                    click.echo(f"  {line}", err=True)
+                    click.echo(f"  {line}")
     if not all(r["valid"] for r in results):
         sys.exit(1)
 
@@ -90,11 +145,18 @@ def schema() -> None:
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(), required=True,
               help="Output file: .yaml/.yml or .urdf.")
-def convert(spec: Path, output: Path) -> None:
+@click.option("--force", is_flag=True, help="Allow OUTPUT to be SPEC itself (its comments are "
+                                            "lost).")
+def convert(spec: Path, output: Path, force: bool) -> None:
     """Write SPEC in the other format (YAML <-> URDF); URDF keeps geometry and limits only."""
     from boomtool.io.loader import load_spec, save_spec
+
+    if not force and output.exists() and spec.exists() and os.path.samefile(spec, output):
+        raise click.BadParameter(f"{output} is the input SPEC; converting onto it would "
+                                 f"overwrite it and its comments (add --force to do so)",
+                                 param_hint="-o/--output")
 
     header = f"converted from {spec.name} by boomtool {__version__}"
     save_spec(load_spec(spec), output, header=header)
@@ -106,12 +168,14 @@ def convert(spec: Path, output: Path) -> None:
 @click.option("--cycle", "cycle_names", multiple=True,
               help="Cycle to run (the spec's or a built-in one); repeatable. Default: the spec's "
                    "cycles, or the built-in forwarder cycles.")
-@click.option("--speed", type=float, default=None, help="Commanded tip speed [m/s] (overrides).")
-@click.option("--dt", type=float, default=1e-3, show_default=True, help="Time step [s].")
+@click.option("--speed", type=FiniteFloat(0, 100, min_open=True), default=None,
+              help="Commanded tip speed [m/s] (overrides).")
+@click.option("--dt", type=FiniteFloat(1e-6, 0.1), default=1e-3, show_default=True,
+              help="Time step [s].")
 @click.option("--mode", type=click.Choice(["exact", "paper"]), default="exact", show_default=True,
               help="Velocity saturation: exact (largest feasible scale) or the paper's rule.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
-@click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
+@click.option("-o", "--output", type=OutputPath(), default=None,
               help="Write the full time series as CSV.")
 @click.option("--joystick", type=click.Path(path_type=Path), default=None,
               help="Replay recorded joystick deflections (CSV: t_s and radial, vertical, slew "
@@ -131,6 +195,7 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
     if joystick is not None:
         _simulate_joystick(boom, joystick, cycles[0], speed, dt, mode, as_json, output)
         return
+    _check_steps(cycles, speed, dt)
     result = sim.simulate(boom, cycles, mode=mode, speed=speed, dt=dt)
     if output is not None:
         write_atomic(output, series_to_csv(result))
@@ -185,7 +250,7 @@ def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: f
               default=(25, 25), show_default=True, help="Table nodes along r and z.")
 @click.option("--tradeoff", default="", help="Comma-separated design speeds [m/s]: also fit "
                                              "circles for each and print capacity against speed.")
-@click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
+@click.option("-o", "--output", type=OutputPath(), default=None,
               help="Write the spec with the fitted schedule (YAML).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def fit(spec: Path, method: str, design_speed: str | None, grid: int,
@@ -198,6 +263,7 @@ def fit(spec: Path, method: str, design_speed: str | None, grid: int,
     boom = _load_for_fit(spec)
     design_speed = _design_speed(design_speed, boom)
     speeds = _parse_speeds(tradeoff)
+    _check_fit(grid, 1 + len(speeds))
     with _progress("capacity map") as progress:
         result = fitting.fit(boom, method, design_speed, grid=grid, table_size=table_size,
                              tradeoff_speeds=speeds, progress=progress)
@@ -233,13 +299,13 @@ def fit(spec: Path, method: str, design_speed: str | None, grid: int,
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(folder=True), required=True,
               help="Output directory.")
 @click.option("--verify", is_flag=True, help="Compile the C and compare it with the Python "
                                              "model back to back; exit 1 if a tolerance breaks.")
 @click.option("--fixed", type=click.Choice(["int16"]), default=None,
               help="Tables in int16 Q formats with an integer lookup (instead of float32).")
-@click.option("--tolerance-mm", type=click.FloatRange(0.01, 1000), default=5.0,
+@click.option("--tolerance-mm", type=FiniteFloat(0.01, 1000), default=5.0,
               show_default=True, help="Target d3 interpolation error of the tables [mm].")
 @click.option("--max-table-bytes", type=click.IntRange(256, 2**26), default=64 * 1024,
               show_default=True, help="Size cap of the three tables together [bytes].")
@@ -261,15 +327,19 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
            max_table_bytes: int, prefix: str | None, as_json: bool, target: str,
            a2l: bool, node_values: str, pow2_spacing: bool) -> None:
     """Generate C for the ECU (tables, lookup, control step) from a fitted spec."""
+    from boomtool.budget import BudgetError
     from boomtool.export.package import export_target
     from boomtool.io.loader import load_spec
 
     boom = load_spec(spec)
-    result = export_target(boom, output, target=target, a2l=a2l, storage=fixed or "float32",
-                           tolerance=tolerance_mm / 1000.0, max_bytes=max_table_bytes,
-                           prefix=prefix, verify=verify, node_values=node_values,
-                           spec_bytes=spec.read_bytes(), spec_file=spec.name,
-                           pow2_spacing=pow2_spacing)
+    try:
+        result = export_target(boom, output, target=target, a2l=a2l,
+                               storage=fixed or "float32", tolerance=tolerance_mm / 1000.0,
+                               max_bytes=max_table_bytes, prefix=prefix, verify=verify,
+                               node_values=node_values, spec_bytes=spec.read_bytes(),
+                               spec_file=spec.name, pow2_spacing=pow2_spacing)
+    except BudgetError as exc:
+        raise click.UsageError(f"--tolerance-mm/--max-table-bytes: {exc}") from None
     if as_json:
         _emit_json(result.summary())
     else:
@@ -280,7 +350,7 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
 
 @cli.command()
 @click.argument("specs", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(), required=True,
               help="Report file: .html (one self-contained page) or .pdf.")
 @click.option("--format", "fmt", type=click.Choice(["html", "pdf"]), default=None,
               help="Output format; default from the output file's extension.")
@@ -320,7 +390,7 @@ def report(specs: tuple[Path, ...], output: Path, fmt: str | None,
 
 @cli.command()
 @click.argument("spec", type=click.Path(path_type=Path), required=False)
-@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+@click.option("-o", "--output", type=OutputPath(folder=True), required=True,
               help="Output directory for the tuned spec, C package, reports and results.")
 @click.option("--method", type=click.Choice(["circles", "table"]), default="circles",
               show_default=True, help="Schedule form to fit.")
@@ -339,21 +409,24 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
     fast on SPEC's cycles."""
     from boomtool.pipeline import tune as run_tune
 
+    _check_fit(grid, 1)
     result = run_tune(spec, output, method=method, design_speed=_design_speed(design_speed),
                       grid=grid, log=lambda line: click.echo(line, err=True), strict=strict)
+    if not result.verified:
+        checks = result.results["export"].get("verification", {})
+        click.echo(f"error: the export verification failed; nothing was written to {output}\n"
+                   + json.dumps(checks, indent=2), err=True)
+        sys.exit(1)
     click.echo(f"wrote {len(result.files)} files to {output}:")
     for name in result.files:
         click.echo(f"  {name}")
-    if not result.verified:
-        click.echo("error: the export verification failed (see results.json)", err=True)
-        sys.exit(1)
 
 
 @cli.command()
 @click.argument("specs", nargs=-1, required=True)
 @click.option("--criteria", type=click.Path(path_type=Path), default=None,
               help="YAML thresholds: defaults: {...}, variants: {name: {..., gates: {...}}}.")
-@click.option("--junit", type=click.Path(path_type=Path), default=None,
+@click.option("--junit", type=OutputPath(), default=None,
               help="Write JUnit XML (a testsuite per variant, a testcase per gate).")
 @click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Variants checked in parallel processes.")
@@ -393,7 +466,8 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--cycle", "cycle_names", multiple=True,
               help="Cycle (the spec's or a built-in one); repeatable. Default: the standard ones.")
-@click.option("--speed", type=float, default=None, help="Commanded tip speed [m/s].")
+@click.option("--speed", type=FiniteFloat(0, 100, min_open=True), default=None,
+              help="Commanded tip speed [m/s].")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
 def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
             as_json: bool) -> None:
@@ -406,6 +480,7 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
     boom = load_spec(spec)
     cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
               else standard_cycles(boom))
+    _check_steps(cycles, speed, 1e-3)
     results = [compare_cycle(boom, c, speed=speed) for c in cycles]
     if as_json:
         _emit_json(comparison_to_json(boom.name, results))
@@ -429,6 +504,26 @@ def _check_cycle_names(path: Path, names: tuple[str, ...]) -> None:
             resolve_cycle(boom, name)
         except SimulationError as exc:
             raise click.BadParameter(str(exc), param_hint="--cycle") from None
+
+
+def _check_fit(grid: int, fits: int) -> None:
+    """A usage error (exit 2) if --grid/--tradeoff would make the fit too long."""
+    from boomtool.budget import BudgetError, check_fit
+
+    try:
+        check_fit(grid, fits)
+    except BudgetError as exc:
+        raise click.UsageError(f"--grid/--tradeoff: {exc}") from None
+
+
+def _check_steps(cycles, speed: float | None, dt: float) -> None:
+    """A usage error (exit 2) if --speed/--dt would make the simulation too long."""
+    from boomtool.budget import BudgetError, check_simulation
+
+    try:
+        check_simulation(cycles, speed, dt)
+    except BudgetError as exc:
+        raise click.UsageError(f"--dt/--speed: {exc}") from None
 
 
 def _load_for_fit(path: Path):
@@ -498,14 +593,34 @@ class _progress:
             self.bar.__exit__(*exc)
 
 
+def _terminate(signum: int, _frame: object) -> None:
+    """SIGTERM/SIGHUP as an exception, so staging and temporary folders are cleaned up on the
+    way out (as for Ctrl-C); exit status 128 + signal number, as the shell reports it."""
+    raise SystemExit(128 + signum)
+
+
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. Temporary files of this run (compiler builds, check's
+    exports, the compilers' own temporaries) go into one private folder in the system temp
+    folder, removed on the way out whatever the way (also Ctrl-C, SIGTERM, SIGHUP, and children
+    killed hard)."""
+    import shutil
+    import signal
+    import tempfile
+
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _terminate)
+    run_tmp = tempfile.mkdtemp(prefix="boomtool-run-")
+    os.environ["TMPDIR"] = tempfile.tempdir = run_tmp
     try:
         cli()
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly, as Unix tools do
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         sys.exit(1)
+    finally:
+        shutil.rmtree(run_tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":

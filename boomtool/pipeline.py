@@ -10,6 +10,11 @@ DIR/results.json    {"fit": <fit --json>, "simulate": <simulate --json>, "export
 
 When the spec has a schedule, both are simulated on the spec's cycles and the faster kept: a
 fit never silently replaces a faster schedule with a slower one (``strict``: fail instead).
+
+Everything is built in a staging folder next to DIR and moved into DIR only when complete and
+the export verified (:class:`boomtool.io.files.StagedFolder`): a failed, interrupted or killed
+run leaves DIR as it was. Only files boomtool wrote there before are replaced (or removed when
+this run no longer writes them); any other file in DIR is left alone.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -26,7 +31,7 @@ import numpy as np
 from boomtool import __version__
 from boomtool.cycles import standard_cycles
 from boomtool.errors import BoomtoolError
-from boomtool.export.package import export_a2l, export_c
+from boomtool.export.package import export_c
 from boomtool.fit import (
     CapacityMap,
     RatioStats,
@@ -35,7 +40,7 @@ from boomtool.fit import (
     ratio_stats,
     schedule_capacity_ratio,
 )
-from boomtool.io.files import write_atomic
+from boomtool.io.files import StagedFolder, write_atomic
 from boomtool.io.loader import load_spec, save_spec
 from boomtool.io.results import fit_to_json, sim_to_json
 from boomtool.schedule import make_schedule
@@ -134,17 +139,30 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
          design_speed: float | str | None = AUTO, grid: int = 200, log: Log = lambda _: None,
          pdf: bool = True, strict: bool = False) -> TuneResult:
     """Fit, simulate (the fitted and the spec's own schedule, keeping the better), export
-    (verified) and report; returns what was written.
+    (verified) and report; returns what was written (nothing if the verification failed:
+    ``verified`` is False and ``files`` empty).
 
     design_speed: tip speed [m/s] the schedule must suit, None for no bound, ``AUTO`` (default)
     for the spec's fastest cycle. strict: raise :class:`TuneError` rather than keep the spec's
     schedule when the fitted one is slower on the cycles."""
+    spec_path = Path(spec_path) if spec_path is not None else bundled_spec_path()
+    out_dir = Path(out_dir)
+    with StagedFolder(out_dir) as stage:
+        result = _tune_into(spec_path, stage.path, method, design_speed, grid, log, pdf,
+                            strict, shown=out_dir)
+        if not result.verified:
+            return replace(result, out_dir=out_dir, files=())
+        return replace(result, out_dir=out_dir, files=tuple(stage.commit()))
+
+
+def _tune_into(spec_path: Path, out_dir: Path, method: str, design_speed: float | str | None,
+               grid: int, log: Log, pdf: bool, strict: bool, shown: Path) -> TuneResult:
+    """The steps of :func:`tune`, writing into ``out_dir`` (the staging folder); the report
+    names the tuned spec at its final place in ``shown``."""
     from boomtool.report import ReportOptions
     from boomtool.report.build import build_report
     from boomtool.report.make import report_date
 
-    spec_path = Path(spec_path) if spec_path is not None else bundled_spec_path()
-    out_dir = Path(out_dir)
     log(f"[1/5] loading {spec_path}")
     spec = load_spec(spec_path)
     if spec.lift is None:
@@ -181,12 +199,14 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
     save_spec(tuned, tuned_path, header=f"{spec.name}: tuned by boomtool {__version__} from "
                                         f"{spec_path.name} ({origin})")
     log("[4/5] exporting C and verifying it back to back")
-    exported = export_a2l(tuned, export_c(tuned, out_dir / "c", verify=True))
+    exported = export_c(tuned, out_dir / "c", verify=True, a2l=True, staged=False,
+                        spec_bytes=tuned_path.read_bytes(), spec_file="tuned.yaml")
     summary = exported.summary()
     log(f"      verification {'passed' if exported.verification.passed else 'FAILED'}")
     log("[5/5] writing the report")
     options = ReportOptions(export_summary=summary, now=report_date(None), grid=grid)
-    data = build_report(tuned, options, spec_file=str(tuned_path), cmap=fitted.map,
+    data = build_report(tuned, options, spec_file=str(shown / "tuned.yaml"),
+                        spec_bytes=tuned_path.read_bytes(), cmap=fitted.map,
                         simulations=chosen.cycles, notes=(why,))
     _render_reports(data, out_dir, pdf)
     sim = SimResult(spec.name, "exact", 1e-3, tuple(chosen.cycles.values()))
@@ -197,5 +217,4 @@ def tune(spec_path: Path | None, out_dir: Path, method: str = "circles",
                              "spec": own.to_json() if own is not None else None,
                              "kept": "fitted" if chosen is new else "spec", "why": why}}
     write_atomic(out_dir / "results.json", json.dumps(results, indent=2, allow_nan=False) + "\n")
-    files = sorted(str(p.relative_to(out_dir)) for p in out_dir.rglob("*") if p.is_file())
-    return TuneResult(out_dir, tuple(files), exported.verification.passed, results)
+    return TuneResult(out_dir, (), exported.verification.passed, results)

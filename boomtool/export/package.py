@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from boomtool import budget
 from boomtool.errors import ExportError
 from boomtool.export.a2l import a2l_for_c, a2l_for_st
 from boomtool.export.c_code import CPackage, ExportOptions, build_c_package
 from boomtool.export.st import StPackage, build_st_package
 from boomtool.export.verify import VerifyReport, verify_package
-from boomtool.io.files import write_atomic
+from boomtool.io.files import StagedFolder, write_atomic
 from boomtool.spec import BoomSpec
 
 
@@ -67,8 +69,12 @@ class ExportResult:
     def text(self) -> str:
         s = self.summary()
         t = self.package.tables
-        lines = [f"wrote {len(s['files'])} files to {self.out_dir} ({s['storage']}, grid "
-                 f"{t.r.count} x {t.z.count}, tables {s['table_bytes']} bytes)",
+        failed = self.verification is not None and not self.verification.passed
+        what = (f"verification FAILED: nothing written to {self.out_dir} (would be "
+                f"{len(s['files'])} files, " if failed else
+                f"wrote {len(s['files'])} files to {self.out_dir} (")
+        lines = [f"{what}{s['storage']}, grid {t.r.count} x {t.z.count}, tables "
+                 f"{s['table_bytes']} bytes)",
                  error_line(t, self.tolerance)]
         if t.jump_count:
             lines.append(f"  the schedule itself is discontinuous in {t.jump_count} table cells "
@@ -85,22 +91,66 @@ class ExportResult:
         return "\n".join(lines)
 
 
+def bounded_max_bytes(spec: BoomSpec, tolerance: float, max_bytes: int, storage: str,
+                      node_values: str) -> int:
+    """``max_bytes`` limited to what :data:`boomtool.budget.MAX_TABLE_NODES` nodes per table
+    take; BudgetError (before any table is allocated) if even the optimistic estimate of the
+    nodes the tolerance needs within ``max_bytes`` is beyond that limit."""
+    from boomtool.export.c_code import table_domain
+    from boomtool.export.tables import ENTRY_BYTES, curvature
+    from boomtool.schedule import make_schedule
+
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ExportError(f"the table tolerance must be a positive number of metres, not "
+                          f"{tolerance!r}")
+    entry = 3 * ENTRY_BYTES.get(storage, 4)
+    if spec.schedule is None:
+        return max_bytes
+    r_range, z_range = table_domain(spec)
+    curv = curvature(make_schedule(spec.schedule), r_range, z_range)
+    ratio = 0.25 if node_values == "minimax" else 1.0  # lowest certified/a-priori measured
+    needed = budget.table_nodes_needed(curv, r_range[1] - r_range[0], z_range[1] - z_range[0],
+                                       tolerance, ratio)
+    budget.check_table_nodes(min(needed, max_bytes // entry), tolerance, max_bytes)
+    return min(max_bytes, budget.MAX_TABLE_NODES * entry)
+
+
 def export_c(spec: BoomSpec, out_dir: Path, storage: str = "float32", tolerance: float = 0.005,
              max_bytes: int = 64 * 1024, prefix: str | None = None,
-             verify: bool = False, node_values: str = "minimax",
-             spec_bytes: bytes | None = None, spec_file: str | None = None,
-             pow2_spacing: bool = False) -> ExportResult:
-    """Write the C package for ``spec`` to ``out_dir`` (and verify it if asked); spec_bytes and
-    spec_file: the spec file's bytes and name, which the provenance hash covers."""
+             verify: bool = False, node_values: str = "minimax", a2l: bool = False,
+             staged: bool = True, spec_bytes: bytes | None = None,
+             spec_file: str | None = None, pow2_spacing: bool = False) -> ExportResult:
+    """Write the C package for ``spec`` (and ``<prefix>.a2l`` if ``a2l``) to ``out_dir``,
+    verified first if ``verify``: built in a staging folder and moved into place only when
+    complete and (if asked) verified, replacing only what boomtool wrote there before
+    (:class:`boomtool.io.files.StagedFolder`); a failed verification moves nothing.
+    ``staged=False`` writes straight into ``out_dir`` (a caller's own staging folder).
+    spec_bytes and spec_file: the spec file's bytes and name, which the provenance hash covers."""
+    max_bytes = bounded_max_bytes(spec, tolerance, max_bytes, storage, node_values)
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage=storage,
                             prefix=prefix, node_values=node_values, spec_bytes=spec_bytes,
                             spec_file=spec_file, pow2_spacing=pow2_spacing)
     pkg = build_c_package(spec, options)
+    if a2l:
+        name = f"{pkg.prefix}.a2l"
+        pkg = replace(pkg, files={**pkg.files, name: a2l_for_c(spec.name, pkg)})
     out_dir = Path(out_dir)
-    for name, text in sorted(pkg.files.items()):
-        write_atomic(out_dir / name, text)
-    report = verify_package(spec, pkg, out_dir) if verify else None
+    if not staged:
+        write_files(out_dir, pkg.files)
+        report = verify_package(spec, pkg, out_dir) if verify else None
+        return ExportResult(pkg, out_dir, report, tolerance)
+    with StagedFolder(out_dir) as stage:
+        write_files(stage.path, pkg.files)
+        report = verify_package(spec, pkg, stage.path) if verify else None
+        if report is None or report.passed:
+            stage.commit()
     return ExportResult(pkg, out_dir, report, tolerance)
+
+
+def write_files(folder: Path, files: dict[str, str]) -> None:
+    """Write ``files`` ({relative path: text}) into ``folder``, each atomically."""
+    for name, text in sorted(files.items()):
+        write_atomic(Path(folder) / name, text)
 
 
 # ---------------------------------------------------------------- Structured Text and A2L
@@ -145,6 +195,7 @@ def export_st(spec: BoomSpec, out_dir: Path, tolerance: float = 0.005,
               spec_bytes: bytes | None = None, spec_file: str | None = None) -> StExportResult:
     """Write ``<prefix>.st`` (IEC 61131-3 function block) for ``spec`` to ``out_dir``, and
     ``<prefix>.a2l`` describing its tables if ``a2l``."""
+    max_bytes = bounded_max_bytes(spec, tolerance, max_bytes, "float32", node_values)
     options = ExportOptions(tolerance=tolerance, max_bytes=max_bytes, storage="float32",
                             prefix=prefix, node_values=node_values, spec_bytes=spec_bytes,
                             spec_file=spec_file)
@@ -153,19 +204,10 @@ def export_st(spec: BoomSpec, out_dir: Path, tolerance: float = 0.005,
     if a2l:
         files[f"{pkg.prefix}.a2l"] = a2l_for_st(spec.name, pkg)
     out_dir = Path(out_dir)
-    for name, text in sorted(files.items()):
-        write_atomic(out_dir / name, text)
+    with StagedFolder(out_dir) as stage:
+        write_files(stage.path, files)
+        stage.commit()
     return StExportResult(pkg, out_dir, tolerance, tuple(sorted(files)))
-
-
-def export_a2l(spec: BoomSpec, result: ExportResult) -> ExportResult:
-    """Write ``<prefix>.a2l`` describing the C tables of ``result`` next to them; the returned
-    result lists it among the package's files."""
-    pkg = result.package
-    name = f"{pkg.prefix}.a2l"
-    text = a2l_for_c(spec.name, pkg)
-    write_atomic(Path(result.out_dir) / name, text)
-    return replace(result, package=replace(pkg, files={**pkg.files, name: text}))
 
 
 def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = False,
@@ -187,7 +229,6 @@ def export_target(spec: BoomSpec, out_dir: Path, target: str = "c", a2l: bool = 
                          spec_file=spec_file)
     if target != "c":
         raise ExportError(f"unknown export target {target!r}; use c or st")
-    result = export_c(spec, out_dir, storage=storage, tolerance=tolerance, max_bytes=max_bytes,
-                      prefix=prefix, verify=verify, node_values=node_values,
-                      spec_bytes=spec_bytes, spec_file=spec_file, pow2_spacing=pow2_spacing)
-    return export_a2l(spec, result) if a2l else result
+    return export_c(spec, out_dir, storage=storage, tolerance=tolerance, max_bytes=max_bytes,
+                    prefix=prefix, verify=verify, node_values=node_values, a2l=a2l,
+                    spec_bytes=spec_bytes, spec_file=spec_file, pow2_spacing=pow2_spacing)

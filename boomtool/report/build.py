@@ -132,8 +132,8 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                  simulations: Mapping[str, CycleResult] | None = None,
                  notes: tuple[str, ...] = ()) -> ReportData:
     """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` (the
-    file's name) goes into the provenance with :func:`spec_digest` of ``spec`` (``spec_bytes``
-    is accepted for older callers and not used: the file's own bytes would give a second hash).
+    file's name) goes into the provenance with the SHA-256 of ``spec_bytes`` (the file's bytes,
+    as the C export hashes them; :func:`spec_digest` of ``spec`` when not read from a file).
     ``cmap`` and ``simulations`` (by cycle name, made with the options' mode and dt): results
     already computed for this spec and its schedule (``boomtool tune`` passes its own).
     notes: sentences the report shows first (e.g. which schedule tune kept and why).
@@ -201,7 +201,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     tables = summary_tables(used, source, stats, cmap, views)
     evaluation = _verdict(used, cmap, views, options)
     figs += _crane_figures(used, view, cmap, views)
-    digest = spec_digest(spec)
+    digest = spec_sha256(spec_bytes) if spec_bytes is not None else spec_digest(spec)
     warnings = list(evaluation.warnings)
     exported = (options.export_summary or {}).get("spec_sha256")
     if exported and exported != digest:
@@ -209,6 +209,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                         f"than this report's ({digest[:12]}…).")
     provenance = Provenance(
         tool_version=__version__, spec_file=spec_file, spec_sha256=digest,
+        digest_of_file=spec_bytes is not None,
         date=now, mode=options.mode, dt_s=options.dt,
         grid=len(cmap.r_axis) if cmap is not None else None, versions=_versions())
     return ReportData(

@@ -47,25 +47,34 @@ def report_date(now: datetime | None = None) -> datetime:
 
 
 def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | None = None,
-                 options: ReportOptions | None = None) -> ReportData:
+                 options: ReportOptions | None = None,
+                 spec_name: str | None = None) -> ReportData:
     """Report on the spec at ``spec_path`` into ``output`` (format from ``fmt`` or the
-    extension); returns the report's data."""
+    extension); returns the report's data. ``spec_name``: the spec file as the report names it
+    (default ``spec_path``; tune reads it from its staging folder but names its final path)."""
     output = Path(output)
     fmt = fmt or format_for_path(output)
     if fmt is None:
         raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
-    data = report_data(spec_path, options)
+    data = report_data(spec_path, options, spec_name)
     write_atomic(output, render(data, fmt))
     return data
 
 
-def report_data(spec_path: str | Path, options: ReportOptions | None = None) -> ReportData:
-    """Load the spec at ``spec_path`` and build its report's data (the date resolved)."""
+def report_data(spec_path: str | Path, options: ReportOptions | None = None,
+                spec_name: str | None = None) -> ReportData:
+    """Load the spec at ``spec_path`` and build its report's data (the date resolved);
+    ``spec_name``: the spec file as the report names it (default ``spec_path``)."""
     spec_path = Path(spec_path)
     spec = load_spec(spec_path)
+    try:
+        spec_bytes = spec_path.read_bytes()
+    except OSError as exc:
+        raise ReportError(f"{spec_path}: cannot read: {exc.strerror}") from None
     options = options or ReportOptions()
     options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
-    return build_report(spec, options, spec_file=str(spec_path))
+    return build_report(spec, options, spec_file=spec_name or str(spec_path),
+                        spec_bytes=spec_bytes)
 
 
 def write_comparison(a_path: str | Path, b_path: str | Path, output: str | Path,

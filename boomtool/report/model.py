@@ -79,6 +79,15 @@ class Provenance:
     dt_s: float
     grid: int | None
     versions: tuple[tuple[str, str], ...]
+    #: True: spec_sha256 is of the spec file's bytes (``sha256sum FILE``), else of its
+    #: canonical YAML (a spec not read from a file)
+    digest_of_file: bool = False
+
+    @property
+    def _digest_how(self) -> str:
+        if self.digest_of_file:
+            return "of the spec file's bytes: sha256sum FILE gives the same"
+        return "of the spec's canonical YAML: it was not read from a file"
 
     @property
     def date_text(self) -> str:
@@ -87,9 +96,9 @@ class Provenance:
     def table(self) -> Table:
         rows = [("tool", f"boomtool {self.tool_version}"),
                 ("spec file", self.spec_file or "(not from a file)"),
-                ("spec SHA-256", (f"{self.spec_sha256} (of the spec's canonical YAML: "
-                                  f"comments and layout do not count; the generated C, ST and "
-                                  f"A2L carry the same)") if self.spec_sha256 else "none"),
+                ("spec SHA-256", (f"{self.spec_sha256} ({self._digest_how}; the generated "
+                                  f"C, ST and A2L exported from the same file carry the same)")
+                 if self.spec_sha256 else "none"),
                 ("date", self.date_text),
                 ("saturation mode", self.mode),
                 ("simulation step", f"{self.dt_s * 1e3:g} ms"),
