@@ -68,6 +68,8 @@ PLAUSIBLE: dict[str, tuple[float, float]] = {
     "torque": (1e-3, 1e11),             # N·m
     "mass": (1e-6, 1e8),                # kg
     "gain": (1e-6, 1e5),                # 1/s
+    "fraction": (1e-9, 100.0),          # dead bands, shares, expo (1 = 100 %)
+    "jerk": (1e-6, 1e6),                # m/s³
     "time": (1e-9, 1e6),                # s
     "flow": (1e-12, 10.0),              # m³/s (10 m³/s is 600,000 l/min)
     "volume_per_angle": (1e-12, 100.0),  # m³/rad

@@ -256,3 +256,9 @@ def test_cycle_slew_outside_limits(paper_mapping):
     paper_mapping["cycles"][0]["slew_deg"] = [0, 500, 0, 0]
     assert one_problem(paper_mapping) == (
         "boom.yaml: cycles[0].slew_deg[1]: 500.0: is outside the slew limits -190..190 deg")
+
+
+def test_every_dimension_has_a_plausible_range():
+    from boomtool import units
+
+    assert set(units.PLAUSIBLE) == set(units.DIMENSIONS)
