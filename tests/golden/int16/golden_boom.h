@@ -55,7 +55,7 @@ extern "C" {
  *     positive = extension slides out;
  *     limits 0 .. 1.4 m; spec zero offset 0 m
  * Tip: r = d1 sin(theta1) + (d2 + d3) sin(theta1 + theta2) [m] from the slew axis,
- *      z = d0 + d1 cos(theta1) + (d2 + d3) cos(theta1 + theta2) [m] above the slewing bearing;
+ *      z = d0 + d1 cos(theta1) + (d2 + d3) cos(theta1 + theta2) [m] above the slew base (z = 0);
  *      d0 = 1.6 m, d1 = 3.7 m, d2 = 3.24 m.
  */
 
