@@ -302,8 +302,11 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: float | Non
 @click.option("--jobs", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Variants checked in parallel processes.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Check the variants on a Dask cluster (tcp://host:8786) or a LocalCluster "
+                   "(local:N) instead of --jobs processes.")
 def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, jobs: int,
-          as_json: bool) -> None:
+          as_json: bool, scheduler: str | None) -> None:
     """Gate boom variants for CI: valid spec, capacity, cycles, slowdown, limits, singularity,
     export verification. A directory means every spec in it. Exit 0 if all pass, 1 if not."""
     from boomtool import check as gating
@@ -316,7 +319,10 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
     paths = gating.spec_paths(list(specs))
     if not paths:
         raise click.BadParameter("no spec files found", param_hint="SPECS")
-    results = gating.run_checks(paths, rules, jobs)
+    if scheduler is None:
+        results = gating.run_checks(paths, rules, jobs)
+    else:
+        results = _on_scheduler(scheduler, gating.check_variant, [(p, rules) for p in paths])
     if junit is not None:
         write_atomic(junit, gating.to_junit(results))
     if as_json:
@@ -351,6 +357,100 @@ def compare(spec: Path, cycle_names: tuple[str, ...], speed: float | None,
         click.echo(f"{boom.name}: strategies against the schedule-free lower bound")
         for r in results:
             click.echo(format_comparison(r))
+
+
+@cli.command()
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--vary", "vary", multiple=True, metavar="KEY=a:b:n|v1,v2",
+              help="A numeric spec key by its path (unit as in the file) over a range of n "
+                   "values or a list; repeatable (the grid is every combination).")
+@click.option("--file", "sweep_file", type=click.Path(path_type=Path), default=None,
+              help="Sweep YAML: vary:, derived: values, constraints:, objectives:.")
+@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+              help="Output directory (table, front, best specs, report, journal).")
+@click.option("--objectives", default=None,
+              help="Comma-separated: cycle_time, capacity_mean, capacity_p5, capacity_min, "
+                   "lower_bound, bound_ratio, reach, max_gradient, or min:COL / max:COL. "
+                   "Default: the file's, else cycle_time,capacity_p5.")
+@click.option("--resume", is_flag=True, help="Reuse the variants already done in DIR.")
+@click.option("--optimize", is_flag=True, help="Differential evolution over the varied keys "
+                                               "(ranges continuous, lists discrete) for the "
+                                               "first objective, instead of the grid.")
+@click.option("--generations", type=click.IntRange(1, 1000), default=8, show_default=True,
+              help="--optimize: generations after the first.")
+@click.option("--popsize", type=click.IntRange(2, 100), default=5, show_default=True,
+              help="--optimize: population per varied key.")
+@click.option("--seed", type=int, default=0, show_default=True, help="--optimize: seed.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on a Dask cluster (tcp://host:8786) or a LocalCluster (local:N); "
+                   "default: a process pool here.")
+@click.option("--jobs", type=click.IntRange(1, 256), default=None,
+              help="Processes of the default pool (default: the CPU count).")
+@click.option("--grid", type=click.IntRange(20, 1000), default=120, show_default=True,
+              help="Capacity map cells per axis for the fit.")
+@click.option("--skip", type=click.Choice(["bound", "check"]), multiple=True,
+              help="Leave out a stage: the lower bound, or check's gates (the C export is "
+                   "most of a variant's time).")
+@click.option("--criteria", type=click.Path(path_type=Path), default=None,
+              help="check thresholds (YAML, as for boomtool check).")
+@click.option("--best", type=click.IntRange(0, 10000), default=5, show_default=True,
+              help="Write the specs of this many Pareto-front variants to DIR/best/.")
+@click.option("--report", "report_formats", default="html,pdf", show_default=True,
+              help="Report formats to write (html, pdf; empty for none).")
+def sweep(spec: Path, vary: tuple[str, ...], sweep_file: Path | None, output: Path,
+          objectives: str | None, resume: bool, optimize: bool, generations: int, popsize: int,
+          seed: int, scheduler: str | None, jobs: int | None, grid: int, skip: tuple[str, ...],
+          criteria: Path | None, best: int, report_formats: str) -> None:
+    """Evaluate boom variants over a design space: validate, fit, simulate, lower bound and
+    check gates per variant; a Parquet/CSV table, the Pareto front, the best specs, a report."""
+    from boomtool import check as gating
+    from boomtool.io.yaml_spec import read_yaml
+    from boomtool.sweep import engines, run, sweepfile
+    from boomtool.sweep.space import SweepError
+
+    formats = tuple(f.strip() for f in report_formats.split(",") if f.strip())
+    if any(f not in ("html", "pdf") for f in formats):
+        raise click.BadParameter(f"{report_formats!r}: use html, pdf or both",
+                                 param_hint="--report")
+    try:
+        definition = sweepfile.merge(
+            sweepfile.read_sweep_file(sweep_file) if sweep_file else None, vary, objectives)
+    except SweepError as exc:
+        raise click.UsageError(str(exc)) from None
+    rules = None
+    if criteria is not None:
+        rules = gating.criteria_from_mapping(read_yaml(criteria), str(criteria))
+    options = run.SweepOptions(grid=grid, stages=tuple(s for s in run.STAGES if s not in skip),
+                               criteria=rules, resume=resume, optimize=optimize, seed=seed,
+                               popsize=popsize, generations=generations, best=best,
+                               report=formats)
+    log = lambda line: click.echo(line, err=True)  # noqa: E731
+    engine = engines.make_engine(scheduler, jobs or os.cpu_count() or 1, log)
+    try:
+        with _progress("variants") as progress:
+            result = run.run_sweep(spec, definition, output, engine, options, log,
+                                   progress or (lambda _d, _t: None))
+    except SweepError as exc:
+        raise click.UsageError(str(exc)) from None
+    finally:
+        engine.close()
+    counts = ", ".join(f"{result.count(s)} {s}" for s in ("ok", "failed", "invalid", "excluded"))
+    click.echo(f"{len(result.rows)} variants ({counts}; {result.reused} reused) in "
+               f"{result.seconds:.1f} s; Pareto front: {len(result.front)} variant(s)")
+    click.echo(f"wrote {len(result.files)} files to {output}:")
+    for name in result.files:
+        click.echo(f"  {name}")
+
+
+def _on_scheduler(scheduler: str, fn, args: list[tuple]) -> list:
+    from boomtool.sweep.engines import DaskEngine
+
+    engine = DaskEngine(scheduler, log=lambda line: click.echo(line, err=True))
+    try:
+        with _progress("variants") as progress:
+            return engine.map(fn, args, progress or (lambda _d, _t: None))
+    finally:
+        engine.close()
 
 
 def _load_for_fit(path: Path):
