@@ -353,7 +353,7 @@ def test_optimize_searches_on_the_same_engine(tmp_path):
     from boomtool.sweep.table import read_parquet_rows
 
     rows = read_parquet_rows(out / "table.parquet")
-    assert 3 <= len(rows) <= 9
+    assert 5 <= len(rows) <= 15  # max(5, popsize·1) members, 1 + 2 generations
     gains = [r[GAIN] for r in rows]
     assert len(set(gains)) == len(gains) and all(2 <= g <= 60 for g in gains)
     times = [r["cycle_time_s"] for r in rows]

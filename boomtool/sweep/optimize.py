@@ -39,8 +39,9 @@ def optimise(varies: Sequence[Vary],
              seed: int = 0, popsize: int = 5, generations: int = 8) -> tuple[
                  tuple[tuple[str, float], ...], float]:
     """Minimise the cost that ``evaluate`` returns for a batch of variant values; returns the
-    best values and their cost. At most popsize·n·(generations + 1) evaluations, n the number
-    of keys with more than one value (the others are constants)."""
+    best values and their cost. At most max(5, popsize·n)·(generations + 1) evaluations (scipy
+    keeps 5 members at least), n the number of keys with more than one value (the others are
+    constants)."""
     if not any(len(v.values) > 1 for v in varies):
         raise SweepError("--optimize: vary at least one key over a range or a list")
     free = [v for v in varies if len(v.values) > 1]
