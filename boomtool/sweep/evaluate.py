@@ -118,10 +118,22 @@ def with_values(mapping: Mapping, values: Mapping[str, float]) -> dict:
 
 # ------------------------------------------------------------------ caches
 
+#: Cache hits per kind in this process since the last :func:`take_cache_hits`.
+_HITS: dict[str, int] = {}
+
+
+def take_cache_hits() -> dict[str, int]:
+    """The cache hits counted since the last call (and reset the count)."""
+    hits = dict(_HITS)
+    _HITS.clear()
+    return hits
+
+
 def _cached(kind: str, key: str, compute: Callable[[], object]) -> object:
     store = _CACHE.setdefault(kind, OrderedDict())
     if key in store:
         store.move_to_end(key)
+        _HITS[kind] = _HITS.get(kind, 0) + 1
         return store[key]
     value = compute()
     store[key] = value
@@ -150,6 +162,7 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
     row["_timing"] = timing
     row["_spec_yaml"] = ""
     stage = "validate"
+    take_cache_hits()
     try:
         t0 = time.perf_counter()
         spec = _variant_spec(ctx, variant)
@@ -168,6 +181,7 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
         where = traceback.extract_tb(exc.__traceback__)[-1]
         row["error"] = (f"{stage}: internal error {type(exc).__name__}: {exc} "
                         f"({Path(where.filename).name}:{where.lineno})")
+    row["_cache_hits"] = take_cache_hits()
     return row
 
 

@@ -146,7 +146,7 @@ class _Runner:
                 return derived[name] if name in derived else look(name)
 
             if key in self.reuse:
-                row = dict(self.reuse[key], variant=v.index)
+                row = dict(self.reuse[key], variant=v.index, _timing={}, _cache_hits={})
                 self.reused += 1
             elif broken := broken_constraints(self.definition.constraints, look_all):
                 row = _excluded(v, derived, broken)
@@ -213,15 +213,18 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
     files.append("front.csv")
     files += _write_best(out_dir, front, definition.objectives, options.best)
     stage_seconds: dict[str, float] = {}
+    hits: dict[str, int] = {}
     for r in rows:
         for stage, seconds in (r.get("_timing") or {}).items():
             stage_seconds[stage] = stage_seconds.get(stage, 0.0) + seconds
+        for kind, n in (r.get("_cache_hits") or {}).items():
+            hits[kind] = hits.get(kind, 0) + n
     seconds = time.perf_counter() - t_start
     result = SweepResult(out_dir, tuple(rows), tuple(cols),
                          tuple(r["variant"] for r in front), tuple(files), runner.reused,
                          runner.evaluated, seconds, stage_seconds)
     timings = {"engine": engine.description, "wall_s": seconds, "evaluated": runner.evaluated,
-               "reused": runner.reused, "stage_cpu_s": stage_seconds}
+               "reused": runner.reused, "stage_cpu_s": stage_seconds, "cache_hits": hits}
     write_atomic(out_dir / "timings.json", json.dumps(timings, indent=2) + "\n")
     files.append("timings.json")
     if options.report:

@@ -1,0 +1,78 @@
+"""`boomtool sweep` speed: variants per minute per core on a 100-variant paper-boom sweep, the
+speed-up from 1 to 2 Dask workers (LocalCluster, one thread each), and where a variant's time
+goes (CPU seconds per stage, summed over the variants, and the cache hits).
+
+The sweep: boom length 3.4..4.0 m (10 values) x boom cylinder bore 100..145 mm (10 values) of
+booms/paper-forwarder.yaml: 100 fits (each geometry and bore is its own capacity map), 10
+geometries for the lower bound (the cache shares it between bores).
+
+Run: python benchmarks/bench_sweep.py [--skip check] [--skip bound] [--variants 100]
+     [--workers 1,2]
+
+The machine is shared: the figures are wall times under whatever load there is; rerun before
+quoting them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+import time
+from pathlib import Path
+
+from boomtool.sweep import run, sweepfile
+from boomtool.sweep.engines import DaskEngine
+
+PAPER = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
+
+
+def definition(variants: int) -> sweepfile.SweepDefinition:
+    side = max(1, round(math.sqrt(variants)))
+    other = max(1, variants // side)
+    return sweepfile.merge(None, (f"geometry.boom_length_m=3.4:4.0:{side}",
+                                  f"lift.actuators.boom.cylinder.bore_mm=100:145:{other}"),
+                           "cycle_time,capacity_p5")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--variants", type=int, default=100)
+    parser.add_argument("--skip", action="append", default=[], choices=run.STAGES)
+    parser.add_argument("--workers", default="1,2")
+    args = parser.parse_args()
+    stages = tuple(s for s in run.STAGES if s not in args.skip)
+    d = definition(args.variants)
+    n = math.prod(len(v.values) for v in d.varies)
+    print(f"sweep of {PAPER.name}: {n} variants, stages fit, simulate"
+          f"{''.join(', ' + s for s in stages)}")
+    tables, walls = {}, {}
+    for workers in (int(w) for w in args.workers.split(",")):
+        engine = DaskEngine(f"local:{workers}")
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                result = run.run_sweep(PAPER, d, Path(tmp), engine,
+                                       run.SweepOptions(stages=stages, report=()))
+                walls[workers] = time.perf_counter() - t0
+                tables[workers] = (Path(tmp) / "table.csv").read_bytes()
+                timings = (Path(tmp) / "timings.json").read_text()
+        finally:
+            engine.close()
+        per_core = n / (walls[workers] / 60.0) / workers
+        print(f"  {workers} Dask worker(s): {walls[workers]:7.1f} s wall, "
+              f"{n / walls[workers] * 60:6.1f} variants/min, {per_core:6.1f} per core; "
+              f"ok {result.count('ok')}, failed {result.count('failed')}, invalid "
+              f"{result.count('invalid')}")
+        cpu = result.stage_seconds
+        total = sum(cpu.values())
+        print("    CPU per variant by stage: " + ", ".join(
+            f"{k} {v / n:.2f} s ({v / total:.0%})" for k, v in cpu.items()))
+        print(f"    timings.json: {' '.join(timings.split())}")
+    if 1 in walls and 2 in walls:
+        print(f"  speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f} x (goal >= 1.8); "
+              f"identical tables: {tables[1] == tables[2]}")
+
+
+if __name__ == "__main__":
+    main()
