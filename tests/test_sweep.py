@@ -467,3 +467,14 @@ def test_sweep_core_is_pure():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert json.loads(out.stdout) == []
+
+
+def test_pareto_front_in_blocks_is_the_same(monkeypatch):
+    from boomtool.sweep import pareto
+
+    rng = np.random.default_rng(5)
+    rows = [{"a": float(a), "b": float(b)} for a, b in rng.integers(0, 30, size=(200, 2))]
+    objs = (Objective("a", "min"), Objective("b", "max"))
+    whole = pareto_front(rows, objs)
+    monkeypatch.setattr(pareto, "BLOCK", 7)
+    assert pareto_front(rows, objs) == whole and len(whole) >= 2

@@ -24,6 +24,8 @@ KNOWN_OBJECTIVES: dict[str, tuple[str, str]] = {
     "reach": ("reach_m", "max"),
     "max_gradient": ("max_gradient", "min"),
 }
+#: Rows compared at a time in :func:`pareto_front`.
+BLOCK = 512
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,10 @@ def pareto_front(rows: Sequence[Mapping[str, object]], objectives: Sequence[Obje
     if not candidates:
         return []
     c = np.asarray(costs)
-    no_worse = np.all(c[:, None, :] <= c[None, :, :], axis=-1)   # [j, i]: j no worse than i
-    better = np.any(c[:, None, :] < c[None, :, :], axis=-1)
-    dominated = np.any(no_worse & better, axis=0)
+    dominated = np.zeros(len(c), dtype=bool)
+    for start in range(0, len(c), BLOCK):  # blocks of rows i: memory len(c)·BLOCK·k
+        block = c[None, start:start + BLOCK, :]
+        no_worse = np.all(c[:, None, :] <= block, axis=-1)   # [j, i]: j no worse than i
+        better = np.any(c[:, None, :] < block, axis=-1)
+        dominated[start:start + BLOCK] = np.any(no_worse & better, axis=0)
     return [candidates[k] for k in range(len(candidates)) if not dominated[k]]
