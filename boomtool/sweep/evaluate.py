@@ -161,25 +161,24 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
     timing: dict[str, float] = {}
     row["_timing"] = timing
     row["_spec_yaml"] = ""
-    stage = "validate"
+    stage = {"name": "validate"}
     take_cache_hits()
     try:
         t0 = time.perf_counter()
         spec = _variant_spec(ctx, variant)
         timing["validate"] = time.perf_counter() - t0
-        stage = "fit"
-        _evaluate(ctx, spec, row, timing)
+        _evaluate(ctx, spec, row, timing, stage)
     except SpecError as exc:
         row["status"] = "invalid"
         row["error"] = "; ".join(str(p) for p in exc.problems)
     except _StageError as exc:
         row["status"], row["error"] = "failed", str(exc)
     except BoomtoolError as exc:
-        row["status"], row["error"] = "failed", f"{stage}: {exc}"
+        row["status"], row["error"] = "failed", f"{stage['name']}: {exc}"
     except Exception as exc:  # a bug must not stop thousands of variants; keep its trace
         row["status"] = "failed"
         where = traceback.extract_tb(exc.__traceback__)[-1]
-        row["error"] = (f"{stage}: internal error {type(exc).__name__}: {exc} "
+        row["error"] = (f"{stage['name']}: internal error {type(exc).__name__}: {exc} "
                         f"({Path(where.filename).name}:{where.lineno})")
     row["_cache_hits"] = take_cache_hits()
     return row
@@ -200,7 +199,9 @@ def _variant_spec(ctx: SweepContext, variant: Variant) -> BoomSpec:
                                            meta.manufacturer, meta.variant, meta.notes))
 
 
-def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, float]) -> None:
+def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, float],
+              stage: dict[str, str]) -> None:
+    """Fill ``row`` stage by stage; ``stage["name"]`` names the one running (for errors)."""
     from boomtool.cycles import standard_cycles
     from boomtool.kinematics import workspace_envelope
 
@@ -210,6 +211,7 @@ def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, fl
     if spec.lift is None:
         raise _StageError("fit: the spec has no lift: section (cylinders or torque curves, "
                           "extension force, link masses); nothing to fit")
+    stage["name"] = "fit"
     t0 = time.perf_counter()
     fitted = _fit(ctx, spec, speed)
     timing["fit"] = time.perf_counter() - t0
@@ -223,6 +225,7 @@ def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, fl
         row["_spec_yaml"] = spec_to_yaml(spec, header=f"{spec.name}: variant of {ctx.source} "
                                                       f"written by boomtool sweep")
     cycles = standard_cycles(spec)
+    stage["name"] = "simulate"
     t0 = time.perf_counter()
     errors = []
     total = 0.0
@@ -236,10 +239,14 @@ def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, fl
     timing["simulate"] = time.perf_counter() - t0
     row["cycle_time_s"] = math.nan if errors else total
     if "bound" in ctx.stages:
+        stage["name"] = "bound"
         t0 = time.perf_counter()
         bound = 0.0
         for cycle in cycles:
-            b = _bound(ctx, spec, cycle)
+            try:
+                b = _bound(ctx, spec, cycle)
+            except BoomtoolError as exc:
+                b = (False, math.inf, str(exc))
             if not b[0]:
                 errors.append(f"bound {cycle.name}: {b[2]}")
             bound += b[1]
@@ -248,8 +255,12 @@ def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, fl
         if math.isfinite(row["cycle_time_s"]) and bound > 0 and math.isfinite(bound):
             row["bound_ratio"] = row["cycle_time_s"] / bound
     if "check" in ctx.stages:
+        stage["name"] = "check"
         t0 = time.perf_counter()
-        _check(ctx, spec, row)
+        try:
+            _check(ctx, spec, row)
+        except BoomtoolError as exc:
+            errors.append(f"check: {exc}")
         timing["check"] = time.perf_counter() - t0
     if errors:
         row["status"], row["error"] = "failed", "; ".join(errors)

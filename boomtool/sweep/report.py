@@ -125,6 +125,7 @@ def _scatter(ax, x: np.ndarray, y: np.ndarray, on_front: np.ndarray, xlabel: str
         order = np.argsort(x[on_front], kind="stable")
         ax.plot(x[on_front][order], y[on_front][order], color=FRONT_COLOUR, linewidth=0.9,
                 zorder=2)
+    ax.ticklabel_format(useOffset=False)
     ax.set_xlabel(plain(xlabel))
     ax.set_ylabel(plain(ylabel))
 
