@@ -1,6 +1,7 @@
 """`boomtool sweep` speed: variants per minute per core on a 100-variant paper-boom sweep, the
 speed-up from 1 to 2 Dask workers (LocalCluster, one thread each), and where a variant's time
-goes (CPU seconds per stage, summed over the variants, and the cache hits).
+goes (seconds per stage inside the workers, summed over the variants: wall time, so a loaded
+machine inflates it; and the cache hits).
 
 The sweep: boom length 3.4..4.0 m (10 values) x boom cylinder bore 100..145 mm (10 values) of
 booms/paper-forwarder.yaml: 100 fits (each geometry and bore is its own capacity map), 10
@@ -66,7 +67,7 @@ def main() -> None:
               f"{result.count('invalid')}")
         cpu = result.stage_seconds
         total = sum(cpu.values())
-        print("    CPU per variant by stage: " + ", ".join(
+        print("    worker seconds per variant by stage: " + ", ".join(
             f"{k} {v / n:.2f} s ({v / total:.0%})" for k, v in cpu.items()))
         print(f"    timings.json: {' '.join(timings.split())}")
     if 1 in walls and 2 in walls:

@@ -270,7 +270,7 @@ def test_sweep_command_table_front_report_and_resume(tmp_path):
     assert "Pareto front" in html and "data:image/png;base64," in html
     assert (out / "report.pdf").read_bytes().startswith(b"%PDF")
     timings = json.loads((out / "timings.json").read_text())
-    assert timings["evaluated"] == 6 and timings["stage_cpu_s"]["fit"] > 0
+    assert timings["evaluated"] == 6 and timings["stage_s"]["fit"] > 0
     table = (out / "table.csv").read_bytes()
     # --resume: nothing left to do, the same table; a torn journal line is ignored
     with (out / "rows.jsonl").open("a") as handle:

@@ -224,7 +224,7 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
                          tuple(r["variant"] for r in front), tuple(files), runner.reused,
                          runner.evaluated, seconds, stage_seconds)
     timings = {"engine": engine.description, "wall_s": seconds, "evaluated": runner.evaluated,
-               "reused": runner.reused, "stage_cpu_s": stage_seconds, "cache_hits": hits}
+               "reused": runner.reused, "stage_s": stage_seconds, "cache_hits": hits}
     write_atomic(out_dir / "timings.json", json.dumps(timings, indent=2) + "\n")
     files.append("timings.json")
     if options.report:
