@@ -17,7 +17,9 @@ quoting them.
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -65,10 +67,14 @@ def main() -> None:
               f"{n / walls[workers] * 60:6.1f} variants/min, {per_core:6.1f} per core; "
               f"ok {result.count('ok')}, failed {result.count('failed')}, invalid "
               f"{result.count('invalid')}")
-        cpu = result.stage_seconds
-        total = sum(cpu.values())
+        stage = result.stage_seconds
+        total = sum(stage.values())
         print("    worker seconds per variant by stage: " + ", ".join(
-            f"{k} {v / n:.2f} s ({v / total:.0%})" for k, v in cpu.items()))
+            f"{k} {v / n:.2f} s ({v / total:.0%})" for k, v in stage.items()))
+        cpu = json.loads(timings)["worker_cpu_s"]
+        print(f"    CPU the workers got: {cpu:.1f} s = {cpu / walls[workers]:.2f} cores busy "
+              f"on average ({cpu / n:.2f} CPU s per variant; os.getloadavg "
+              f"{os.getloadavg()[0]:.1f} at the end)")
         print(f"    timings.json: {' '.join(timings.split())}")
     if 1 in walls and 2 in walls:
         print(f"  speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f} x (goal >= 1.8); "

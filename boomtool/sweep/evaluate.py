@@ -17,8 +17,9 @@ Per variant (``stages`` may leave out ``bound`` and ``check``):
 What is shared between variants is cached per process, keyed by the inputs it depends on: the
 capacity map and the fit (geometry, joints, lift, grid, design speed) and each cycle's bound
 (geometry, joints, hydraulics, cycle, start extension): a sweep over cylinder sizes computes
-each geometry's bounds once. Stage timings go into ``row["_timing"]`` (not into the table: the
-table is deterministic, timings are not).
+each geometry's bounds once. Stage timings (wall seconds) go into ``row["_timing"]``, the
+variant's CPU seconds of this process into ``row["_cpu_s"]`` (not into the table: the table is
+deterministic, timings are not).
 """
 
 from __future__ import annotations
@@ -163,6 +164,7 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
     row["_spec_yaml"] = ""
     stage = {"name": "validate"}
     take_cache_hits()
+    cpu0 = time.process_time()
     try:
         t0 = time.perf_counter()
         spec = _variant_spec(ctx, variant)
@@ -181,6 +183,7 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
         row["error"] = (f"{stage['name']}: internal error {type(exc).__name__}: {exc} "
                         f"({Path(where.filename).name}:{where.lineno})")
     row["_cache_hits"] = take_cache_hits()
+    row["_cpu_s"] = time.process_time() - cpu0
     return row
 
 

@@ -214,6 +214,7 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
     files += _write_best(out_dir, front, definition.objectives, options.best)
     stage_seconds: dict[str, float] = {}
     hits: dict[str, int] = {}
+    cpu = sum(r.get("_cpu_s") or 0.0 for r in rows)
     for r in rows:
         for stage, seconds in (r.get("_timing") or {}).items():
             stage_seconds[stage] = stage_seconds.get(stage, 0.0) + seconds
@@ -224,7 +225,8 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
                          tuple(r["variant"] for r in front), tuple(files), runner.reused,
                          runner.evaluated, seconds, stage_seconds)
     timings = {"engine": engine.description, "wall_s": seconds, "evaluated": runner.evaluated,
-               "reused": runner.reused, "stage_s": stage_seconds, "cache_hits": hits}
+               "reused": runner.reused, "stage_s": stage_seconds, "cache_hits": hits,
+               "worker_cpu_s": cpu}
     write_atomic(out_dir / "timings.json", json.dumps(timings, indent=2) + "\n")
     files.append("timings.json")
     if options.report:
