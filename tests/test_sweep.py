@@ -478,3 +478,23 @@ def test_pareto_front_in_blocks_is_the_same(monkeypatch):
     whole = pareto_front(rows, objs)
     monkeypatch.setattr(pareto, "BLOCK", 7)
     assert pareto_front(rows, objs) == whole and len(whole) >= 2
+
+
+def _half(x: float) -> float:
+    if x == 3:
+        raise ValueError("three")
+    return x / 2
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_process_engine_keeps_order_and_replaces_a_failed_item(jobs):
+    from boomtool.sweep.engines import ProcessEngine
+
+    seen = []
+    out = ProcessEngine(jobs).map(_half, [(x,) for x in range(6)],
+                                  on_item=lambda i, v: seen.append(i),
+                                  on_failure=lambda i, exc: f"lost {i}: {exc}")
+    assert out == [0.0, 0.5, 1.0, "lost 3: three", 2.0, 2.5]
+    assert sorted(seen) == list(range(6))
+    with pytest.raises(ValueError, match="three"):
+        ProcessEngine(jobs).map(_half, [(3,)])

@@ -25,6 +25,7 @@ from boomtool.errors import BoomtoolError
 
 Progress = Callable[[int, int], None]
 Log = Callable[[str], None]
+Failure = Callable[[int, BaseException], object]
 
 
 class EngineError(BoomtoolError):
@@ -33,6 +34,20 @@ class EngineError(BoomtoolError):
 
 def _quiet(_done: int, _total: int) -> None:
     pass
+
+
+def _outcome(future, i: int, on_failure: Failure | None,
+             passthrough: type[BaseException] | tuple = ()) -> object:
+    """The future's result, or ``on_failure(i, exc)`` if it raised (``passthrough`` errors,
+    such as a broken pool, always propagate)."""
+    try:
+        return future.result()
+    except passthrough:
+        raise
+    except Exception as exc:
+        if on_failure is None:
+            raise
+        return on_failure(i, exc)
 
 
 @dataclass
@@ -45,8 +60,11 @@ class ProcessEngine:
     description = "process pool"
 
     def map(self, fn: Callable, args: Sequence[tuple], on_result: Progress = _quiet,
-            on_item: Callable[[int, object], None] | None = None) -> list:
-        """``[fn(*a) for a in args]``, in parallel; ``on_item(i, result)`` per result."""
+            on_item: Callable[[int, object], None] | None = None,
+            on_failure: Failure | None = None) -> list:
+        """``[fn(*a) for a in args]``, in parallel; ``on_item(i, result)`` per result. An item
+        whose call raises gets ``on_failure(i, exc)`` as its result (None: the error
+        propagates)."""
         results: dict[int, object] = {}
         total = len(args)
 
@@ -58,7 +76,13 @@ class ProcessEngine:
 
         if self.jobs <= 1 or total <= 1:
             for i, a in enumerate(args):
-                done(i, fn(*a))
+                try:
+                    value = fn(*a)
+                except Exception as exc:
+                    if on_failure is None:
+                        raise
+                    value = on_failure(i, exc)
+                done(i, value)
             return [results[i] for i in range(total)]
         for attempt in range(self.restarts + 1):
             todo = [i for i in range(total) if i not in results]
@@ -68,7 +92,8 @@ class ProcessEngine:
                 with ProcessPoolExecutor(max_workers=min(self.jobs, len(todo))) as pool:
                     futures = {pool.submit(fn, *args[i]): i for i in todo}
                     for future in as_completed(futures):
-                        done(futures[future], future.result())
+                        i = futures[future]
+                        done(i, _outcome(future, i, on_failure, BrokenProcessPool))
             except BrokenProcessPool:
                 if attempt == self.restarts:
                     raise EngineError(f"the process pool broke {attempt + 1} times (a worker "
@@ -113,7 +138,10 @@ class DaskEngine:
                 log(f"Dask dashboard: {link}")
 
     def map(self, fn: Callable, args: Sequence[tuple], on_result: Progress = _quiet,
-            on_item: Callable[[int, object], None] | None = None) -> list:
+            on_item: Callable[[int, object], None] | None = None,
+            on_failure: Failure | None = None) -> list:
+        """As :meth:`ProcessEngine.map`; a task that still fails after its retries (or whose
+        workers kept dying: Dask's KilledWorker) gets ``on_failure``."""
         from distributed import as_completed as dask_completed
 
         futures = [self.client.submit(fn, *a, retries=self.retries, pure=False) for a in args]
@@ -121,7 +149,7 @@ class DaskEngine:
         results: dict[int, object] = {}
         for future in dask_completed(futures):
             i = index[future.key]
-            value = future.result()
+            value = _outcome(future, i, on_failure)
             results[i] = value
             if on_item is not None:
                 on_item(i, value)

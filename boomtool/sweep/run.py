@@ -20,7 +20,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from boomtool import __version__
-from boomtool.errors import SpecError
 from boomtool.sweep.evaluate import STAGES, SweepContext, evaluate_variant, spec_value
 from boomtool.sweep.pareto import Objective, pareto_front
 from boomtool.sweep.space import (
@@ -112,11 +111,13 @@ def _lookup(ctx: SweepContext, values: Mapping[str, float]) -> Callable[[str], f
     return look
 
 
-def _excluded(variant: Variant, derived: Mapping[str, float], broken: list[str]) -> dict:
+def _failed_row(variant: Variant, derived: Mapping[str, float], error: str,
+                status: str = "failed") -> dict:
+    """A row with no figures: ``status`` and ``error`` say why."""
     from boomtool.sweep.evaluate import FIGURE_COLUMNS
 
-    row = {"variant": variant.index, **variant.as_dict(), **derived, "status": "excluded",
-           "error": "constraint broken: " + "; ".join(broken)}
+    row = {"variant": variant.index, **variant.as_dict(), **derived, "status": status,
+           "error": error}
     row.update(dict.fromkeys(FIGURE_COLUMNS, math.nan))
     row["check_passed"] = None
     row["_timing"], row["_spec_yaml"] = {}, ""
@@ -149,7 +150,8 @@ class _Runner:
                 row = dict(self.reuse[key], variant=v.index, _timing={}, _cache_hits={})
                 self.reused += 1
             elif broken := broken_constraints(self.definition.constraints, look_all):
-                row = _excluded(v, derived, broken)
+                row = _failed_row(v, derived, "constraint broken: " + "; ".join(broken),
+                                  "excluded")
             else:
                 todo.append((v, derived, key))
                 continue
@@ -163,13 +165,21 @@ class _Runner:
 
         def arrived(_i: int, row: dict) -> None:
             row["_key"] = keys[row["variant"]]
-            self.journal.append(row)
+            if not row.get("_transient"):  # a lost task is tried again by --resume
+                self.journal.append(row)
             self.rows[row["variant"]] = row
             self.done += 1
             self.progress(self.done, self.total)
 
+        def lost(i: int, exc: BaseException) -> dict:
+            v, derived, _ = todo[i]
+            row = _failed_row(v, derived, f"engine: the task failed: {type(exc).__name__}: "
+                                          f"{exc}")
+            row["_transient"] = True
+            return row
+
         self.engine.map(evaluate_variant, [(self.ctx, v, d) for v, d, _ in todo],
-                        on_item=arrived)
+                        on_item=arrived, on_failure=lost)
         self.evaluated += len(todo)
         return [self.rows[v.index] for v in variants]
 
@@ -275,7 +285,3 @@ def _write_best(out_dir: Path, front: list[dict], objectives: Sequence[Objective
         write_atomic(out_dir / name, r["_spec_yaml"])
         names.append(name)
     return names
-
-
-def spec_errors(exc: SpecError) -> str:
-    return "; ".join(str(p) for p in exc.problems)
