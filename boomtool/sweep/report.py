@@ -57,7 +57,7 @@ def _fmt(value: object) -> str:
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, float):
-        return "—" if math.isnan(value) else f"{value:.4g}"
+        return "—" if math.isnan(value) else f"{value:.6g}"
     return str(value)
 
 
