@@ -421,7 +421,7 @@ def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path
     killed = {}
     original = engine.map
 
-    def map_and_kill(fn, args, on_result=engines._quiet, on_item=None):
+    def map_and_kill(fn, args, on_result=engines._quiet, on_item=None, on_failure=None):
         def item(i, value):
             if not killed:
                 processing = engine.client.processing()
@@ -432,7 +432,7 @@ def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path
                 os.kill(pids[busy[0]], signal.SIGKILL)
             if on_item is not None:
                 on_item(i, value)
-        return original(fn, args, on_result, item)
+        return original(fn, args, on_result, item, on_failure)
 
     engine.map = map_and_kill
     try:
