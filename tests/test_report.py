@@ -100,11 +100,14 @@ def test_report_data_of_the_paper_boom(paper_data):
     assert [round(s.time_s, 3) for s in d.segments] == [4.0, 4.0, 5.655]
     # the schedule-free lower bound: nothing saturates so badly that length / speed is lost
     assert [round(s.lower_bound_s, 3) for s in d.segments] == [4.0, 4.0, 5.657]
-    # one hash: of the canonical YAML, the one the generated C carries
-    from boomtool.export.c_code import spec_digest
+    # one hash: of the spec file's bytes (sha256sum), the one the C exported from it carries
+    from boomtool.export.c_code import ExportOptions, spec_digest
 
-    assert d.provenance.spec_sha256 == spec_digest(_spec(yaml.safe_load(PAPER.read_text())))
-    assert d.provenance.spec_sha256 != hashlib.sha256(PAPER.read_bytes()).hexdigest()
+    assert d.provenance.spec_sha256 == hashlib.sha256(PAPER.read_bytes()).hexdigest()
+    assert d.provenance.digest_of_file
+    assert d.provenance.spec_sha256 == spec_digest(_spec(yaml.safe_load(PAPER.read_text())),
+                                                   ExportOptions(spec_bytes=PAPER.read_bytes())
+                                                   .spec_bytes)
     assert d.provenance.date == NOW
     assert d.capacity_stats is not None and 0.5 < d.capacity_stats.mean <= 1.0
     table = d.segment_table()
