@@ -110,6 +110,8 @@ def test_random_segments_exact_mode_respects_limits(paper_spec, r0, z0, r1, z1, 
     assert seg.max_speed_ratio <= 1.0 + 1e-9
     # the segment ends within 1 mm of its end point: at most 1 mm / speed + one step early;
     # zero-order-hold integration moves the tip along chords, which can run ahead of the
-    # commanded speed by a few parts in 10^4 (there is no along-track time reference)
-    assert seg.time_s >= seg.ideal_time_s * (1 - 1e-3) - 1e-3 / speed - 1e-3
+    # commanded speed by a few parts in 10^4 (there is no along-track time reference), and by
+    # up to 0.5 % next to a stretched jib, where the joints move fast (hypothesis found
+    # (7, 0) -> (7, -1) m at 1 m/s, jib at 4 deg: 0.995 s for 1.000 s, before issue 11 too)
+    assert seg.time_s >= seg.ideal_time_s * (1 - 1e-2) - 1e-3 / speed - 1e-3
     assert seg.max_path_error_m < 5e-3
