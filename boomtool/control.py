@@ -162,6 +162,11 @@ class Controller:
         return any(math.isfinite(a) for a in self.accel)
 
     @cached_property
+    def accel_steps(self) -> tuple[tuple[int, float], ...]:
+        """(joint index, a·dt) for the joints with an acceleration limit."""
+        return tuple((i, a * self.dt) for i, a in enumerate(self.accel) if a < math.inf)
+
+    @cached_property
     def braking_reach(self) -> tuple[tuple[float, float], ...]:
         """Per joint, the distances [rad | m] beyond which the braking speed exceeds the speed
         limit (towards the lower limit, towards the upper), i.e. the braking speed cannot bind;
@@ -677,10 +682,9 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     speed_boxes = tuple(boxes)
     limited = state is not None and ctrl.accel_limited
     if limited:
-        for i in range(4):
-            if ctrl.accel[i] < math.inf:
-                boxes[i] = _accel_box(boxes[i][0], boxes[i][1], state.speed[i],
-                                      ctrl.accel[i] * ctrl.dt)
+        prev = state.speed
+        for i, step in ctrl.accel_steps:
+            boxes[i] = _accel_box(boxes[i][0], boxes[i][1], prev[i], step)
     lo = (boxes[1][0], boxes[2][0], boxes[3][0])
     hi = (boxes[1][1], boxes[2][1], boxes[3][1])
     slew_lo, slew_hi = boxes[0]
@@ -799,10 +803,12 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     accel_hit = False
     if state is not None:
         if limited:
-            for i in range(4):
-                step = ctrl.accel[i] * ctrl.dt
-                if abs(speeds[i] - state.speed[i]) >= step * AT_LIMIT:
+            prev = state.speed
+            for i, step in ctrl.accel_steps:
+                change = speeds[i] - prev[i]
+                if change >= step * AT_LIMIT or -change >= step * AT_LIMIT:
                     accel_hit = True
+                    break
         state.speed[:] = speeds
     return StepResult(speeds, scale, saturated, blocked, singular, d3_sched, pump_limited,
                       accel_hit, deviated)
