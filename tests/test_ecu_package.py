@@ -205,7 +205,7 @@ def test_hash_is_sha256sum_of_the_spec_file(tmp_path):
         assert subprocess.run([sha256sum, str(spec_file)], capture_output=True,
                               text=True).stdout.split()[0] == expected
     for path in (tmp_path / "out").iterdir():
-        if path.is_file():
+        if path.is_file() and path.name != ".boomtool-manifest.json":  # boomtool's own record
             text = path.read_text()
             assert f"Spec SHA-256: {expected}" in text, path.name
             assert "= sha256sum my boom.yaml (the spec file's bytes)" in text, path.name
