@@ -45,6 +45,9 @@ SATURATION_MODES: tuple[str, ...] = ("exact", "paper")
 
 #: |sin θ2| below which the jib counts as stretched/folded: the step flags it [1].
 SINGULAR_SIN = math.sin(math.radians(0.5))
+#: Smallest distance from the jib joint to the tip the law accepts [m]: a sensor reporting the
+#: extension further in (the tip at or behind the jib joint) is a fault, and the step stops.
+MIN_REACH = 1e-3
 #: Smallest fraction of full speed inside a braking zone before the limit is reached [1].
 CREEP = 0.02
 #: Null-vector components smaller than this are treated as zero [1].
@@ -586,6 +589,10 @@ def control_step(ctrl: Controller, q: tuple[float, float, float, float], r_dot: 
     joints first brake to zero at their limits).
     """
     reach = ctrl.jib_length + q[3]
+    if not reach >= MIN_REACH:  # sensor fault (or NaN): stop, as the C's invalid-input path
+        if state is not None:
+            state.speed[:] = (0.0, 0.0, 0.0, 0.0)
+        return StepResult((0.0, 0.0, 0.0, 0.0), 0.0, (False,) * 4, (False,) * 4, True, 0.0)
     r = ctrl.boom_length * math.sin(q[1]) + reach * math.sin(q[1] + q[2])
     z = ctrl.column_height + ctrl.boom_length * math.cos(q[1]) + reach * math.cos(q[1] + q[2])
     if state is not None and (ctrl.tip_accel < math.inf or ctrl.tip_jerk < math.inf):
@@ -716,6 +723,7 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             if slew_flow > flow:
                 slew_fixed *= flow / slew_flow
                 slew_flow = flow
+                pump_limited = True
             flow -= slew_flow
         planes = pump_half_planes(p, n, dpos[1:], dneg[1:], flow, slew_term)
     planar: list[float]
@@ -754,9 +762,10 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             for i in range(3):
                 v = planar[i]
                 used += dpos[i + 1] * v if v > 0.0 else -dneg[i + 1] * v
-            if used > flow > 0.0:
-                planar = [v * flow / used for v in planar]
-                scale *= flow / used
+            available = max(flow, 0.0)  # nothing left when the slew took the whole pump
+            if used > available:
+                planar = [v * available / used for v in planar]
+                scale *= available / used
                 pump_limited = True
         ok = not limited or (all(lo[i] <= planar[i] <= hi[i] for i in range(3)) and slew_ok
                              and (not couple_slew or slew_min <= scale <= slew_cap))
@@ -791,7 +800,9 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             deviated = limited and any(v != 0.0 for v in planar)
             along = 0.0
         scale = min(scale, along)
-    slew = scale * slew_rate if (couple_slew and not deviated) else slew_fixed
+    # Cartesian mode: s·slew_rate is within the slew box but for rounding; clip it there
+    slew = (min(max(scale * slew_rate, slew_lo), slew_hi) if (couple_slew and not deviated)
+            else slew_fixed)
     speeds = (slew, planar[0], planar[1], planar[2])
     if not (math.isfinite(slew) and math.isfinite(planar[0]) and math.isfinite(planar[1])
             and math.isfinite(planar[2]) and math.isfinite(scale)):

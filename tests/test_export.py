@@ -169,3 +169,49 @@ def test_export_cli_without_schedule_exits_1(tmp_path):
 def test_golden_spec_is_the_paper_boom_renamed(paper_mapping):
     # keeps the golden files honest: they come from the bundled paper spec
     assert yaml.safe_load(PAPER.read_text())["geometry"] == paper_mapping["geometry"]
+
+
+def test_extension_behind_the_jib_joint_stops_without_dividing(paper_spec, tmp_path):
+    """A sensor reporting d3 at or behind -d2 (reach <= 0: the law would divide by zero) stops
+    the C step with INPUT_INVALID and finite zero speeds, and the Python step stops too
+    (issue 17); with memory the next step starts from rest."""
+    from boomtool.control import MIN_REACH, Controller, StepState, control_step
+    from boomtool.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.schedule import make_schedule
+
+    res = export_c(paper_spec, tmp_path, node_values="sampled", max_bytes=3000)
+    exe = compile_harness(tmp_path, res.package, tmp_path, STRICT_FLAGS, "harness")
+    d2 = paper_spec.geometry.jib_length
+    ctrl = Controller.from_spec(paper_spec, make_schedule(paper_spec.schedule))
+    for d3 in (-d2, -d2 - 1.0, -d2 + 0.5 * MIN_REACH, -1e30):
+        q = (0.1, 0.8, 1.2, d3)
+        for kind in ("S", "M"):
+            out = run_harness(exe, [f"{kind} {q[0]} {q[1]} {q[2]} {d3:.9g} 1 0.5 0.2 1 0.001"])
+            speeds = [float(v) for v in out[0][:4]]
+            assert speeds == [0.0, 0.0, 0.0, 0.0]
+            assert int(out[0][-1]) & 8, out  # <prefix>_STEP_INPUT_INVALID
+        state = StepState()
+        step = control_step(ctrl, q, 1.0, 0.5, 0.2, couple_slew=True, state=state)
+        assert step.joint_speed == (0.0, 0.0, 0.0, 0.0) and step.singular
+        assert list(state.speed) == [0.0, 0.0, 0.0, 0.0]
+
+
+def test_cartesian_slew_never_exceeds_its_limit_in_the_c(paper_spec, tmp_path):
+    """The Cartesian-mode slew speed s·slew_rate is clipped to the slew's box in the C, so
+    rounding cannot push it over the float32 speed limit (issue 17: 2.4k of 10^6 steps were
+    over by up to 8.5e-8 relative)."""
+    from boomtool.export.verify import STRICT_FLAGS, compile_harness, run_harness
+
+    res = export_c(paper_spec, tmp_path, node_values="sampled", max_bytes=3000)
+    exe = compile_harness(tmp_path, res.package, tmp_path, STRICT_FLAGS, "harness")
+    slew = paper_spec.joints["slew"]
+    rng = np.random.default_rng(3)
+    lines = []
+    for _ in range(20000):
+        q = (rng.uniform(-1, 1), rng.uniform(0.3, 1.5), rng.uniform(0.5, 2.5),
+             rng.uniform(0.0, 1.4))
+        cmd = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.choice([-1, 1]) * rng.uniform(0, 3))
+        lines.append("S " + " ".join(f"{v:.9g}" for v in (*q, *cmd)) + " 1 0.001")
+    got = np.array([float(row[0]) for row in run_harness(exe, lines)])
+    assert np.all(got <= np.float32(slew.speed_pos)) and np.all(got >= -np.float32(slew.speed_neg))
+    assert np.sum(np.abs(got) >= 0.999 * np.float32(slew.speed_pos)) > 100  # the cap was hit

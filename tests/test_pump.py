@@ -93,3 +93,27 @@ def test_pump_slows_the_truck_cycle(truck):
     assert any(seg.pump_limited_s > 0.1 for seg in with_pump.segments)
     for seg in with_pump.segments:
         assert seg.max_speed_ratio <= 1 + 1e-9
+
+
+@settings(max_examples=300, deadline=None)
+@given(t1=st.floats(math.radians(10), math.radians(100)),
+       t2=st.floats(math.radians(3), math.radians(150)), d3=st.floats(0, 1.6),
+       heading=st.floats(0, 2 * math.pi), speed=st.floats(0.05, 2.0),
+       slew=st.floats(-1.0, 1.0), couple=st.booleans())
+def test_paper_mode_never_draws_more_than_the_pump(truck, t1, t2, d3, heading, speed, slew,
+                                                  couple):
+    """Also when the slew alone takes the whole flow (issue 17: 106 l/min from a 12 l/min
+    pump, pump_limited false): the planar joints then stop and pump_limited is raised."""
+    small = dataclasses.replace(truck.hydraulics, pump_flow=12.0 / 60000.0)
+    spec = dataclasses.replace(truck, hydraulics=small)
+    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), "paper")
+    q = (0.0, t1, t2, d3)
+    res = control_step(ctrl, q, speed * math.cos(heading), speed * math.sin(heading), slew,
+                       couple_slew=couple)
+    pos, neg = joint_displacement(spec, np.array(q))
+    flow = joint_flow(pos, neg, np.array(res.joint_speed))
+    assert flow <= small.pump_flow * (1 + 1e-9) + 1e-12
+    slew_flow = joint_flow(pos[:1], neg[:1], np.array([slew]))
+    if not couple and slew_flow >= small.pump_flow:
+        assert res.pump_limited
+        assert res.joint_speed[1:] == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)

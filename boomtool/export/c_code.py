@@ -270,6 +270,7 @@ def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str]:
         "braking": many([j.braking_zone for j in joints]),
         "gain": c_float(spec.control.tracking_gain),
         "singular_sin": c_float(control.SINGULAR_SIN), "creep": c_float(control.CREEP),
+        "min_reach": c_float(control.MIN_REACH),
         "null_eps": c_float(1e-7), "parallel_eps": c_float(1e-6),
         "at_limit": c_float(1.0 - 1e-6),
         "accel": many([0.0 if j.accel_max is None else j.accel_max for j in joints]),

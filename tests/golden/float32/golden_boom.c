@@ -161,6 +161,7 @@ static const float golden_boom_d2 = 3.24000001f;
  * golden_boom_speed_pos, golden_boom_speed_neg, golden_boom_accel, golden_boom_braking, golden_boom_gain, golden_boom_share */
 static const float golden_boom_singular_sin = 0.00872653536f;
 static const float golden_boom_creep = 0.0199999996f;
+static const float golden_boom_min_reach = 0.00100000005f;  /* tip to jib joint, at least [m] */
 static const float golden_boom_null_eps = 1.00000001e-07f;
 static const float golden_boom_parallel_eps = 9.99999997e-07f;
 static const float golden_boom_at_limit = 0.999998987f;
@@ -550,9 +551,13 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     out->blocked = 0U;
     if ((isfinite(q[0]) == 0) || (isfinite(q[1]) == 0) || (isfinite(q[2]) == 0) ||
         (isfinite(q[3]) == 0) || (isfinite(rd) == 0) || (isfinite(zd) == 0) ||
-        (isfinite(cmd->slew_rate) == 0) || (isfinite(dt) == 0)) {
+        (isfinite(cmd->slew_rate) == 0) || (isfinite(dt) == 0) ||
+        ((golden_boom_d2 + q[3]) < golden_boom_min_reach)) {  /* a sensor fault: the tip at the jib joint */
         for (i = 0U; i < 4U; i++) {
             out->speed[i] = 0.0f;
+            if (mem != NULL) {
+                mem->speed[i] = 0.0f;  /* stopped: the next step starts from rest */
+            }
         }
         out->scale = 0.0f;
         out->d3_schedule = 0.0f;
@@ -680,7 +685,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             scale = golden_boom_minf(scale, along);
         }
         if ((cmd->couple_slew != 0U) && (deviated == 0U)) {
-            slew = scale * cmd->slew_rate;
+            slew = golden_boom_clampf(scale * cmd->slew_rate, lo[0], hi[0]);  /* rounding */
         }
     }
     (void)slew_flow_fixed;
