@@ -14,6 +14,7 @@ import contextlib
 import copy
 import hashlib
 import json
+import math
 import os
 import re
 import select
@@ -633,3 +634,26 @@ def test_variant_against_variant(runner, tmp_path):
     result = runner.invoke(cli, ["report", str(PAPER), str(b), str(b), "-o",
                                  str(tmp_path / "x.html")])
     assert result.exit_code == 2 and "give one spec, or two" in result.output
+
+
+def test_cycle_figure_shows_accelerations_with_their_limits():
+    """Issue 11: the acceleration plots next to the speed plots, with the spec's limit."""
+    from matplotlib.figure import Figure
+
+    from boomtool.io.loader import load_spec
+    from boomtool.report import ReportOptions
+    from boomtool.report.build import build_report
+
+    spec = load_spec(BOOMS / "paper-forwarder-accel.yaml")
+    data = build_report(spec, ReportOptions(now=NOW))
+    plan = next(f for f in data.figures if f.key == "cycle-0-joints")
+    fig = Figure(figsize=plan.size_in)
+    plan.draw(fig)
+    titles = [ax.get_title(loc="left").strip() for ax in fig.axes]
+    assert "Joint accelerations" in titles
+    jib_limit = math.degrees(spec.joints["jib"].accel_max)
+    accel_axes = [ax for ax in fig.axes if ax.get_ylabel().startswith("accel.")]
+    assert len(accel_axes) == 4  # one per joint
+    levels = {round(abs(line.get_ydata()[0]), 6) for ax in accel_axes for line in ax.lines
+              if len(line.get_ydata()) == 2}
+    assert round(jib_limit, 6) in levels

@@ -487,11 +487,13 @@ def _figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,
             "Fig. 8"))
         rows = len(v.plotted_joints) + 1
         out.append(ReportFigure(
-            f"cycle-{i}-joints", f"Cycle {v.name}: joint positions and speeds",
-            "Positions and speeds of the joints against time, with their limits (dashed red) "
-            "and the intervals where a joint is at its speed limit (shaded). Bottom: the scale "
-            "s applied to the commanded tip speed (1 = full speed) and the tip's distance "
-            "from the straight path.", (w, 1.55 * rows + 1.5),
+            f"cycle-{i}-joints", f"Cycle {v.name}: joint positions, speeds and accelerations",
+            "Positions, speeds and accelerations of the joints against time, with their limits "
+            "(dashed red; the acceleration limit where the spec gives one, else none is "
+            "applied) and the intervals where a joint is at its speed limit (shaded). Bottom: "
+            "the scale s applied to the commanded tip speed (1 = full speed), the tip's "
+            "distance from the straight path and the steps at an acceleration limit.",
+            (w, 1.55 * rows + 1.5),
             functools.partial(figures.draw_cycle_joints, cycle=v, spec=spec), "Figs. 9-14"))
     return tuple(out)
 

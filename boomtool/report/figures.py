@@ -8,7 +8,8 @@ unit in every axis label.
 
 Paper figures: :func:`draw_workspace` is Figs. 5-6 (capacity-optimal d3 and the fitted zones),
 :func:`draw_profile` Fig. 7 (the transition d3(ρ)), :func:`draw_cycle_path` Fig. 8 (the task in
-the workspace) and :func:`draw_cycle_joints` Figs. 9-14 (joint positions and speeds).
+the workspace) and :func:`draw_cycle_joints` Figs. 9-14 (joint positions, speeds and
+accelerations).
 """
 
 from __future__ import annotations
@@ -382,15 +383,17 @@ def draw_cycle_path(fig: FigureBase, cycle: CycleView, view: WorkspaceView, spec
 # ------------------------------------------------------------------ Figs. 9-14
 
 def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None:
-    """Joint positions (left) and speeds (right) against time with their limits, the intervals
-    at a speed limit shaded; the bottom row is the tip-speed scale and the path error."""
+    """Joint positions (left), speeds (middle) and accelerations (right) against time with
+    their limits (the acceleration limit where the spec gives one), the intervals at a speed
+    limit shaded; the bottom row is the tip-speed scale, the path error and the steps at an
+    acceleration limit."""
     result = cycle.simulated
     joints = cycle.plotted_joints
     rows = len(joints) + 1
-    grid = fig.add_gridspec(rows + 1, 2, height_ratios=[1.0] * rows + [0.16])
+    grid = fig.add_gridspec(rows + 1, 3, height_ratios=[1.0] * rows + [0.16])
     first = fig.add_subplot(grid[0, 0])
     axes = np.array([[first if (i, j) == (0, 0) else fig.add_subplot(grid[i, j], sharex=first)
-                      for j in range(2)] for i in range(rows)])
+                      for j in range(3)] for i in range(rows)])
     legend_ax = fig.add_subplot(grid[rows, :])
     legend_ax.axis("off")
     t_full = result.column("t_s")
@@ -404,7 +407,7 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
         colour = style.JOINT_COLOURS[name]
         pos_col = "d3_m" if name == "extension" else f"theta_{name}_rad"
         speed_col = f"speed_{name}_{'m' if name == 'extension' else 'rad'}_per_s"
-        ax_p, ax_v = axes[row]
+        ax_p, ax_v, ax_a = axes[row]
         ax_p.plot(t, result.column(pos_col)[idx] * factor, color=colour)
         if name == "extension":
             ax_p.plot(t, np.clip(result.column("d3_schedule_m")[idx], joint.lower, joint.upper),
@@ -420,10 +423,17 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
         vmax = max(joint.speed_pos, joint.speed_neg) * factor
         ax_v.set_ylim(-1.15 * vmax, 1.15 * vmax)
         ax_v.set_ylabel(f"{name} speed [{speed_unit}]")
+        accel_col = f"accel_{name}_{'m' if name == 'extension' else 'rad'}_per_s2"
+        ax_a.plot(t, result.column(accel_col)[idx] * factor, color=colour)
+        if joint.accel_max is not None:
+            for value in (joint.accel_max, -joint.accel_max):
+                ax_a.axhline(value * factor, **style.LIMIT_LINE)
+            ax_a.set_ylim(-1.15 * joint.accel_max * factor, 1.15 * joint.accel_max * factor)
+        ax_a.set_ylabel(f"accel. [{speed_unit}²]")
         for a, b in true_spans(t_full, result.column(f"sat_{name}"), dt):
             for ax in (ax_p, ax_v):
                 ax.axvspan(a, b, **style.SATURATED_SPAN)
-    ax_s, ax_e = axes[-1]
+    ax_s, ax_e, ax_f = axes[-1]
     ax_s.plot(t, result.column("scale")[idx], color="#37474f")
     ax_s.axhline(1.0, **style.LIMIT_LINE)
     ax_s.set_ylim(-0.05, 1.12)
@@ -431,13 +441,16 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
     ax_e.plot(t, result.column("path_error_m")[idx] * 1e3, color="#37474f")
     ax_e.set_ylim(bottom=0.0)
     ax_e.set_ylabel("path error [mm]")
+    ax_f.step(t, result.column("accel_limited")[idx], where="post", color="#37474f")
+    ax_f.set_ylim(-0.05, 1.12)
+    ax_f.set_ylabel("accel. limit [0/1]")
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     for ax in axes.ravel():
         for a, _ in bounds[1:]:
             ax.axvline(a, **style.SEGMENT_LINE)
         ax.set_xlim(0.0, float(t_full[-1]) if t_full.size else 1.0)
-    for col in range(2):
+    for col in range(3):
         top = axes[0][col]
         for (a, b), label in zip(bounds, cycle.segment_labels, strict=False):
             top.annotate(label, ((a + b) / 2, 1.0), xycoords=("data", "axes fraction"),
@@ -445,8 +458,9 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
                          fontsize=8, fontweight="bold", color="#616161")
     axes[0][0].set_title("Joint positions\n", loc="left")
     axes[0][1].set_title("Joint speeds\n", loc="left")
+    axes[0][2].set_title("Joint accelerations\n", loc="left")
     handles = [Line2D([], [], color="#37474f", label="joint"),
-               Line2D([], [], **style.LIMIT_LINE, label="limit (position, speed, s = 1)"),
+               Line2D([], [], **style.LIMIT_LINE, label="limit (position, speed, accel., s = 1)"),
                Patch(**style.SATURATED_SPAN, label="at its speed limit"),
                Line2D([], [], **style.SEGMENT_LINE, label="segment boundary")]
     if "extension" in joints:
