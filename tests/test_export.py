@@ -22,7 +22,7 @@ from boomtool.export.verify import verify_package
 from boomtool.io.loader import load_spec
 from boomtool.io.mapping import spec_from_mapping
 
-from .conftest import BOOM_FILES, PAPER
+from .conftest import BOOM_FILES, BOOMS, PAPER
 
 GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"tolerance": 0.005, "max_bytes": 1000}
@@ -215,3 +215,52 @@ def test_cartesian_slew_never_exceeds_its_limit_in_the_c(paper_spec, tmp_path):
     got = np.array([float(row[0]) for row in run_harness(exe, lines)])
     assert np.all(got <= np.float32(slew.speed_pos)) and np.all(got >= -np.float32(slew.speed_neg))
     assert np.sum(np.abs(got) >= 0.999 * np.float32(slew.speed_pos)) > 100  # the cap was hit
+
+
+def test_tip_ramp_in_the_c_matches_python(tmp_path):
+    """The joystick tip ramp (control.tip_accel / tip_jerk, Python's ramp_command) is in the
+    generated step too: the truck loader with a ramp verifies back to back along the random
+    command sequences with memory, and the ramp code is there (issue 11)."""
+    import dataclasses
+
+    spec = load_spec(BOOMS / "truck-loader.yaml")
+    ramped = dataclasses.replace(spec, control=dataclasses.replace(
+        spec.control, tip_accel=1.0, tip_jerk=8.0))
+    res = export_c(ramped, tmp_path, node_values="sampled", verify=True)
+    assert res.verification.passed, res.text()
+    source = res.package.files[f"{res.package.prefix}.c"]
+    assert "_ramp(r, dt, mem, &rd, &zd, &slew_rate)" in source and "_tip_jerk" in source
+    plain = export_c(spec, tmp_path / "plain", node_values="sampled")
+    assert "_ramp(" not in plain.package.files[f"{plain.package.prefix}.c"]
+
+
+def test_joystick_shaping_in_the_c_matches_python(paper_mapping, tmp_path):
+    """<prefix>_shape_deflection (dead band and expo of the spec's control section) equals
+    control.shape_deflection at float32 precision, NaN and |v| > 1 included (issue 11)."""
+    import subprocess
+
+    from boomtool.control import shape_deflection
+    from boomtool.export.verify import find_compiler
+
+    paper_mapping["control"]["dead_band_percent"] = 8
+    paper_mapping["control"]["expo_percent"] = 35
+    spec = spec_from_mapping(paper_mapping, "shaped")
+    res = export_c(spec, tmp_path, node_values="sampled", max_bytes=3000)
+    prefix = res.package.prefix
+    (tmp_path / "main.c").write_text(
+        f'#include "{prefix}.h"\n#include <stdio.h>\nint main(void) {{ float v;\n'
+        f'  while (scanf("%f", &v) == 1) {{\n'
+        f'    printf("%.9g\\n", (double){prefix}_shape_deflection(v)); }}\n'
+        "  return 0; }\n")
+    exe = tmp_path / "shape"
+    subprocess.run([find_compiler(), "-std=c99", "-O2", f"-I{tmp_path}", str(tmp_path / "main.c"),
+                    str(tmp_path / f"{prefix}.c"), str(tmp_path / f"{prefix}_data.c"), "-lm",
+                    "-o", str(exe)], check=True)
+    values = [*np.linspace(-1.3, 1.3, 2001), 0.08, -0.08, 0.0800001, float("nan")]
+    out = subprocess.run([str(exe)], input="\n".join(f"{v:.9g}" for v in values) + "\n",
+                         capture_output=True, text=True, check=True).stdout.split()
+    got = np.array([float(v) for v in out])
+    want = np.array([shape_deflection(float(np.float32(v)), 0.08, 0.35) for v in values])
+    np.testing.assert_allclose(got, want, atol=2e-6)
+    inside = np.abs(np.array(values[:-1], dtype=np.float32)) <= np.float32(0.08)
+    assert got[-1] == 0.0 and np.all(got[:-1][inside] == 0.0)

@@ -499,6 +499,10 @@ void golden_boom_memory_init(golden_boom_memory_t *mem)
     for (i = 0U; i < 4U; i++) {
         mem->speed[i] = 0.0f;
     }
+    for (i = 0U; i < 3U; i++) {
+        mem->tip[i] = 0.0f;
+        mem->tip_rate[i] = 0.0f;
+    }
 }
 
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
@@ -516,6 +520,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     float z = golden_boom_d0 + (golden_boom_d1 * c1) + (reach * c12);
     float rd = cmd->r_dot;
     float zd = cmd->z_dot;
+    float slew_rate = cmd->slew_rate;
     float dt = cmd->dt;
     float p[3];
     float n[3];
@@ -601,17 +606,17 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             }
         }
     }
-    tangential = r * cmd->slew_rate;
+    tangential = r * slew_rate;
     cap = golden_boom_share * sqrtf((rd * rd) + (zd * zd) + (tangential * tangential));
     track = golden_boom_clampf(golden_boom_gain * (sch.d3 - q[3]), -cap, cap);
     lambda_pref = track / n[2];
     if (cmd->couple_slew != 0U) {
-        if (cmd->slew_rate > 0.0f) {
-            slew_cap = golden_boom_minf(1.0f, hi[0] / cmd->slew_rate);
-            slew_min = lo[0] / cmd->slew_rate;
-        } else if (cmd->slew_rate < 0.0f) {
-            slew_cap = golden_boom_minf(1.0f, lo[0] / cmd->slew_rate);
-            slew_min = hi[0] / cmd->slew_rate;
+        if (slew_rate > 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, hi[0] / slew_rate);
+            slew_min = lo[0] / slew_rate;
+        } else if (slew_rate < 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, lo[0] / slew_rate);
+            slew_min = hi[0] / slew_rate;
         } else if ((lo[0] > 0.0f) || (hi[0] < 0.0f)) {
             ok = 0U;
         } else {
@@ -622,7 +627,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     for (i = 0U; i < 3U; i++) {
         wanted[i] = p[i] + (lambda_pref * n[i]);
     }
-    slew = golden_boom_clampf(cmd->slew_rate, lo[0], hi[0]);
+    slew = golden_boom_clampf(slew_rate, lo[0], hi[0]);
     if (golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
                       slew_min, slew_cap, &scale, &lam) == 0U) {
         ok = 0U;
@@ -630,7 +635,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     if ((ok == 0U) && (limited != 0U)) {
         deviated = 1U;
         scale = 0.0f;
-        if ((rd == 0.0f) && (zd == 0.0f) && (cmd->slew_rate == 0.0f)) {
+        if ((rd == 0.0f) && (zd == 0.0f) && (slew_rate == 0.0f)) {
             /* released: brake all joints in proportion, the tip stops along its path */
             float steps = 0.0f;
             float keep = 0.0f;
@@ -657,7 +662,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             jac[1][1] = -reach * s12;
             jac[1][2] = c12;
             if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
-                slew = golden_boom_clampf(cmd->slew_rate, lo[0], hi[0]);
+                slew = golden_boom_clampf(slew_rate, lo[0], hi[0]);
             }
             golden_boom_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
         }
@@ -685,7 +690,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             scale = golden_boom_minf(scale, along);
         }
         if ((cmd->couple_slew != 0U) && (deviated == 0U)) {
-            slew = golden_boom_clampf(scale * cmd->slew_rate, lo[0], hi[0]);  /* rounding */
+            slew = golden_boom_clampf(scale * slew_rate, lo[0], hi[0]);  /* rounding */
         }
     }
     (void)slew_flow_fixed;
@@ -710,7 +715,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             out->saturated = (uint8_t)(out->saturated | golden_boom_bit(i));
         }
     }
-    if (golden_boom_blocked_flag(cmd->slew_rate, box_lo[0], box_hi[0]) != 0U) {
+    if (golden_boom_blocked_flag(slew_rate, box_lo[0], box_hi[0]) != 0U) {
         out->blocked = (uint8_t)(out->blocked | golden_boom_bit(0U));
     }
     for (i = 0U; i < 3U; i++) {
@@ -734,6 +739,31 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     out->flags = flags;
 }
 
+
+/* ------------------------------------------------------------------ joystick */
+
+/*
+ * A joystick deflection in [-1, 1] after the dead band and the response curve
+ * (boomtool.control.shape_deflection): 0 within +-dead_band, else x = (|v| - dead_band) /
+ * (1 - dead_band) mapped to (1 - expo) x + expo x^3 with the sign of v; |v| > 1 counts as 1,
+ * NaN as 0. Multiply by the full-deflection tip speed to get the step's command.
+ */
+float golden_boom_shape_deflection(float value)
+{
+    static const float dead_band = 0.0f;
+    static const float expo = 0.0f;
+    float out = 0.0f;
+    if (isnan(value) == 0) {
+        float mag = fabsf(value);
+        mag = (mag > 1.0f) ? 1.0f : mag;
+        if (mag > dead_band) {
+            float x = (mag - dead_band) / (1.0f - dead_band);
+            out = ((1.0f - expo) * x) + (expo * x * x * x);
+            out = (value > 0.0f) ? out : -out;
+        }
+    }
+    return out;
+}
 
 /* ------------------------------------------------------------------ integration */
 

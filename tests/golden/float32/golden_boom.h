@@ -121,6 +121,8 @@ typedef struct {
 /* What the step remembers between calls, one per crane (golden_boom_memory_init: at rest). */
 typedef struct {
     float speed[4];      /* joint speeds of the previous step: rad/s, rad/s, rad/s, m/s */
+    float tip[3];        /* ramped tip command (r_dot, z_dot, r * slew_rate) [m/s] */
+    float tip_rate[3];   /* its rate of change [m/s^2] (for the jerk limit) */
 } golden_boom_memory_t;
 
 typedef struct {
@@ -136,6 +138,8 @@ void golden_boom_prelookup(float r, float z, golden_boom_prelookup_t *out);
 float golden_boom_interp(const float table[], const golden_boom_prelookup_t *pl);
 void golden_boom_schedule(float r, float z, golden_boom_schedule_t *out);
 void golden_boom_memory_init(golden_boom_memory_t *mem);
+/* joystick deflection [-1, 1] after the spec's dead band and response curve (expo), [-1, 1] */
+float golden_boom_shape_deflection(float value);
 /* mem: NULL for a memoryless step (no acceleration limits), else updated */
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
                           golden_boom_memory_t *mem, golden_boom_output_t *out);
