@@ -264,3 +264,28 @@ def test_joystick_shaping_in_the_c_matches_python(paper_mapping, tmp_path):
     np.testing.assert_allclose(got, want, atol=2e-6)
     inside = np.abs(np.array(values[:-1], dtype=np.float32)) <= np.float32(0.08)
     assert got[-1] == 0.0 and np.all(got[:-1][inside] == 0.0)
+
+
+def test_released_joystick_gives_exactly_zero_in_the_c(tmp_path):
+    """Stop on release in the compiled step with memory (issue 11): after moving at full
+    command, a zero command brakes within the acceleration limits and then gives exactly 0.0
+    for every joint, and it stays 0.0; memoryless, a zero command is exactly 0.0 at once."""
+    from boomtool.export.verify import STRICT_FLAGS, compile_harness, run_harness
+
+    spec = load_spec(BOOMS / "paper-forwarder-accel.yaml")
+    res = export_c(spec, tmp_path, node_values="sampled", max_bytes=3000)
+    exe = compile_harness(tmp_path, res.package, tmp_path, STRICT_FLAGS, "harness")
+    q = [0.2, 0.9, 1.6, 0.3]
+    lines, moving = ["R"], 300
+    for k in range(moving + 1500):
+        cmd = (0.8, -0.4, 0.3) if k < moving else (0.0, 0.0, 0.0)
+        lines.append("M " + " ".join(f"{v:.9g}" for v in (*q, *cmd)) + " 0 0.001")
+    out = run_harness(exe, lines)[1:]
+    speeds = np.array([[float(v) for v in row[:4]] for row in out])
+    assert np.any(speeds[moving - 1] != 0.0)  # it was moving
+    stopped = np.flatnonzero(np.all(speeds[moving:] == 0.0, axis=1))
+    assert stopped.size and np.all(speeds[moving + stopped[0]:] == 0.0)
+    accel = np.array([spec.joints[n].accel_max for n in ("slew", "boom", "jib", "extension")])
+    assert np.all(np.abs(np.diff(speeds, axis=0)) <= accel * 0.001 * (1 + 1e-4) + 1e-9)
+    still = run_harness(exe, ["S " + " ".join(f"{v:.9g}" for v in q) + " 0 0 0 1 0.001"])
+    assert [float(v) for v in still[0][:4]] == [0.0, 0.0, 0.0, 0.0]
