@@ -6,7 +6,8 @@ DIR/c/              the C package (and its A2L), verified back to back
 DIR/report.html     the tuning report (and report.pdf)
 DIR/results.json    {"fit": <fit --json>, "simulate": <simulate --json>, "export": <summary>,
                     "schedules": the fitted and the spec's own schedule on the cycles, which
-                    was kept and why}
+                    was kept and why, "verdict": {"passed", "failed_gates"} of the report's
+                    gates (those of ``boomtool check`` at its default thresholds)}
 
 When the spec has a schedule, both are simulated on the spec's cycles and the faster kept: a
 fit never silently replaces a faster schedule with a slower one (``strict``: fail instead).
@@ -209,12 +210,17 @@ def _tune_into(spec_path: Path, out_dir: Path, method: str, design_speed: float 
                         spec_bytes=tuned_path.read_bytes(), cmap=fitted.map,
                         simulations=chosen.cycles, notes=(why,))
     _render_reports(data, out_dir, pdf)
+    failed = [g.gate for g in data.gates if g.passed is False]
+    verdict = {True: "PASS", False: "FAIL", None: "no gates"}[data.verdict]
+    log(f"      verdict (the gates of `boomtool check`, default thresholds): {verdict}"
+        + (f"; failed: {', '.join(failed)}" if failed else f" ({len(data.gates)} gates)"))
     sim = SimResult(spec.name, "exact", 1e-3, tuple(chosen.cycles.values()))
     results = {"fit": fit_to_json(spec.name, method, fitted), "simulate": sim_to_json(sim),
                "export": summary,
                "schedules": {"design_speed_m_per_s": design_speed,
                              "fitted": new.to_json(),
                              "spec": own.to_json() if own is not None else None,
-                             "kept": "fitted" if chosen is new else "spec", "why": why}}
+                             "kept": "fitted" if chosen is new else "spec", "why": why},
+               "verdict": {"passed": data.verdict, "failed_gates": failed}}
     write_atomic(out_dir / "results.json", json.dumps(results, indent=2, allow_nan=False) + "\n")
     return TuneResult(out_dir, (), exported.verification.passed, results)

@@ -305,7 +305,11 @@ def test_tune_writes_every_promised_file_and_its_c_compiles(tmp_path):
                  "c/paper_forwarder.a2l"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     results = json.loads((out / "results.json").read_text())
-    assert set(results) == {"fit", "simulate", "export", "schedules"}
+    assert set(results) == {"fit", "simulate", "export", "schedules", "verdict"}
+    verdict = results["verdict"]  # the report's first page, also on the log and in the JSON
+    assert verdict["passed"] is (not verdict["failed_gates"])
+    assert ("verdict (the gates of `boomtool check`, default thresholds): "
+            + ("PASS" if verdict["passed"] else "FAIL")) in result.output
     choice = results["schedules"]
     assert choice["design_speed_m_per_s"] == 1.0  # the paper cycle's speed, by default
     assert choice["kept"] == "fitted" and choice["fitted"]["total_s"] <= choice["spec"]["total_s"]

@@ -174,7 +174,7 @@ def _refuse_dtd(data: bytes, source: str) -> None:
                                  "(refused before any entity is declared: entities could "
                                  "expand without bound or read other files)")]) from None
     except expat.ExpatError:
-        pass
+        return  # malformed XML: _parse_xml's lxml pass reports it with its line
 
 
 def _parse_xml(text: str, source: str) -> etree._Element:

@@ -33,7 +33,7 @@ class EngineError(BoomtoolError):
 
 
 def _quiet(_done: int, _total: int) -> None:
-    pass
+    """The progress callback when no progress is shown."""
 
 
 def _outcome(future, i: int, on_failure: Failure | None,
@@ -102,7 +102,7 @@ class ProcessEngine:
         return [results[i] for i in range(total)]
 
     def close(self) -> None:
-        pass
+        """Nothing to release: each map() call opens and closes its own pool."""
 
 
 class DaskEngine:

@@ -188,7 +188,7 @@ def evaluate_variant(ctx: SweepContext, variant: Variant, derived: Mapping[str, 
 
 
 class _StageError(BoomtoolError):
-    pass
+    """A variant's stage failed; the row records the stage and the message."""
 
 
 def _variant_spec(ctx: SweepContext, variant: Variant) -> BoomSpec:
