@@ -551,7 +551,8 @@ def test_killed_export_leaves_nothing(tmp_path, sig):
 @pytest.mark.slow
 def test_concurrent_exports_into_one_folder(tmp_path):
     """Four ``export --verify`` runs into one folder at once: every verification passes and the
-    folder holds one complete package (byte-identical to a run of its own)."""
+    folder holds one complete package, byte-identical to a run of its own without ``--verify``
+    (so verification writes no file and changes no byte either)."""
     out = tmp_path / "c"
     args = [console_script("boomtool"), "export", str(PAPER), "-o", str(out), "--verify",
             "--node-values", "sampled", "--max-table-bytes", "4000", "--json"]
@@ -562,7 +563,7 @@ def test_concurrent_exports_into_one_folder(tmp_path):
         assert proc.returncode == 0, stderr
         assert json.loads(stdout)["verification"]["passed"] is True
     alone = tmp_path / "alone"
-    subprocess.run([*args[:4], str(alone), *args[5:]], check=True, capture_output=True, env=ENV)
+    subprocess.run([*args[:4], str(alone), *args[6:]], check=True, capture_output=True, env=ENV)
     files = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(alone) for p in alone.rglob("*") if p.is_file())
     for name in files:
