@@ -45,6 +45,11 @@ OFFSETS = {
 }
 
 
+#: The URDF tests export with sampled table nodes: the minimax LP (the default, verified on
+#: every boom by test_export.py) has nothing to do with how a URDF is read.
+SAMPLED = ("--node-values", "sampled")
+
+
 def run(*args: str) -> str:
     result = CliRunner().invoke(cli, list(args))
     assert result.exit_code == 0, result.output
@@ -65,7 +70,7 @@ def test_continuous_slew_validates_and_simulates(tmp_path):
 @pytest.mark.slow
 def test_continuous_slew_exports_and_verifies(tmp_path):
     spec_path = truck_variant(tmp_path, CONTINUOUS)
-    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify")
+    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify", *SAMPLED)
     assert "FAIL" not in output
 
 
@@ -82,7 +87,7 @@ def test_offset_urdf_simulates_and_exports(tmp_path):
     result = json.loads(run("simulate", str(spec_path), "--json"))
     segments = result["cycles"][0]["segments"]
     assert segments and all(s["max_path_error_m"] < 0.01 for s in segments)  # tip on its path
-    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify")
+    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify", *SAMPLED)
     assert "FAIL" not in output
 
 
@@ -109,7 +114,7 @@ def test_mirrored_axes_give_the_same_spec_with_sign_minus_one(tmp_path):
 @pytest.mark.slow
 def test_mirrored_axes_export_with_the_signs_and_verify(tmp_path):
     spec_path = truck_variant(tmp_path, {}, MIRRORED)
-    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify")
+    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify", *SAMPLED)
     assert "FAIL" not in output
     data = next((tmp_path / "out").glob("*_data.c")).read_text()
     assert "_sensor_sign[4] = { -1.0f, -1.0f, -1.0f, -1.0f };" in data
@@ -168,7 +173,7 @@ def test_mirrored_vehicle_chain_validates_and_simulates(tmp_path):
 @pytest.mark.slow
 def test_mirrored_vehicle_chain_exports_and_verifies(tmp_path):
     spec_path = vehicle_spec(tmp_path, mirrored=True)
-    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify")
+    output = run("export", str(spec_path), "-o", str(tmp_path / "out"), "--verify", *SAMPLED)
     assert "verification" in output and "FAIL" not in output
     data = next((tmp_path / "out").glob("*_data.c")).read_text()
     assert "_sensor_sign[4] = { -1.0f, -1.0f, -1.0f, -1.0f };" in data
