@@ -231,18 +231,19 @@ def test_cartesian_mode_with_lateral_offset(ctrl_paper, geo, t0, t1, t2, d3, vx,
 
 # ---------------------------------------------------------------- the export
 
-@pytest.mark.slow
 def test_offset_boom_c_has_offsets_and_zero_offset_c_does_not(paper_spec):
     from boomtool.adapters.export.c_code import build_c_package
+    from boomtool.adapters.export.options import ExportOptions
     from boomtool.adapters.io.loader import load_spec
 
     spec = load_spec(BOOMS / "truck-loader-offset.yaml")
     assert spec.geometry.has_offsets
-    source = "\n".join(build_c_package(spec).files.values())
+    sampled = ExportOptions(node_values="sampled")  # the code, not the tables' LP, is tested
+    source = "\n".join(build_c_package(spec, sampled).files.values())
     for key in ("pivot_offset", "jib_joint_offset", "tip_normal", "tool_along", "lateral_offset"):
         assert f"_{key} = " in source
     assert "sin_elbow" in source
-    paper = "\n".join(build_c_package(paper_spec).files.values())
+    paper = "\n".join(build_c_package(paper_spec, sampled).files.values())
     assert "pivot_offset" not in paper and "sin_elbow" not in paper
 
 
