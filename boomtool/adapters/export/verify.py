@@ -174,11 +174,9 @@ def lookup_points(pkg: CPackage, count: int = 10000, seed: int = 0) -> tuple[np.
 
 
 def _fmt(x: float) -> str:
-    if np.isnan(x):
-        return "nan"
-    if np.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return f"{x:.9g}"
+    """``x`` for the harness's protocol: 9 significant digits, "nan", "inf" or "-inf" (what
+    Python's format gives for them, and what the harness's strtod reads)."""
+    return format(float(x), ".9g")
 
 
 def verify_lookup(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
