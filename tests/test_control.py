@@ -12,16 +12,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
+from boomtool.adapters.io.loader import load_spec
+from boomtool.core import control
 from boomtool.core.control import (
+    MIN_REACH,
     SINGULAR_SIN,
     Controller,
     control_step,
+    control_steps,
     exact_saturation,
     planar_law,
     speed_box,
 )
-from boomtool.core.kinematics import jacobian_3d, jacobian_planar
+from boomtool.core.kinematics import elbow_angle, jacobian_3d, jacobian_planar
 from boomtool.core.schedule import make_schedule
+from boomtool.core.tables import TableTwinSchedule
+
+from .conftest import BOOM_FILES
 
 TOL = 1e-9
 
@@ -284,3 +291,149 @@ def test_cylindrical_mode_clips_slew_alone(ctrl_exact):
     res = control_step(ctrl_exact, (0.0, 0.9, 2.0, 0.0), 0.1, 0.0, slew_rate=5.0)
     assert res.joint_speed[0] == pytest.approx(ctrl_exact.speed_pos[0])
     assert res.scale == 1.0
+
+
+# ---------------------------------------------------------------- many states at once
+
+def _one_by_one(ctrl: Controller, q, rd, zd, sr, couple) -> np.ndarray:
+    """control_step row by row: (N, 5) speeds and scale."""
+    out = []
+    for k in range(len(q)):
+        res = control_step(ctrl, tuple(q[k].tolist()), float(rd[k]), float(zd[k]), float(sr[k]),
+                           bool(couple[k]))
+        out.append([*res.joint_speed, res.scale])
+    return np.array(out)
+
+
+def _assert_same_bits(ctrl: Controller, q, rd, zd, sr, couple) -> None:
+    speeds, scale = control_steps(ctrl, q, rd, zd, sr, couple)
+    got = np.column_stack([speeds, scale])
+    want = _one_by_one(ctrl, q, rd, zd, sr, couple)
+    bad = np.flatnonzero(np.any(got.view(np.int64) != want.view(np.int64), axis=1))
+    assert bad.size == 0, [(q[k].tolist(), rd[k], zd[k], sr[k], couple[k], got[k].tolist(),
+                            want[k].tolist()) for k in bad[:3]]
+
+
+def _near(values: list[float]) -> list[float]:
+    """Each value and its two floating-point neighbours."""
+    return [w for v in values for w in (np.nextafter(v, -np.inf), v, np.nextafter(v, np.inf))]
+
+
+def _decision_states(ctrl: Controller, rng: np.random.Generator, count: int):
+    """``count`` random states (up to 10 % beyond each position limit) and commands (up to
+    3 m/s and 1 rad/s, both joystick modes), then the same rows with one coordinate put on one
+    of the step's decision boundaries (and its floating-point neighbours): each position limit,
+    braking-zone and braking-reach edge, the singular band's edges (of the effective elbow) and
+    a stretched or folded jib, the extension at MIN_REACH; zero, pure-slew, tiny and huge
+    commands; NaN and inf readings (positions only without acceleration limits).
+    Returns (q (N, 4), r_dot, z_dot, slew_rate, couple)."""
+    lo, hi = np.array(ctrl.lower), np.array(ctrl.upper)
+    span = hi - lo
+    q = rng.uniform(lo - 0.1 * span, hi + 0.1 * span, (count, 4))
+    cmd = rng.uniform(-3.0, 3.0, (count, 3))
+    cmd[:, 2] /= 3.0
+    couple = rng.integers(0, 2, count).astype(bool)
+    qs, cmds = [q], [cmd]
+
+    def put(joint: int, values: list[float]) -> None:
+        for v in _near(values):
+            moved = q.copy()
+            moved[:, joint] = v
+            qs.append(moved)
+            cmds.append(cmd)
+
+    for i in range(4):
+        reach_lo, reach_hi = ctrl.braking_reach[i]
+        width = ctrl.braking_zone[i]
+        put(i, [lo[i], hi[i], lo[i] + width, hi[i] - width, lo[i] + reach_lo, hi[i] - reach_hi])
+    edge = math.asin(SINGULAR_SIN)
+    d3 = q[:, 3]
+    turn = elbow_angle(ctrl.geometry, 0.0, d3)  # ψ2 − θ2 at each row's extension
+    for target in (-edge, edge, math.pi - edge, math.pi + edge, 0.0, math.pi):
+        for v in _near([0.0]):
+            moved = q.copy()
+            moved[:, 2] = target - turn + v
+            qs.append(moved)
+            cmds.append(cmd)
+    put(3, [MIN_REACH - ctrl.jib_length])
+    for scale in (0.0, 1e-300, 1e-9, 40.0):
+        qs.append(q)
+        cmds.append(cmd * scale)
+    slew_only = cmd.copy()
+    slew_only[:, :2] = 0.0
+    qs.append(q)
+    cmds.append(slew_only)
+    broken = q.copy()  # a sensor or a joystick reading NaN or inf (a NaN position stops
+    if not ctrl.accel_limited:  # the step with acceleration limits: math.floor raises)
+        broken[::2, 1] = np.nan
+        broken[1::2, 0] = np.inf
+    qs.append(broken)
+    cmds.append(np.where(rng.random(cmd.shape) < 0.2, np.nan, cmd))
+    q_all, cmd_all = np.concatenate(qs), np.concatenate(cmds)
+    couple_all = np.tile(couple, len(qs))
+    return q_all, cmd_all[:, 0], cmd_all[:, 1], cmd_all[:, 2], couple_all
+
+
+def _variants(path) -> dict[str, Controller]:
+    spec = load_spec(path)
+    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), "exact", use_pump=False)
+    out = {"exact": ctrl}
+    # acceleration limits on every joint, decel unlike accel (the braking speed in the boxes)
+    out["accel"] = dataclasses.replace(ctrl, accel=(0.8, 1.5, 2.0, 1.0),
+                                       decel=(1.6, 3.0, 1.0, math.inf))
+    out["no braking zone"] = dataclasses.replace(ctrl, braking_zone=(0.0, 0.0, 0.0, 0.0))
+    if spec.hydraulics is not None:  # the pump and paper mode: control_step for every row
+        out["pump"] = Controller.from_spec(spec, make_schedule(spec.schedule), "exact")
+    out["paper"] = dataclasses.replace(ctrl, mode="paper")
+    return out
+
+
+def _rows_left_to_control_step(ctrl: Controller, rows, monkeypatch) -> int:
+    """How many rows control_steps hands to control_step (counted calls)."""
+    calls = []
+    one = control.control_step
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return one(*args, **kwargs)
+
+    monkeypatch.setattr(control, "control_step", counted)
+    control_steps(ctrl, *rows)
+    monkeypatch.undo()
+    return len(calls)
+
+
+BOOMS_WITH_SCHEDULES = [p for p in BOOM_FILES if load_spec(p).schedule is not None]
+
+
+@pytest.mark.parametrize("path", [p if p.name == "paper-forwarder.yaml" else
+                                  pytest.param(p, marks=pytest.mark.slow)
+                                  for p in BOOMS_WITH_SCHEDULES], ids=lambda p: p.name)
+def test_control_steps_equal_control_step_bit_for_bit(path, monkeypatch):
+    """control_steps (numpy over many states) gives control_step's speeds and scale bit for
+    bit, on random states and on the step's decision boundaries, for every boom with its own
+    schedule and with acceleration limits, without braking zones, with the pump and in paper
+    mode; the numpy path carries most rows (the rest go to control_step itself)."""
+    rng = np.random.default_rng(7)
+    for name, ctrl in _variants(path).items():
+        rows = _decision_states(ctrl, rng, 40)
+        left = _rows_left_to_control_step(ctrl, rows, monkeypatch)
+        if name in ("pump", "paper"):
+            assert left == len(rows[0])
+        else:
+            assert 0 < left < 0.5 * len(rows[0]), (name, left)
+        _assert_same_bits(ctrl, *rows)
+
+
+@pytest.mark.slow
+def test_control_steps_on_the_table_twin(paper_spec):
+    """The table twin's numpy lookup (the exporters' Python reference) inside control_steps:
+    the same bits as control_step on ~20,000 states (random and on decision boundaries).
+    Slow, as the 10^6-state tests of tests/test_fixed_step.py that rely on it."""
+    from boomtool.adapters.export.c_code import ExportOptions, build_c_package
+
+    pkg = build_c_package(paper_spec, ExportOptions(max_bytes=3000, node_values="sampled"))
+    ctrl = Controller.from_spec(paper_spec, TableTwinSchedule(pkg.tables), "exact")
+    rows = _decision_states(ctrl, np.random.default_rng(11), 200)
+    assert len(rows[0]) > 19_000
+    _assert_same_bits(ctrl, *rows)

@@ -16,6 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from boomtool.adapters.export import verify
 from boomtool.adapters.export.c_code import ExportOptions, build_c_package
 from boomtool.adapters.export.fixed_step import (
     CMD_MAX,
@@ -28,7 +29,12 @@ from boomtool.adapters.export.fixed_step import (
 from boomtool.adapters.export.package import export_c
 from boomtool.adapters.export.verify import (
     STRICT_FLAGS,
+    compare_fixed_step,
     compile_harness,
+    fixed_step_answers,
+    fixed_step_cases,
+    fixed_step_checks,
+    fixed_step_text,
     random_state_figures,
     run_harness,
     verify_fixed_step,
@@ -289,14 +295,109 @@ def test_integer_saturation_is_exact(accel_harness, seed, reach, fast):
     assert np.all(speeds[2 * count:] == 0) and np.all(out[2 * count:, 8] == 8)
 
 
-def test_back_to_back_along_cycles_with_memory(accel_harness):
+@pytest.fixture(scope="module")
+def accel_cases(accel_harness):
+    """verify_fixed_step's rows for the accel boom (every standard cycle with the memory, 500
+    random states and their zero commands, random command sequences) with the reference
+    controller and the compiled step's answers."""
+    spec, pkg, exe = accel_harness
+    ctrl = reference_controller(spec, pkg.tables, pkg.fixed)
+    cases = fixed_step_cases(spec, ctrl, random_states=500)
+    return ctrl, cases, fixed_step_answers(exe, cases)
+
+
+def test_back_to_back_along_cycles_with_memory(accel_harness, accel_cases):
     """The accel boom (acceleration limits: the step memory, braking speeds, the
     least-squares fallback) along every standard cycle and random command sequences."""
-    spec, pkg, exe = accel_harness
-    checks = verify_fixed_step(exe, spec, pkg, random_states=500)
+    spec = accel_harness[0]
+    ctrl, cases, answers = accel_cases
+    checks = fixed_step_checks(compare_fixed_step(spec, ctrl, cases, answers))
     assert all(c.passed for c in checks), [c.line() for c in checks]
     assert checks[0].count > 10000  # the cycles' steps are there
     assert 0.0 < checks[0].worst <= STEP_BOUND
+
+
+def _figures_row_by_row(spec, ctrl, cases, answers) -> dict:
+    """compare_fixed_step's figures computed row by row, as it did before numpy did it."""
+    limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
+                       for n in JOINT_NAMES])
+    pos = np.array([np.floor(spec.joints[n].speed_pos / LSB) for n in JOINT_NAMES])
+    neg = np.array([np.floor(spec.joints[n].speed_neg / LSB) for n in JOINT_NAMES])
+    worst, worst_scale, beyond, at_boundary, over_limit, nonzero, steps = 0.0, 0.0, 0, 0, 0, 0, 0
+    worst_any, accel_excess, prev, prev_ref = 0.0, 0, None, None
+    for k in range(len(cases)):
+        if cases.kind[k] == 1:
+            prev = prev_ref = None
+            continue
+        case = cases.case(k)
+        steps += 1
+        speeds = np.array([int(v) for v in answers[k, :4]], dtype=np.int64)
+        if cases.memory[k]:
+            ref_raw = case[4][:4] / LSB
+            if prev is not None and prev_ref is not None:
+                accel_excess += int(verify._beyond_reach(ctrl, case, prev, prev_ref, speeds,
+                                                         ref_raw, limits))
+            prev, prev_ref = speeds, ref_raw
+        over_limit += int(np.any(speeds > pos) or np.any(speeds < -neg))
+        if cases.kind[k] == 2:
+            nonzero += int(np.any(speeds != 0))
+        ref = case[4]
+        err = float(np.max(np.abs(speeds * LSB - ref[:4]) / limits))
+        worst_any = max(worst_any, err)
+        if err > STEP_BOUND:
+            beyond += 1
+            if verify.near_boundary(ctrl, case, STEP_BOUND, limits):
+                at_boundary += 1
+                continue
+        worst = max(worst, err)
+        if np.any(case[1] != 0):
+            worst_scale = max(worst_scale, abs(int(answers[k, 4]) * LSB - ref[4]))
+    return {"steps": steps, "worst": worst, "worst_scale": worst_scale, "worst_any": worst_any,
+            "beyond": beyond, "at_boundary": at_boundary, "over_limit": over_limit,
+            "nonzero_release": nonzero, "zero_cases": int(np.sum(cases.kind == 2)),
+            "accel_excess": accel_excess}
+
+
+def test_vectorised_figures_equal_the_per_row_ones(accel_harness, accel_cases, monkeypatch):
+    """compare_fixed_step (numpy over the rows, a loop only over the rows beyond the bound and
+    the rows with memory) gives the per-row figures exactly on a mixed case set: the accel
+    boom's cycles with the memory, random states, zero commands, command sequences; the
+    compiled step's answers with rows spoilt (beyond the bound, over a speed limit, a zero
+    command not 0, a jump beyond the reachable speeds, a wrong scale), with the real boundary
+    test and with one calling every other spoilt state a boundary."""
+    spec = accel_harness[0]
+    ctrl, cases, answers = accel_cases
+    rng = np.random.default_rng(5)
+    bad = answers.copy()
+    rows = np.flatnonzero(cases.kind != 1)
+    zero_rows = np.flatnonzero(cases.kind == 2)
+    memory_rows = np.flatnonzero(cases.memory)
+    bad[rng.choice(rows, 40), rng.integers(0, 4, 40)] += rng.integers(-10**5, 10**5, 40)
+    bad[rng.choice(rows, 5), 1] = int(spec.joints["boom"].speed_pos * ONE) + 1
+    bad[rng.choice(zero_rows, 5), 3] = 1
+    bad[rng.choice(memory_rows, 10), 2] += 10**6
+    bad[rng.choice(rows, 20), 4] += 10**4
+    spoilt = compare_fixed_step(spec, ctrl, cases, bad)
+    assert spoilt == _figures_row_by_row(spec, ctrl, cases, bad)
+    assert spoilt["beyond"] > 0 and spoilt["over_limit"] > 0 and spoilt["accel_excess"] > 0
+    assert spoilt["nonzero_release"] > 0 and spoilt["worst_scale"] > 1e-4
+    monkeypatch.setattr(verify, "near_boundary", lambda _c, case, _t, _l: case[0][1] % 2 == 0)
+    halved = compare_fixed_step(spec, ctrl, cases, bad)
+    assert halved == _figures_row_by_row(spec, ctrl, cases, bad)
+    assert 0 < halved["at_boundary"] < halved["beyond"]
+
+
+def test_harness_text_reads_back():
+    """The fixed-width harness lines (sign and 10 digits per integer) read back as the
+    integers, at the extremes too; "R" lines carry no numbers."""
+    values = np.array([[0, -1, 1, 2**31 - 1, -(2**31), 10**10 - 1, -(10**10 - 1), 7],
+                       [5, 6, 7, 8, 9, 10, 11, 12]], dtype=np.int64)
+    text = fixed_step_text(np.array([ord("X"), ord("R")], dtype=np.uint8), values)
+    first, second = text.splitlines()
+    assert [int(v) for v in first.split()[1:]] == values[0].tolist()
+    assert second.split() == ["R"]
+    with pytest.raises(ExportError):
+        fixed_step_text(np.array([ord("X")], dtype=np.uint8), np.array([[10**10]], dtype=np.int64))
 
 
 def test_reference_is_the_int16_table(accel_harness):

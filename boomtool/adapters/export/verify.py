@@ -12,10 +12,12 @@ simulated cycles, and compares against two references:
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import shutil
 import subprocess
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import cast
@@ -27,6 +29,7 @@ from boomtool.core.control import (
     Controller,
     StepState,
     control_step,
+    control_steps,
     reachable_speeds,
     speed_box,
 )
@@ -145,13 +148,18 @@ def compile_harness(out_dir: Path, pkg: CPackage, build_dir: Path, flags: list[s
     return exe
 
 
-def run_harness(exe: Path, lines: list[str]) -> list[list[str]]:
-    proc = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True,
-                          text=True, timeout=600)
+def _run_harness_text(exe: Path, text: str) -> str:
+    """The harness's stdout for the input ``text`` (ExportError if it fails)."""
+    proc = subprocess.run([str(exe)], input=text, capture_output=True, text=True, timeout=600)
     if proc.returncode != 0:
         raise ExportError(f"the verification harness {exe.name} failed (exit "
                           f"{proc.returncode}):\n{proc.stderr.strip()[-2000:]}")
-    out = [line.split() for line in proc.stdout.splitlines()]
+    return proc.stdout
+
+
+def run_harness(exe: Path, lines: list[str]) -> list[list[str]]:
+    """The harness's answer to each input line, split into words."""
+    out = [line.split() for line in _run_harness_text(exe, "\n".join(lines) + "\n").splitlines()]
     if len(out) != len(lines):
         raise ExportError(f"the harness answered {len(out)} lines for {len(lines)} inputs")
     return out
@@ -446,12 +454,87 @@ def verify_package(spec: BoomSpec, pkg: CPackage, out_dir: Path,
 # ---------------------------------------------------------------- integer control step (int16)
 
 
-def _fx_line(kind: str, q: np.ndarray, cmd: np.ndarray, couple: int) -> str:
-    return f"{kind} " + " ".join(str(int(v)) for v in (*q, *cmd)) + f" {couple}"
+@dataclass
+class FixedCases:
+    """Harness input for the integer step with the Python reference's answers, one row per
+    line (N rows). text: the harness input (:func:`fixed_step_text`); q (N, 4), cmd (N, 3): raw Q24
+    inputs; couple (N,): 0/1; kind (N,): 0 normal, 1 reset ("R"), 2 zero command from rest;
+    memory (N,): True for a "Y" line (with the step memory); prev (N, 4): the reference's
+    remembered speeds before the row [rad/s, m/s] (memory rows; 0 elsewhere); ref (N, 5): the
+    Python step's 4 speeds [rad/s, m/s] and scale (0 on reset rows)."""
+
+    text: str
+    q: np.ndarray
+    cmd: np.ndarray
+    couple: np.ndarray
+    kind: np.ndarray
+    memory: np.ndarray
+    prev: np.ndarray
+    ref: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    @property
+    def lines(self) -> list[str]:
+        return self.text.splitlines()
+
+    def case(self, k: int) -> tuple:
+        """Row k as (q raw, cmd raw, couple, previous speeds or None, reference) for
+        :func:`near_boundary` and :func:`_beyond_reach`."""
+        prev = self.prev[k].tolist() if self.memory[k] else None
+        return self.q[k], self.cmd[k], int(self.couple[k]), prev, self.ref[k]
+
+
+#: width of one integer field in the harness lines: a space, the sign and 10 digits
+_FIELD = 12
+
+
+@functools.cache
+def _five_digits() -> np.ndarray:
+    """The ASCII digits of 0..99999, zero-padded to five: (100000, 5) uint8."""
+    text = "".join(f"{i:05d}" for i in range(100_000)).encode("ascii")
+    return np.frombuffer(text, dtype=np.uint8).reshape(100_000, 5)
+
+
+def fixed_step_text(letters: np.ndarray, values: np.ndarray) -> str:
+    """Harness lines at once: per row its letter (uint8 codes of "X", "Y", "R") and, but on
+    "R" rows, its integers (N, m) as fixed-width decimals (sign and 10 digits, which scanf's
+    %ld reads as written), one line per row."""
+    n, m = values.shape
+    mag = np.abs(values)
+    if n and int(mag.max()) >= 10**10:
+        raise ExportError("a harness input is beyond 10 decimal digits")
+    buf = np.full((n, 2 + m * _FIELD), ord(" "), dtype=np.uint8)
+    buf[:, 0] = letters
+    buf[:, -1] = ord("\n")
+    fields = buf[:, 1:-1].reshape(n, m, _FIELD)
+    fields[:, :, 1] = np.where(values < 0, ord("-"), ord("+"))
+    digits = _five_digits()
+    fields[:, :, 2:7] = digits[mag // 100_000]
+    fields[:, :, 7:] = digits[mag % 100_000]
+    buf[letters == ord("R"), 1:-1] = ord(" ")
+    return buf.tobytes().decode("ascii")
+
+
+def fixed_step_answers(exe: Path, cases: FixedCases) -> np.ndarray:
+    """The compiled harness's answers to ``cases.text`` as int64 (N, 9): 4 speeds, scale,
+    d3_schedule, saturated, blocked, flags (zeros on reset rows)."""
+    out = _run_harness_text(exe, cases.text).replace("ok\n", "0 0 0 0 0 0 0 0 0\n")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            values = np.fromstring(out, dtype=np.int64, sep=" ")
+    except (ValueError, DeprecationWarning) as exc:
+        raise ExportError(f"the harness {exe.name} answered something not an integer") from exc
+    if values.size != 9 * len(cases):
+        raise ExportError(f"the harness answered {values.size} values for {len(cases)} inputs "
+                          "of 9")
+    return values.reshape(len(cases), 9)
 
 
 def _fx_reference(ctrl: Controller, q: np.ndarray, cmd: np.ndarray, couple: int,
-                  state: StepState | None) -> np.ndarray:
+                  state: StepState | None) -> list[float]:
     """The Python step on the raw inputs' exact values: (4 speeds, scale)."""
     from boomtool.adapters.export.fixed_step import LSB
 
@@ -459,34 +542,37 @@ def _fx_reference(ctrl: Controller, q: np.ndarray, cmd: np.ndarray, couple: int,
     qi = (qv[0], qv[1], qv[2], qv[3])
     c = [float(v) * LSB for v in cmd]
     res = control_step(ctrl, qi, c[0], c[1], c[2], bool(couple), state)
-    return np.array([*res.joint_speed, res.scale])
+    return [*res.joint_speed, res.scale]
 
 
 def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000,
                      sequences: int = 6, length: int = 1500, seed: int = 3,
-                     cycles: bool = True) -> tuple[list[str], list, list[int]]:
-    """Harness lines for the integer step with the Python reference's answers: the standard
+                     cycles: bool = True) -> FixedCases:
+    """Harness rows for the integer step with the Python reference's answers: the standard
     cycles' states and commands (memoryless "X", and with memory "Y" when the spec has
     acceleration limits), random states inside the limits with commands up to 2.5 m/s in both
-    joystick modes, random command sequences with memory, and zero commands from rest.
-    Returns (lines, expected, kinds): expected[k] is None for a reset line; kinds: 0 normal,
-    1 reset, 2 zero command from rest."""
+    joystick modes, random command sequences with memory, and zero commands from rest."""
     from boomtool.adapters.export.fixed_step import to_raw_array
 
-    lines: list[str] = []
-    expected: list = []
+    letters: list[int] = []
+    values: list[np.ndarray] = []
     kinds: list[int] = []
+    prevs: list[list[float]] = []
+    refs: list[list[float]] = []
 
     def add(kind: str, q, cmd, couple: int, state: StepState | None, tag: int = 0) -> None:
         qr, cr = to_raw_array(q), to_raw_array(cmd)
-        lines.append(_fx_line(kind, qr, cr, couple))
-        expected.append((qr, cr, couple, None if state is None else list(state.speed),
-                         _fx_reference(ctrl, qr, cr, couple, state)))
+        letters.append(ord(kind))
+        values.append(np.concatenate([qr, cr, [couple]]))
+        prevs.append([0.0] * 4 if state is None else list(state.speed))
+        refs.append(_fx_reference(ctrl, qr, cr, couple, state))
         kinds.append(tag)
 
     def reset() -> StepState:
-        lines.append("R")
-        expected.append(None)
+        letters.append(ord("R"))
+        values.append(np.zeros(8, dtype=np.int64))
+        prevs.append([0.0] * 4)
+        refs.append([0.0] * 5)
         kinds.append(1)
         return StepState()
 
@@ -526,11 +612,12 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
                         heading, mag = rng.uniform(0, 2 * np.pi), rng.uniform(0.0, 2.0)
                         cmd = np.array([mag * np.cos(heading), mag * np.sin(heading),
                                         rng.uniform(-0.6, 0.6)])
-                before = list(state.speed)
                 add("Y", q, cmd, k % 2, state)
                 q = np.clip(q + ctrl.dt * np.array(state.speed), lower, upper)
-                del before
-    return lines, expected, kinds
+    raw = np.array(values, dtype=np.int64).reshape(len(values), 8)
+    codes = np.array(letters, dtype=np.uint8)
+    return FixedCases(fixed_step_text(codes, raw), raw[:, :4], raw[:, 4:7], raw[:, 7],
+                      np.array(kinds), codes == ord("Y"), np.array(prevs), np.array(refs))
 
 
 def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.ndarray,
@@ -583,54 +670,53 @@ def _beyond_reach(ctrl: Controller, case: tuple, prev: np.ndarray, prev_ref: np.
     return False
 
 
-def compare_fixed_step(spec: BoomSpec, ctrl: Controller, lines: list[str], expected: list,
-                       kinds: list[int], answers: list[list[str]]) -> dict:
-    """Figures of the integer step against the Python reference: worst speed error (fraction
-    of each joint's speed limit) and scale error away from decision boundaries, the number of
-    states beyond the bound and how many of those are at a boundary, the exact checks."""
+def compare_fixed_step(spec: BoomSpec, ctrl: Controller, cases: FixedCases,
+                       answers: np.ndarray) -> dict:
+    """Figures of the integer step (``answers``: :func:`fixed_step_answers`) against the Python
+    reference: worst speed error (fraction of each joint's speed limit) and scale error away
+    from decision boundaries, the number of states beyond the bound and how many of those are
+    at a boundary, the exact checks. Memoryless figures at once in numpy; a loop only over the
+    states beyond the bound and the rows with memory (their reachable speeds)."""
     from boomtool.adapters.export.fixed_step import LSB, STEP_BOUND
 
     limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
                        for n in JOINT_NAMES])
     pos = np.array([np.floor(spec.joints[n].speed_pos / LSB) for n in JOINT_NAMES])
     neg = np.array([np.floor(spec.joints[n].speed_neg / LSB) for n in JOINT_NAMES])
-    worst, worst_scale, beyond, at_boundary, over_limit, nonzero, steps = 0.0, 0.0, 0, 0, 0, 0, 0
-    worst_any, accel_excess, prev, prev_ref = 0.0, 0, None, None
-    for line, case, kind, row in zip(lines, expected, kinds, answers, strict=True):
-        if case is None:
-            prev = prev_ref = None
-            continue
-        steps += 1
-        speeds = np.array([int(v) for v in row[:4]], dtype=np.int64)
-        if line.startswith("Y"):
-            # with memory: the speed within the reachable speeds from the previous output
-            # (control.reachable_speeds: a dt away from zero, b dt towards it; 2 LSB
-            # rounding), or no further beyond them than the Python step's own change (its box
-            # side wins when the speed box moved further than a dt: states that do not follow
-            # the step's own speeds)
-            ref_raw = case[4][:4] / LSB
-            if prev is not None and prev_ref is not None:
-                accel_excess += int(_beyond_reach(ctrl, case, prev, prev_ref, speeds, ref_raw,
-                                                  limits))
-            prev, prev_ref = speeds, ref_raw
-        over_limit += int(np.any(speeds > pos) or np.any(speeds < -neg))
-        if kind == 2:
-            nonzero += int(np.any(speeds != 0))
-        ref = case[4]
-        err = float(np.max(np.abs(speeds * LSB - ref[:4]) / limits))
-        worst_any = max(worst_any, err)
-        if err > STEP_BOUND:
-            beyond += 1
-            if near_boundary(ctrl, case, STEP_BOUND, limits):
-                at_boundary += 1
-                continue
-        worst = max(worst, err)
-        if np.any(case[1] != 0):  # the scale of a zero command is arbitrary (0 or 1)
-            worst_scale = max(worst_scale, abs(int(row[4]) * LSB - ref[4]))
-    return {"steps": steps, "worst": worst, "worst_scale": worst_scale, "worst_any": worst_any,
-            "beyond": beyond, "at_boundary": at_boundary, "over_limit": over_limit,
-            "nonzero_release": nonzero, "zero_cases": kinds.count(2),
-            "accel_excess": accel_excess}
+    step = cases.kind != 1
+    speeds = answers[:, :4]
+    err = np.max(np.abs(speeds * LSB - cases.ref[:, :4]) / limits, axis=1)
+    keep = step.copy()  # off the decision boundaries
+    beyond = np.flatnonzero(step & (err > STEP_BOUND))
+    at_boundary = 0
+    for k in beyond.tolist():
+        if near_boundary(ctrl, cases.case(k), STEP_BOUND, limits):
+            at_boundary += 1
+            keep[k] = False
+    # with memory: the speed within the reachable speeds from the previous output
+    # (control.reachable_speeds: a dt away from zero, b dt towards it; 2 LSB rounding), or no
+    # further beyond them than the Python step's own change (its box side wins when the speed
+    # box moved further than a dt: states that do not follow the step's own speeds)
+    accel_excess, last = 0, -1
+    for k in np.flatnonzero(cases.memory | ~step).tolist():
+        if not step[k]:
+            last = -1
+        else:
+            if last >= 0:
+                accel_excess += int(_beyond_reach(
+                    ctrl, cases.case(k), speeds[last], cases.ref[last, :4] / LSB, speeds[k],
+                    cases.ref[k, :4] / LSB, limits))
+            last = k
+    # the scale of a zero command is arbitrary (0 or 1)
+    scaled = keep & np.any(cases.cmd != 0, axis=1)
+    scale_err = np.abs(answers[scaled, 4] * LSB - cases.ref[scaled, 4])
+    return {"steps": int(step.sum()), "worst": float(err[keep].max(initial=0.0)),
+            "worst_scale": float(scale_err.max(initial=0.0)),
+            "worst_any": float(err[step].max(initial=0.0)), "beyond": len(beyond),
+            "at_boundary": at_boundary,
+            "over_limit": int(np.sum(step & np.any((speeds > pos) | (speeds < -neg), axis=1))),
+            "nonzero_release": int(np.sum((cases.kind == 2) & np.any(speeds != 0, axis=1))),
+            "zero_cases": int(np.sum(cases.kind == 2)), "accel_excess": accel_excess}
 
 
 def verify_fixed_step(exe: Path, spec: BoomSpec, pkg: CPackage, random_states: int = 2000,
@@ -638,13 +724,19 @@ def verify_fixed_step(exe: Path, spec: BoomSpec, pkg: CPackage, random_states: i
     """The integer step back to back with the Python step (no pump, the int16 d3 table),
     along whole cycles and on random states and command sequences; plus its exact properties
     (no speed beyond its limit, zero command from rest gives exactly zero)."""
-    from boomtool.adapters.export.fixed_step import STEP_BOUND, reference_controller
+    from boomtool.adapters.export.fixed_step import reference_controller
 
     if pkg.fixed is None:
         raise ExportError("the integer control step belongs to the int16 variant")
     ctrl = reference_controller(spec, pkg.tables, pkg.fixed)
-    lines, expected, kinds = fixed_step_cases(spec, ctrl, random_states, cycles=cycles)
-    fig = compare_fixed_step(spec, ctrl, lines, expected, kinds, run_harness(exe, lines))
+    cases = fixed_step_cases(spec, ctrl, random_states, cycles=cycles)
+    return fixed_step_checks(compare_fixed_step(spec, ctrl, cases, fixed_step_answers(exe, cases)))
+
+
+def fixed_step_checks(fig: dict) -> list[Check]:
+    """:func:`verify_fixed_step`'s checks from :func:`compare_fixed_step`'s figures."""
+    from boomtool.adapters.export.fixed_step import STEP_BOUND
+
     n = fig["steps"]
     return [Check("integer step vs Python: speeds (off decision boundaries)", fig["worst"],
                   STEP_BOUND, "of limit", n),
@@ -661,10 +753,11 @@ def verify_fixed_step(exe: Path, spec: BoomSpec, pkg: CPackage, random_states: i
                   float(fig["accel_excess"]), 0.0, "states", n)]
 
 
-def random_state_cases(ctrl: Controller, count: int, seed: int) -> tuple[list[str], list,
-                                                                          list[int]]:
+def random_state_cases(ctrl: Controller, count: int, seed: int) -> FixedCases:
     """:func:`fixed_step_cases`' random memoryless states alone, drawn at once (for large
-    counts): states inside the limits, commands up to 2.5 m/s, both joystick modes."""
+    counts): states inside the limits, commands up to 2.5 m/s, both joystick modes; the
+    Python reference by :func:`boomtool.core.control.control_steps` (control_step's values
+    for many states at once)."""
     from boomtool.adapters.export.fixed_step import LSB, to_raw_array
 
     rng = np.random.default_rng(seed)
@@ -672,15 +765,14 @@ def random_state_cases(ctrl: Controller, count: int, seed: int) -> tuple[list[st
     heading, speed = rng.uniform(0, 2 * np.pi, count), rng.uniform(0.0, 2.5, count)
     cmd = to_raw_array(np.stack([speed * np.cos(heading), speed * np.sin(heading),
                                  rng.uniform(-1.0, 1.0, count)], axis=1))
-    qf, cf = (q * LSB).tolist(), (cmd * LSB).tolist()
-    lines, expected = [], []
-    for i in range(count):
-        couple = i % 2
-        lines.append(_fx_line("X", q[i], cmd[i], couple))
-        a, c = qf[i], cf[i]
-        res = control_step(ctrl, (a[0], a[1], a[2], a[3]), c[0], c[1], c[2], bool(couple))
-        expected.append((q[i], cmd[i], couple, None, np.array([*res.joint_speed, res.scale])))
-    return lines, expected, [0] * count
+    couple = np.arange(count, dtype=np.int64) % 2
+    c = cmd * LSB
+    speeds, scale = control_steps(ctrl, q * LSB, c[:, 0], c[:, 1], c[:, 2], couple == 1)
+    ref = np.column_stack([speeds, scale])
+    letters = np.full(count, ord("X"), dtype=np.uint8)
+    text = fixed_step_text(letters, np.concatenate([q, cmd, couple[:, None]], axis=1))
+    return FixedCases(text, q, cmd, couple, np.zeros(count, dtype=np.int64),
+                      np.zeros(count, dtype=bool), np.zeros((count, 4)), ref)
 
 
 def random_state_figures(exe: Path, spec: BoomSpec, pkg: CPackage, count: int = 1_000_000,
@@ -697,9 +789,8 @@ def random_state_figures(exe: Path, spec: BoomSpec, pkg: CPackage, count: int = 
     total = {"steps": 0, "beyond": 0, "at_boundary": 0, "over_limit": 0, "worst": 0.0,
              "worst_any": 0.0}
     for k in range(0, count, chunk):
-        lines, expected, kinds = random_state_cases(ctrl, min(chunk, count - k),
-                                                    seed=seed + k // chunk)
-        fig = compare_fixed_step(spec, ctrl, lines, expected, kinds, run_harness(exe, lines))
+        cases = random_state_cases(ctrl, min(chunk, count - k), seed=seed + k // chunk)
+        fig = compare_fixed_step(spec, ctrl, cases, fixed_step_answers(exe, cases))
         for key in total:
             total[key] = (max(total[key], fig[key]) if key.startswith("worst")
                           else total[key] + fig[key])
