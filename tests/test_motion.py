@@ -27,7 +27,7 @@ from boomtool.core.control import (
     speed_box,
 )
 from boomtool.core.hydraulics import joint_displacement, joint_flow
-from boomtool.core.kinematics import forward_planar, jacobian_3d
+from boomtool.core.kinematics import forward_planar, jacobian_3d, jacobian_planar
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import simulate
 
@@ -47,19 +47,19 @@ def _ctrl(spec, mode="exact", accel=None, decel=None) -> Controller:
     return ctrl
 
 
-def _change_ok(ctrl: Controller, i: int, prev: float, v: float) -> bool:
-    """One step from speed ``prev`` to ``v`` within joint i's acceleration (|v| growing) and
-    deceleration (|v| shrinking) limits, checked from first principles: the time to slow to
-    zero at the deceleration limit plus the time to grow again at the acceleration limit is at
-    most dt."""
-    a, b = ctrl.accel[i], ctrl.decel_limits[i]
-    if a == math.inf:
-        return True
+def _changes_ok(ctrl: Controller, prev, v) -> np.ndarray:
+    """Per step and joint, True when the speed went from ``prev`` to ``v`` (..., 4) within
+    the joint's acceleration (|v| growing) and deceleration (|v| shrinking) limits, checked
+    from first principles: the time to slow to zero at the deceleration limit plus the time
+    to grow again at the acceleration limit is at most dt."""
+    prev, v = np.asarray(prev, dtype=float), np.asarray(v, dtype=float)
+    a, b = np.array(ctrl.accel), np.array(ctrl.decel_limits)
     slack = (1 + TOL) * DT + 1e-12
-    if prev == 0.0 or v == 0.0 or (prev > 0) == (v > 0):  # no sign change
-        grow = abs(v) - abs(prev)
-        return (grow / a if grow >= 0 else -grow / b) <= slack
-    return abs(prev) / b + abs(v) / a <= slack
+    same = (prev == 0.0) | (v == 0.0) | ((prev > 0) == (v > 0))  # no sign change
+    grow = np.abs(v) - np.abs(prev)
+    took = np.where(same, np.where(grow >= 0, grow / a, -grow / b),
+                    np.abs(prev) / b + np.abs(v) / a)
+    return (took <= slack) | (a == math.inf)
 
 
 @pytest.fixture(scope="module")
@@ -134,53 +134,58 @@ def test_release_brakes_to_exactly_zero(ctrls, boom):
             q = [q[i] + DT * res.joint_speed[i] for i in range(4)]
         bound = max(abs(state.speed[i]) / (ctrl.decel_limits[i] * DT) for i in range(4))
         zero_at = None
+        speeds = [list(state.speed)]
         for k in range(int(3 * bound) + 50):
-            before = list(state.speed)
             res = control_step(ctrl, tuple(q), 0.0, 0.0, 0.0, bool(trial % 2), state)
-            for i in range(4):
-                assert _change_ok(ctrl, i, before[i], res.joint_speed[i])
+            speeds.append(res.joint_speed)
             q = [q[i] + DT * res.joint_speed[i] for i in range(4)]
             if res.joint_speed == (0.0, 0.0, 0.0, 0.0):
                 zero_at = k if zero_at is None else zero_at
             else:
                 assert zero_at is None, "moved again after stopping"
         assert zero_at is not None and zero_at <= 2 * bound + 2, (zero_at, bound)
+        assert np.all(_changes_ok(ctrl, speeds[:-1], speeds[1:]))
 
 
 # ---------------------------------------------------------------- acceleration limits
 
-def _flow(spec, q, speeds) -> float:
-    pos, neg = joint_displacement(spec, np.array(q))
-    return float(joint_flow(pos, neg, np.array(speeds)))
+def _flow(spec, q, speeds) -> np.ndarray:
+    """The pump flow [m³/s] at states q and joint speeds (..., 4)."""
+    pos, neg = joint_displacement(spec, np.asarray(q, dtype=float))
+    return joint_flow(pos, neg, np.asarray(speeds, dtype=float))
 
 
-def _geometry(ctrl):
-    from boomtool.core.spec import Geometry
-
-    return Geometry(ctrl.column_height, ctrl.boom_length, ctrl.jib_length)
-
-
-def _check_step(ctrl, spec, q, prev, res, rd, zd, slew, couple) -> None:
-    """Every invariant of one step with acceleration limits."""
-    for i in range(4):
-        lo, hi = speed_box(ctrl, q, i)
-        v = res.joint_speed[i]
-        assert lo - TOL <= v <= hi + TOL, (i, lo, v, hi)
-        assert _change_ok(ctrl, i, prev[i], v), (i, v, prev[i])
+def _check_steps(ctrl, spec, q, prev, res: list, rd, zd, slew, couple) -> None:
+    """Every invariant of N steps with acceleration limits, at once: q, prev (N, 4) the states
+    and the speeds before each step, res the N StepResults, commands (N,), couple (N,)."""
+    q, prev = np.asarray(q, dtype=float), np.asarray(prev, dtype=float)
+    rd, zd, slew = (np.asarray(v, dtype=float) for v in (rd, zd, slew))
+    couple = np.asarray(couple, dtype=bool)
+    speeds = np.array([r.joint_speed for r in res])
+    scale = np.array([r.scale for r in res])
+    boxes = np.array([[speed_box(ctrl, tuple(row), i) for i in range(4)] for row in q.tolist()])
+    inside = (boxes[..., 0] - TOL <= speeds) & (speeds <= boxes[..., 1] + TOL)
+    assert inside.all(), [(q[k], boxes[k], speeds[k]) for k in np.flatnonzero(~inside.all(1))[:3]]
+    steady = _changes_ok(ctrl, prev, speeds)
+    assert steady.all(), [(prev[k], speeds[k]) for k in np.flatnonzero(~steady.all(1))[:3]]
     if spec.hydraulics is not None:
-        assert _flow(spec, q, res.joint_speed) <= spec.hydraulics.pump_flow * (1 + 1e-9) + 1e-12
-    if not res.deviated and not res.singular and ctrl.mode == "exact":
-        assert 0.0 <= res.scale <= 1.0
-        if couple:
-            r = forward_planar(_geometry(ctrl), q[1], q[2], q[3])[0]
-            tip = jacobian_3d(_geometry(ctrl), *q) @ np.array(res.joint_speed)
-            want = np.array([rd * math.cos(q[0]) - r * slew * math.sin(q[0]),
-                             rd * math.sin(q[0]) + r * slew * math.cos(q[0]), zd])
-            np.testing.assert_allclose(tip, res.scale * want, atol=1e-7)
-        else:
-            jac = np.array(jacobian_rows(ctrl, q))
-            np.testing.assert_allclose(jac @ np.array(res.joint_speed[1:]),
-                                       res.scale * np.array([rd, zd]), atol=1e-8)
+        assert np.all(_flow(spec, q, speeds) <= spec.hydraulics.pump_flow * (1 + 1e-9) + 1e-12)
+    if ctrl.mode != "exact":
+        return
+    free = np.array([not r.deviated and not r.singular for r in res])
+    assert np.all((scale[free] >= 0.0) & (scale[free] <= 1.0))
+    geo = ctrl.geometry
+    cartesian, cylindrical = free & couple, free & ~couple
+    c0, s0 = np.cos(q[cartesian, 0]), np.sin(q[cartesian, 0])
+    r = forward_planar(geo, q[cartesian, 1], q[cartesian, 2], q[cartesian, 3])[0]
+    tip = np.einsum("nij,nj->ni", jacobian_3d(geo, *q[cartesian].T), speeds[cartesian])
+    rc, zc, wc = rd[cartesian], zd[cartesian], slew[cartesian]
+    want = np.stack([rc * c0 - r * wc * s0, rc * s0 + r * wc * c0, zc], axis=1)
+    np.testing.assert_allclose(tip, scale[cartesian, None] * want, atol=1e-7)
+    jac = jacobian_planar(geo, q[cylindrical, 1], q[cylindrical, 2], q[cylindrical, 3])
+    planar = np.einsum("nij,nj->ni", jac, speeds[cylindrical, 1:])
+    np.testing.assert_allclose(planar, scale[cylindrical, None]
+                               * np.stack([rd[cylindrical], zd[cylindrical]], axis=1), atol=1e-8)
 
 
 @settings(max_examples=600, deadline=None)
@@ -197,13 +202,13 @@ def test_step_never_exceeds_speed_accel_or_pump(ctrls, specs, boom, mode, u, w, 
         prev.append(w[i] * (hi if w[i] > 0 else -lo))
     spec = specs[boom]
     if spec.hydraulics is not None:  # a previous step the pump could feed
-        used = _flow(spec, q, prev)
+        used = float(_flow(spec, q, prev))
         if used > spec.hydraulics.pump_flow:
             prev = [v * spec.hydraulics.pump_flow / used for v in prev]
     state = StepState(speed=list(prev))
     res = control_step(ctrl, q, rd, zd, slew, couple, state)
     assert list(state.speed) == list(res.joint_speed)
-    _check_step(ctrl, spec, q, prev, res, rd, zd, slew, couple)
+    _check_steps(ctrl, spec, [q], [prev], [res], [rd], [zd], [slew], [couple])
 
 
 def _lp_scale(p, n, lo, hi, planes):
@@ -306,14 +311,18 @@ def test_braking_speed_stops_exactly_at_the_limit():
 
 def _sequences(ctrl: Controller, spec, count: int, length: int, seed: int) -> dict:
     """Random joystick-like command sequences (piecewise constant with jumps and reversals)
-    through the step with integration; every invariant checked at every step."""
+    through the step with integration; every invariant checked at every step (at once after
+    each sequence, :func:`_check_steps`)."""
     rng = np.random.default_rng(seed)
     stats = {"steps": 0, "deviated": 0, "accel_limited": 0, "at_limit_zero": 0}
+    lower, upper = np.array(ctrl.lower), np.array(ctrl.upper)
+    brake = np.array(ctrl.decel_limits) * DT * (1 + TOL)
     for k in range(count):
         state = StepState()
         q = list(_random_q(ctrl, list(rng.uniform(0.05, 0.95, 4))))
         couple = bool(k % 2)
         rd = zd = slew = 0.0
+        states, prevs, results, commands = [], [], [], []
         for _ in range(length):
             if rng.random() < 0.02:  # a new joystick position, sometimes released
                 if rng.random() < 0.25:
@@ -322,21 +331,28 @@ def _sequences(ctrl: Controller, spec, count: int, length: int, seed: int) -> di
                     heading, mag = rng.uniform(0, 2 * math.pi), rng.uniform(0.0, 2.0)
                     rd, zd = mag * math.cos(heading), mag * math.sin(heading)
                     slew = rng.uniform(-0.6, 0.6)
-            prev = list(state.speed)
+            prevs.append(list(state.speed))
             qt = tuple(q)
             res = control_step(ctrl, qt, rd, zd, slew, couple, state)
-            _check_step(ctrl, spec, qt, prev, res, rd, zd, slew, couple)
-            stats["steps"] += 1
-            stats["deviated"] += res.deviated
-            stats["accel_limited"] += res.accel_limited
-            for i in range(4):
-                value = q[i] + DT * res.joint_speed[i]
-                # braking keeps every joint inside its limits without the integrator's clamp
-                assert ctrl.lower[i] - 1e-9 <= value <= ctrl.upper[i] + 1e-9
-                q[i] = min(max(value, ctrl.lower[i]), ctrl.upper[i])
-                if q[i] in (ctrl.lower[i], ctrl.upper[i]):
-                    assert abs(res.joint_speed[i]) <= ctrl.decel_limits[i] * DT * (1 + TOL)
-                    stats["at_limit_zero"] += 1
+            states.append(qt)
+            results.append(res)
+            commands.append((rd, zd, slew))
+            q = [min(max(q[i] + DT * res.joint_speed[i], ctrl.lower[i]), ctrl.upper[i])
+                 for i in range(4)]
+        cmd = np.array(commands)
+        _check_steps(ctrl, spec, states, prevs, results, cmd[:, 0], cmd[:, 1], cmd[:, 2],
+                     [couple] * length)
+        qs = np.array(states)
+        speeds = np.array([r.joint_speed for r in results])
+        moved = qs + DT * speeds
+        # braking keeps every joint inside its limits without the integrator's clamp
+        assert np.all((moved >= lower - 1e-9) & (moved <= upper + 1e-9))
+        at_limit = (moved <= lower) | (moved >= upper)  # clamped onto a limit
+        assert np.all(np.abs(speeds[at_limit]) <= np.broadcast_to(brake, speeds.shape)[at_limit])
+        stats["steps"] += length
+        stats["deviated"] += sum(r.deviated for r in results)
+        stats["accel_limited"] += sum(r.accel_limited for r in results)
+        stats["at_limit_zero"] += int(at_limit.sum())
     return stats
 
 
@@ -466,7 +482,7 @@ def test_singular_band_never_moves_the_tip_against_the_command(ctrls, t1, t2, d3
         lo, hi = speed_box(ctrl, q, i)
         assert lo - TOL <= res.joint_speed[i] <= hi + TOL
         if accel:
-            assert _change_ok(ctrl, i, prev[i], res.joint_speed[i])
+            assert _changes_ok(ctrl, prev[i], res.joint_speed[i])[i]
     if not res.deviated:
         assert progress >= -1e-9
         if rd * rd + zd * zd > 0.0:
