@@ -8,8 +8,9 @@ cycle on a 2-core machine; issue 11: ≤ 12 µs per step with acceleration limit
 ("accel, random": the paper boom with limits, the state carried across random states so the
 limits bind, every 5th command a release, mostly the least-squares fallback; "accel, cycle":
 that boom's paper cycle replayed step by step; issue 14: "exact, offsets" is the general P law
-of an offset geometry). Best of several repeats, to damp a shared machine's
-noise.
+of an offset geometry; "control_steps": control.control_steps, the memoryless step for many
+states at once in numpy, per state, on 10^5 random states). Best of several repeats, to damp a
+shared machine's noise.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from boomtool.adapters.io.loader import load_spec
-from boomtool.core.control import Controller, StepState, control_step
+from boomtool.core.control import Controller, StepState, control_step, control_steps
 from boomtool.core.kinematics import jacobian_planar
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SERIES_COLUMNS, simulate
@@ -85,6 +86,16 @@ def main() -> None:
         control_step(ctrl_offsets, q, c[0], c[1])
 
     results["exact, offsets"] = per_call_us(run_offsets)
+    # many memoryless states at once (numpy; equal to control_step bit for bit)
+    exact = Controller.from_spec(spec, schedule, "exact")
+    count = 100_000
+    lo, hi = np.array(exact.lower), np.array(exact.upper)
+    q_many = rng.uniform(lo, hi, (count, 4))
+    heading = rng.uniform(0, 2 * math.pi, count)
+    batch = (q_many, np.cos(heading), np.sin(heading), rng.uniform(-0.5, 0.5, count),
+             np.arange(count) % 2 == 1)
+    results["control_steps"] = min(timeit.repeat(lambda: control_steps(exact, *batch), number=1,
+                                                 repeat=3)) / count * 1e6
     # the step with acceleration limits active (issue 11): the paper boom with limits, one
     # StepState carried from call to call across the random states, every 5th command released
     accel_spec = load_spec(SPEC.parent / "paper-forwarder-accel.yaml")

@@ -5,12 +5,15 @@ boom in booms/ with a schedule (the test runs three of them).
 Run: python benchmarks/fixed_step_states.py [--count N] [boom.yaml ...]
 Per boom: states, worst |integer − Python| off the step's decision boundaries and over all
 states (fraction of each joint's speed limit), states beyond the bound (2e-4) and how many of
-those are at a decision boundary, states with a speed over its limit. The package is the
-test's (sampled d3 nodes, 3,000 table bytes); 10^6 states take a few minutes per boom.
+those are at a decision boundary, states with a speed over its limit, and the CPU seconds
+(this process and the harness) from the export to the figures. The package is the test's
+(sampled d3 nodes, 3,000 table bytes); the Python reference is control.control_steps (numpy,
+equal to control_step bit for bit), a few seconds per 10^6 states.
 """
 
 from __future__ import annotations
 
+import resource
 import sys
 import tempfile
 from pathlib import Path
@@ -37,6 +40,7 @@ def main() -> None:
         spec = load_spec(path)
         if spec.schedule is None:
             continue
+        start = _cpu()
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp)
             pkg = export_c(spec, out / "out", storage="int16", node_values="sampled",
@@ -46,8 +50,15 @@ def main() -> None:
                                        chunk=min(count, 100_000))
         print(f"  {path.name:<28} states {fig['steps']}  worst {fig['worst']:.3g} "
               f"(all states {fig['worst_any']:.3g})  beyond {fig['beyond']} "
-              f"(at a boundary {fig['at_boundary']})  over a limit {fig['over_limit']}",
-              flush=True)
+              f"(at a boundary {fig['at_boundary']})  over a limit {fig['over_limit']}  "
+              f"({_cpu() - start:.1f} s CPU)", flush=True)
+
+
+def _cpu() -> float:
+    """User + system CPU seconds of this process and its finished children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 if __name__ == "__main__":
