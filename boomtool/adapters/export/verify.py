@@ -551,8 +551,9 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
     """Harness rows for the integer step with the Python reference's answers: the standard
     cycles' states and commands (memoryless "X", and with memory "Y" when the spec has
     acceleration limits), random states inside the limits with commands up to 2.5 m/s in both
-    joystick modes, random command sequences with memory, and zero commands from rest."""
-    from boomtool.adapters.export.fixed_step import to_raw_array
+    joystick modes, random command sequences with memory, and zero commands from rest. The
+    memoryless rows' reference is :func:`boomtool.core.control.control_steps` (at once)."""
+    from boomtool.adapters.export.fixed_step import LSB, to_raw_array
 
     letters: list[int] = []
     values: list[np.ndarray] = []
@@ -565,7 +566,8 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
         letters.append(ord(kind))
         values.append(np.concatenate([qr, cr, [couple]]))
         prevs.append([0.0] * 4 if state is None else list(state.speed))
-        refs.append(_fx_reference(ctrl, qr, cr, couple, state))
+        # memoryless rows: all at once at the end (control_steps)
+        refs.append([0.0] * 5 if state is None else _fx_reference(ctrl, qr, cr, couple, state))
         kinds.append(tag)
 
     def reset() -> StepState:
@@ -616,8 +618,14 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
                 q = np.clip(q + ctrl.dt * np.array(state.speed), lower, upper)
     raw = np.array(values, dtype=np.int64).reshape(len(values), 8)
     codes = np.array(letters, dtype=np.uint8)
+    ref = np.array(refs)
+    free = codes == ord("X")
+    c = raw[free, 4:7] * LSB
+    speeds, scale = control_steps(ctrl, raw[free, :4] * LSB, c[:, 0], c[:, 1], c[:, 2],
+                                  raw[free, 7] == 1)
+    ref[free] = np.column_stack([speeds, scale])
     return FixedCases(fixed_step_text(codes, raw), raw[:, :4], raw[:, 4:7], raw[:, 7],
-                      np.array(kinds), codes == ord("Y"), np.array(prevs), np.array(refs))
+                      np.array(kinds), codes == ord("Y"), np.array(prevs), ref)
 
 
 def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.ndarray,
