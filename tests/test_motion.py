@@ -409,11 +409,17 @@ def test_tip_ramp_limits_acceleration_and_jerk(ctrls):
 
 # ---------------------------------------------------------------- cycles
 
-def test_paper_cycle_with_acceleration_limits(specs):
+@pytest.fixture(scope="module")
+def accel_cycle(specs):
+    """The paper cycle simulated on the boom with acceleration limits."""
+    return simulate(specs["accel"]).cycles[0]
+
+
+def test_paper_cycle_with_acceleration_limits(specs, accel_cycle):
     """The paper cycle on the boom with acceleration limits: every joint within its limits,
     the tip within 2 mm of the path, no waypoint overshoot beyond 1 mm."""
     spec = specs["accel"]
-    run = simulate(spec).cycles[0]
+    run = accel_cycle
     limits = {n: spec.joints[n].accel_max for n in spec.joints}
     for seg in run.segments:
         print(seg.time_s, seg.max_accel, seg.accel_limited_s, seg.deviated_s,
@@ -426,7 +432,7 @@ def test_paper_cycle_with_acceleration_limits(specs):
     assert run.time_s > simulate(specs["paper"]).cycles[0].time_s
 
 
-def test_paper_cycle_with_a_steeper_ramp_down(specs):
+def test_paper_cycle_with_a_steeper_ramp_down(specs, accel_cycle):
     """decel = 2 x accel on every joint (valve ramp-down shorter than ramp-up): the cycle is
     no slower, no joint exceeds max(accel, decel), and the acceleration-aware lower bound
     (bounds.topp_time with per-direction limits) drops and stays below the simulation."""
@@ -436,7 +442,7 @@ def test_paper_cycle_with_a_steeper_ramp_down(specs):
     joints = {n: dataclasses.replace(j, decel_max=2.0 * j.accel_max)
               for n, j in spec.joints.items()}
     steep = dataclasses.replace(spec, joints=joints)
-    base_run, steep_run = simulate(spec).cycles[0], simulate(steep).cycles[0]
+    base_run, steep_run = accel_cycle, simulate(steep).cycles[0]
     print(base_run.time_s, steep_run.time_s)
     assert steep_run.time_s <= base_run.time_s + 1e-9
     for seg in steep_run.segments:
