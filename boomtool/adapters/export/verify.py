@@ -457,9 +457,9 @@ def verify_package(spec: BoomSpec, pkg: CPackage, out_dir: Path,
 @dataclass
 class FixedCases:
     """Harness input for the integer step with the Python reference's answers, one row per
-    line (N rows). text: the harness input (:func:`fixed_step_text`); q (N, 4), cmd (N, 3): raw Q24
-    inputs; couple (N,): 0/1; kind (N,): 0 normal, 1 reset ("R"), 2 zero command from rest;
-    memory (N,): True for a "Y" line (with the step memory); prev (N, 4): the reference's
+    line (N rows). text: the harness input (:func:`fixed_step_text`); q (N, 4), cmd (N, 3):
+    raw Q24 inputs; couple (N,): 0/1; kind (N,): 0 normal, 1 reset ("R"), 2 zero command from
+    rest; memory (N,): True for a "Y" line (with the step memory); prev (N, 4): the reference's
     remembered speeds before the row [rad/s, m/s] (memory rows; 0 elsewhere); ref (N, 5): the
     Python step's 4 speeds [rad/s, m/s] and scale (0 on reset rows)."""
 
@@ -474,10 +474,6 @@ class FixedCases:
 
     def __len__(self) -> int:
         return len(self.kind)
-
-    @property
-    def lines(self) -> list[str]:
-        return self.text.splitlines()
 
     def case(self, k: int) -> tuple:
         """Row k as (q raw, cmd raw, couple, previous speeds or None, reference) for
