@@ -6,6 +6,7 @@ cycles and on 10^6 random states (slow)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import re
 import shutil
 import subprocess
@@ -335,7 +336,7 @@ def _figures_row_by_row(spec, ctrl, cases, answers) -> dict:
         if cases.memory[k]:
             ref_raw = case[4][:4] / LSB
             if prev is not None and prev_ref is not None:
-                accel_excess += int(verify._beyond_reach(ctrl, case, prev, prev_ref, speeds,
+                accel_excess += int(verify._beyond_reach(ctrl, case[0], prev, prev_ref, speeds,
                                                          ref_raw, limits))
             prev, prev_ref = speeds, ref_raw
         over_limit += int(np.any(speeds > pos) or np.any(speeds < -neg))
@@ -366,7 +367,14 @@ def test_vectorised_figures_equal_the_per_row_ones(accel_harness, accel_cases, m
     command not 0, a jump beyond the reachable speeds, a wrong scale), with the real boundary
     test and with one calling every other spoilt state a boundary."""
     spec = accel_harness[0]
-    ctrl, cases, answers = accel_cases
+    ctrl, every, all_answers = accel_cases
+    # every reset and zero command, a quarter of the rest (the per-row figures are slow)
+    rows = np.flatnonzero((every.kind != 0) | (np.arange(len(every)) % 4 == 0))
+    cases = dataclasses.replace(every, text="", **{
+        name: getattr(every, name)[rows]
+        for name in ("q", "cmd", "couple", "kind", "memory", "prev", "ref")})
+    answers = all_answers[rows]
+    assert np.any(cases.memory) and np.any(cases.kind == 2) and np.any(cases.kind == 1)
     rng = np.random.default_rng(5)
     bad = answers.copy()
     rows = np.flatnonzero(cases.kind != 1)

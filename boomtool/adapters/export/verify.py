@@ -654,12 +654,13 @@ def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.nd
     return False
 
 
-def _beyond_reach(ctrl: Controller, case: tuple, prev: np.ndarray, prev_ref: np.ndarray,
-                  speeds: np.ndarray, ref_raw: np.ndarray, limits: np.ndarray) -> bool:
-    """True when some joint's integer speed (raw) left the speeds one step can reach from its
-    previous output by more than 2 LSB, by more than the Python step's own change did, and
-    is not its speed box's side (within the bound of the Python's: where the box moved
-    further than a step reaches, its side wins, as in control._accel_box)."""
+def _beyond_reach(ctrl: Controller, q_raw, prev, prev_ref, speeds, ref_raw,
+                  limits: np.ndarray) -> bool:
+    """True when some joint's integer speed (raw; speeds, prev: the previous output) left the
+    speeds one step can reach from its previous output by more than 2 LSB, by more than the
+    Python step's own change did (ref_raw, prev_ref: its speeds in LSB), and is not its speed
+    box's side (within the bound of the Python's: where the box moved further than a step
+    reaches, its side wins, as in control._accel_box). Sequences of 4 (lists or arrays)."""
     from boomtool.adapters.export.fixed_step import LSB, STEP_BOUND
 
     q: tuple[float, ...] | None = None
@@ -667,7 +668,7 @@ def _beyond_reach(ctrl: Controller, case: tuple, prev: np.ndarray, prev_ref: np.
         lo, hi = reachable_speeds(float(prev[i]) * LSB, up, down)
         excess = max(lo / LSB - speeds[i], speeds[i] - hi / LSB)
         if excess > 2.0 and abs(speeds[i] - prev[i]) > abs(ref_raw[i] - prev_ref[i]) + 2.0:
-            q = q or tuple(float(v) * LSB for v in case[0])
+            q = q or tuple(float(v) * LSB for v in q_raw)
             side = min(speed_box(ctrl, q, i), key=lambda b: abs(b - speeds[i] * LSB))
             if abs(side - speeds[i] * LSB) > STEP_BOUND * limits[i]:
                 return True
@@ -701,16 +702,15 @@ def compare_fixed_step(spec: BoomSpec, ctrl: Controller, cases: FixedCases,
     # (control.reachable_speeds: a dt away from zero, b dt towards it; 2 LSB rounding), or no
     # further beyond them than the Python step's own change (its box side wins when the speed
     # box moved further than a dt: states that do not follow the step's own speeds)
-    accel_excess, last = 0, -1
-    for k in np.flatnonzero(cases.memory | ~step).tolist():
-        if not step[k]:
-            last = -1
-        else:
-            if last >= 0:
-                accel_excess += int(_beyond_reach(
-                    ctrl, cases.case(k), speeds[last], cases.ref[last, :4] / LSB, speeds[k],
-                    cases.ref[k, :4] / LSB, limits))
-            last = k
+    # (pairs of memory rows with no reset between them; Python lists: a loop over rows)
+    order = np.flatnonzero(cases.memory | ~step)
+    pairs = (cases.memory[order[:-1]] & cases.memory[order[1:]]).nonzero()[0]
+    accel_excess = 0
+    if len(pairs):
+        out, ref_raw = speeds.tolist(), (cases.ref[:, :4] / LSB).tolist()
+        for a, b in zip(order[pairs].tolist(), order[pairs + 1].tolist(), strict=True):
+            accel_excess += int(_beyond_reach(ctrl, cases.q[b], out[a], ref_raw[a], out[b],
+                                              ref_raw[b], limits))
     # the scale of a zero command is arbitrary (0 or 1)
     scaled = keep & np.any(cases.cmd != 0, axis=1)
     scale_err = np.abs(answers[scaled, 4] * LSB - cases.ref[scaled, 4])
