@@ -93,6 +93,36 @@ def test_strict_saturation_keeps_the_law_and_slows_the_tip():
     assert np.all(qdot <= np.array(hi) + 1e-12) and np.all(qdot >= np.array(lo) - 1e-12)
 
 
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), tips=st.integers(1, 6), per_tip=st.integers(1, 40))
+def test_capacity_ratio_with_repeated_tips_is_its_definition(paper_spec, seed, tips, per_tip):
+    """point_capacity_ratio computes the best extension once per distinct tip point (the
+    bound's lattice repeats each tip thousands of times): the same values, to the bit, as the
+    definition, the capacity with d3 over the best over 41 extensions and d3 itself."""
+    from boomtool.core.fit import point_capacity_ratio
+    from boomtool.core.kinematics import inverse_planar
+    from boomtool.core.lift import capacity
+
+    rng = np.random.default_rng(seed)
+    r = np.repeat(rng.uniform(-0.5, 9.0, tips), per_tip)
+    z = np.repeat(rng.uniform(-4.0, 6.0, tips), per_tip)
+    d3 = rng.uniform(-0.1, 1.5, r.size)
+    ext = paper_spec.joints["extension"]
+    grid = np.column_stack([np.tile(np.linspace(ext.lower, ext.upper, 41), (r.size, 1)), d3])
+    sol = inverse_planar(paper_spec.geometry, r[:, None], z[:, None], grid,
+                         paper_spec.joints["boom"], paper_spec.joints["jib"])
+    cap = np.full(grid.shape, np.nan)
+    cap[sol.valid] = capacity(paper_spec.geometry, paper_spec.lift, sol.theta_boom[sol.valid],
+                              sol.theta_jib[sol.valid], grid[sol.valid]).payload
+    best = np.max(np.where(np.isfinite(cap), cap, -np.inf), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        expected = np.where(np.isfinite(cap[:, -1]),
+                            np.minimum(np.where(best > 0, cap[:, -1] / best, 1.0), 1.0), np.nan)
+    got = point_capacity_ratio(paper_spec, r.reshape(tips, per_tip), z.reshape(tips, per_tip),
+                               d3.reshape(tips, per_tip))
+    np.testing.assert_array_equal(got, expected.reshape(tips, per_tip))
+
+
 @pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_compare_json_shape():
     result = CliRunner().invoke(cli, ["compare", str(PAPER), "--json"])

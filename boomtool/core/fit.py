@@ -438,24 +438,37 @@ def point_capacity_ratio(spec: BoomSpec, r: np.ndarray, z: np.ndarray, d3: np.nd
                          nd3: int = 41) -> np.ndarray:
     """Capacity at (r, z) with extension d3 over the best over ``nd3`` extensions (and d3
     itself), arrays of one shape; NaN where (r, z, d3) is out of reach, 1 where no extension
-    can hold a payload there."""
+    can hold a payload there. The best over the ``nd3`` extensions depends on the tip point
+    only, so it is computed once per distinct (r, z) (a bound's lattice asks for thousands of
+    d3 values at each point)."""
     r, z, d3 = np.broadcast_arrays(np.asarray(r, float), np.asarray(z, float),
                                    np.asarray(d3, float))
     ext = spec.joints["extension"]
-    grid = np.concatenate([np.broadcast_to(np.linspace(ext.lower, ext.upper, nd3),
-                                           (*r.shape, nd3)), d3[..., None]], axis=-1)
-    sol = inverse_planar(spec.geometry, r[..., None], z[..., None], grid, spec.joints["boom"],
-                         spec.joints["jib"])
-    cap = np.full(grid.shape, np.nan)
+    tips = np.stack([r.ravel(), z.ravel()], axis=-1)
+    # distinct tip points by their bits (0.0 and -0.0 stay apart, as the kinematics may)
+    _, first, where = np.unique(tips.view(np.int64), axis=0, return_index=True,
+                                return_inverse=True)
+    grid = np.linspace(ext.lower, ext.upper, nd3)
+    cap = _payload(spec, tips[first, 0][:, None], tips[first, 1][:, None], grid[None, :])
+    best = np.max(np.where(np.isfinite(cap), cap, -np.inf), axis=-1)[where.ravel()]
+    own = _payload(spec, r.ravel(), z.ravel(), d3.ravel())
+    best = np.maximum(best, np.where(np.isfinite(own), own, -np.inf))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(best > 0, own / best, 1.0)
+    return np.where(np.isfinite(own), np.minimum(ratio, 1.0), np.nan).reshape(r.shape)
+
+
+def _payload(spec: BoomSpec, r: np.ndarray, z: np.ndarray, d3: np.ndarray) -> np.ndarray:
+    """Static payload capacity [kg] at tip (r, z) [m] with extension d3 [m] (broadcast), NaN
+    where out of reach."""
+    r, z, d3 = np.broadcast_arrays(r, z, d3)
+    sol = inverse_planar(spec.geometry, r, z, d3, spec.joints["boom"], spec.joints["jib"])
+    cap = np.full(d3.shape, np.nan)
     ok = sol.valid
     assert spec.lift is not None  # a capacity map needs lift data
     cap[ok] = capacity(spec.geometry, spec.lift, sol.theta_boom[ok], sol.theta_jib[ok],
-                       grid[ok]).payload
-    best = np.nanmax(np.where(np.isfinite(cap), cap, -np.inf), axis=-1)
-    own = cap[..., -1]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.where(best > 0, own / best, 1.0)
-    return np.where(np.isfinite(own), np.minimum(ratio, 1.0), np.nan)
+                       d3[ok]).payload
+    return cap
 
 
 def lifting_moment(spec: BoomSpec, cmap: CapacityMap) -> tuple[float, float, float, float]:
