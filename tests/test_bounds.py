@@ -303,6 +303,50 @@ def test_band_gives_the_full_dp(paper):
         assert banded.time_s == pytest.approx(dense.time_s, rel=1e-12)
 
 
+def _plain_dp_time(spec, a, b, speed, n_s, n_d3):
+    """The schedule-free DP by its definition: every cell to every cell at every step (no band,
+    no windows), on the product's own lattice; the least total time [s] from a free start."""
+    from boomtool.core.bounds import free
+    from boomtool.core.bounds.paths import _limits
+
+    seg = free._prepare(spec, a, b, speed, False, n_s, n_d3, 3, None, None, None, None)
+    lat, path = seg.lattice, seg.path
+    lim_pos, lim_neg = _limits(spec)
+    flow = free._flow_table(spec)
+    total = np.where(lat.ok[0], 0.0, np.inf)
+    for k in range(n_s - 1):
+        t = np.full((n_d3, n_d3), (path.s[k + 1] - path.s[k]) / speed)  # [source, destination]
+        vol = np.zeros((n_d3, n_d3))
+        for j in range(3):
+            up = lat.lo[k + 1][None, :, j] - lat.hi[k][:, None, j]
+            dn = lat.lo[k][:, None, j] - lat.hi[k + 1][None, :, j]
+            t = np.maximum(t, np.maximum(up / lim_pos[j + 1], dn / lim_neg[j + 1]))
+            if flow is not None:
+                with np.errstate(invalid="ignore"):
+                    vol += np.where(up > 0, lat.flow_up_lo[k + 1][None, :, j]
+                                    - lat.flow_up_hi[k][:, None, j], 0.0)
+                    vol += np.where(dn > 0, lat.flow_dn_lo[k][:, None, j]
+                                    - lat.flow_dn_hi[k + 1][None, :, j], 0.0)
+        if flow is not None:
+            t = np.maximum(t, vol / flow.pump_flow)
+        cost = np.where(lat.ok[k][:, None] & lat.ok[k + 1][None, :], total[:, None] + t, np.inf)
+        total = np.min(cost, axis=0)
+    return float(np.min(total))
+
+
+@pytest.mark.parametrize("boom, a, b", [("paper-forwarder", PAPER_C, PAPER_A),
+                                        ("truck-loader", (2.0, 0.0, 0.5), (6.0, 0.0, 2.0))])
+def test_banded_dp_equals_the_plain_dp(boom, a, b):
+    """The DP's banded windows (and the band's doubling) give the plain all-cells DP's time,
+    with and without the pump (the truck loader has one)."""
+    spec = load_spec(BOOMS / f"{boom}.yaml")
+    plain = _plain_dp_time(spec, a, b, 4.0, 9, 48)
+    for band in (None, 1, 47):
+        bound = schedule_free_bound(spec, a, b, 4.0, n_s=9, n_d3=48, band=band)
+        assert bound.time_s == pytest.approx(plain, rel=1e-12), band
+    assert plain > 1.01 * math.dist(a, b) / 4.0  # some joint limits: the test is not trivial
+
+
 def test_capacity_floor_constrains_the_extension(paper):
     base = schedule_free_bound(paper, PAPER_C, PAPER_A, None, n_s=11, **FAST)
 

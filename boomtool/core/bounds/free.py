@@ -360,11 +360,10 @@ def _forward(spec: BoomSpec, path: SegmentPath, lat: _Lattice, cap: float, band:
         slew_vol = np.where(d_slew > 0,
                             flow.cumulative(0, t0[1:], True) - flow.cumulative(0, t0[:-1], True),
                             flow.cumulative(0, t0[:-1], False) - flow.cumulative(0, t0[1:], False))
-    offsets = np.arange(-band, band + 1)
     dest = np.arange(n_d3)
-    src = dest[:, None] + offsets[None, :]  # (n_d3, 2 band + 1): source cell of each candidate
-    inside = (src >= 0) & (src < n_d3)
-    src = np.clip(src, 0, n_d3 - 1)
+    # the candidate sources of destination cell b are cells b - band .. b + band: windows
+    # (n_d3, 2 band + 1) of arrays padded by ``band`` on each side (no gathers)
+    offsets = np.arange(-band, band + 1)
     edges = lat.edges
     # transitions further than the band: only the extension's own time, by prefix minima
     far_up = dest - band - 1  # sources a <= b - band - 1 (d3 grows from a to b)
@@ -373,21 +372,25 @@ def _forward(spec: BoomSpec, path: SegmentPath, lat: _Lattice, cap: float, band:
     parent = np.empty((n_s - 1, n_d3), dtype=np.intp)
     far = np.zeros((n_s - 1, n_d3), dtype=bool)
     step_cost = np.empty((n_s - 1, n_d3))
-    lo, hi = _joint_major(lat.lo), _joint_major(lat.hi)
+    hi = [_padded(box, band, np.nan) for box in _joint_major(lat.hi)]
+    lo = [_padded(box, band, np.nan) for box in _joint_major(lat.lo)]
     flows = None
     if flow is not None:
-        boxes = [_joint_major(box) for box in (lat.flow_up_lo, lat.flow_up_hi, lat.flow_dn_lo,
-                                                lat.flow_dn_hi)]
+        boxes = [[_padded(b, band, np.nan) for b in _joint_major(box)]
+                 for box in (lat.flow_up_lo, lat.flow_up_hi, lat.flow_dn_lo, lat.flow_dn_hi)]
         flows = [[box[j] for box in boxes] for j in range(3)]
-    outside, bad = ~inside, ~lat.ok
+    bad = _padded(~lat.ok, band, True)
+    work = _Buffers((n_d3, 2 * band + 1), flow is not None)
     for k in range(n_s - 1):
         pump = None if flow is None or flows is None else (slew_vol[k], flow.pump_flow, flows)
-        cand = _transition_times(k, src, base[k], lim_pos, lim_neg, lo, hi, pump)
-        np.add(total[src], cand, out=cand)  # candidate cost, inf where infeasible:
-        np.copyto(cand, np.inf, where=outside | bad[k][src] | bad[k + 1][:, None])
+        cand = _transition_times(k, band, base[k], lim_pos, lim_neg, lo, hi, pump, work)
+        np.add(_window(_padded(total[None], band, np.inf)[0], band), cand, out=cand)
+        # candidate cost, inf where infeasible (or outside the cells):
+        np.copyto(cand, np.inf, where=_window(bad[k], band) | bad[k + 1][band:-band or None,
+                                                                          None])
         best = np.argmin(cand, axis=1)
         near_value = cand[dest, best]
-        near_parent = src[dest, best]
+        near_parent = np.clip(dest + offsets[best], 0, n_d3 - 1)
         # far sources: cost >= max(base, gap_d3 / lim) with the d3 gap between the cell edges
         masked = np.where(lat.ok[k], total, np.inf)
         up_key = masked - edges[1:] / lim_pos[3]
@@ -420,38 +423,74 @@ def _forward(spec: BoomSpec, path: SegmentPath, lat: _Lattice, cap: float, band:
 
 def _joint_major(box: np.ndarray | None) -> list[np.ndarray]:
     """A lattice array (n_s, n_d3, 3) as three contiguous (n_s, n_d3) arrays, one per joint
-    (the DP's gathers from a contiguous row are about 3x faster than strided ones)."""
+    (the DP's windows on a contiguous row are faster than strided ones)."""
     assert box is not None
     return [np.ascontiguousarray(box[..., j]) for j in range(3)]
 
 
-def _transition_times(k: int, src: np.ndarray, base: float, lim_pos: np.ndarray,
+def _padded(rows: np.ndarray, band: int, fill: float | bool) -> np.ndarray:
+    """(n_s, n_d3) rows padded with ``fill`` by ``band`` cells on each side."""
+    return np.pad(rows, ((0, 0), (band, band)), constant_values=fill)
+
+
+def _window(row: np.ndarray, band: int) -> np.ndarray:
+    """The (n_d3, 2 band + 1) view of a padded row whose [b, o] is the unpadded row's cell
+    b + o − band (the source of destination b at offset o − band; the pad outside the cells)."""
+    return np.lib.stride_tricks.sliding_window_view(row, 2 * band + 1)
+
+
+class _Buffers:
+    """Scratch arrays of the transition times, reused across the nodes of a forward pass."""
+
+    def __init__(self, shape: tuple[int, int], pump: bool):
+        self.gap = np.empty(shape)
+        self.part = np.empty(shape)
+        self.up = np.empty(shape, dtype=bool)
+        self.vol = np.empty(shape) if pump else None
+
+
+def _transition_times(k: int, band: int, base: float, lim_pos: np.ndarray,
                       lim_neg: np.ndarray, lo: list[np.ndarray], hi: list[np.ndarray],
-                      pump: tuple[float, float, list[list[np.ndarray]]] | None) -> np.ndarray:
-    """Least time [s] of each banded transition from node k's cell ``src[b, o]`` to node
-    k + 1's cell b, shape src.shape: max of ``base`` (tip and slew), each joint's box gap over
-    its limit and, with ``pump`` = (slew oil volume, pump flow, per joint the flow integrals
-    up_lo, up_hi, dn_lo, dn_hi), the oil over the flow. lo, hi: per joint (n_s, n_d3).
+                      pump: tuple[float, float, list[list[np.ndarray]]] | None,
+                      work: _Buffers) -> np.ndarray:
+    """Least time [s] of each banded transition from node k's cell b + o − band to node
+    k + 1's cell b, shape (n_d3, 2 band + 1): max of ``base`` (tip and slew), each joint's box
+    gap over its limit and, with ``pump`` = (slew oil volume, pump flow, per joint the flow
+    integrals up_lo, up_hi, dn_lo, dn_hi), the oil over the flow. lo, hi: per joint
+    (n_s, n_d3 + 2 band), padded (:func:`_padded`); a new array, the rest of ``work`` scratch.
 
     A gap <= 0 costs nothing: it cannot raise the max over ``base`` >= 0, so the times need no
-    mask (NaN, an infeasible cell, only appears in transitions the caller masks out); the pump
-    volume keeps its mask and its sum order, so the result is the same to the last bit as with
-    masked times."""
-    t = np.full(src.shape, base)
-    vol = None if pump is None else np.full(src.shape, pump[0])
+    mask (NaN, an infeasible cell or the pad, only appears in transitions the caller masks
+    out); the pump volume keeps its mask and its sum order, so the result is the same to the
+    last bit as with masked times."""
+    inner = slice(band, -band or None)  # the destination cells of a padded row
+    t = np.full(work.gap.shape, base)
+    gap, part, up = work.gap, work.part, work.up
+    vol = None
+    if pump is not None and work.vol is not None:
+        vol = work.vol
+        vol.fill(pump[0])
     for j in range(3):
-        gap_up = lo[j][k + 1][:, None] - hi[j][k][src]
-        gap_dn = lo[j][k][src] - hi[j][k + 1][:, None]
-        np.maximum(t, np.divide(gap_up, lim_pos[j + 1]), out=t)
-        np.maximum(t, np.divide(gap_dn, lim_neg[j + 1]), out=t)
-        if vol is not None and pump is not None:
-            up_lo, up_hi, dn_lo, dn_hi = pump[2][j]
-            with np.errstate(invalid="ignore"):
-                up, dn = gap_up > 0, gap_dn > 0
-            vol += np.where(up, up_lo[k + 1][:, None] - up_hi[k][src], 0.0)
-            vol += np.where(dn, dn_lo[k][src] - dn_hi[k + 1][:, None], 0.0)
+        for rising in (True, False):
+            if rising:  # the joint must rise from the source's box to the destination's
+                np.subtract(lo[j][k + 1][inner, None], _window(hi[j][k], band), out=gap)
+            else:
+                np.subtract(_window(lo[j][k], band), hi[j][k + 1][inner, None], out=gap)
+            if vol is not None and pump is not None:
+                up_lo, up_hi, dn_lo, dn_hi = pump[2][j]
+                with np.errstate(invalid="ignore"):
+                    np.greater(gap, 0, out=up)
+                if rising:
+                    np.subtract(up_lo[k + 1][inner, None], _window(up_hi[k], band), out=part)
+                else:
+                    np.subtract(_window(dn_lo[k], band), dn_hi[k + 1][inner, None], out=part)
+                np.copyto(part, 0.0, where=~up)
+                np.add(vol, part, out=vol)
+            np.divide(gap, lim_pos[j + 1] if rising else lim_neg[j + 1], out=gap)
+            np.maximum(t, gap, out=t)
     if vol is not None and pump is not None:
-        np.maximum(t, vol / pump[1], out=t)
+        np.divide(vol, pump[1], out=vol)
+        np.maximum(t, vol, out=t)
     return t
 
 
