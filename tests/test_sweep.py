@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 from boomtool.adapters.sweep.sweepfile import definition_from_mapping, merge
 from boomtool.app.cli import cli
 from boomtool.app.sweep.evaluate import SweepContext, evaluate_variant, spec_value, with_values
+from boomtool.core.gates import GATES
 from boomtool.core.sweep import space
 from boomtool.core.sweep.optimize import optimise
 from boomtool.core.sweep.pareto import Objective, pareto_front, parse_objectives
@@ -364,19 +365,35 @@ def test_optimize_searches_on_the_same_engine(tmp_path):
 
 
 @pytest.mark.slow
-def test_full_stages_record_bound_and_check_gates(tmp_path):
-    """Bound and check on one variant: the gate columns are check_variant's own results."""
+def test_full_stages_record_bound_and_check_gates(tmp_path, monkeypatch):
+    """Bound and check on one variant: the gate columns are check_variant's own results, and
+    the spec it checked is the one written to best/ (check_variant on that file is this
+    result: the check is not run a second time)."""
+    from boomtool.adapters.io.loader import load_spec
+    from boomtool.app import check as gating
+
+    checked = []
+    real = gating.check_variant
+
+    def recording(path, criteria):
+        result = real(path, criteria)
+        checked.append((load_spec(path), result))
+        return result
+
+    monkeypatch.setattr(gating, "check_variant", recording)
     out = tmp_path / "full"
     result = CliRunner().invoke(cli, ["sweep", str(PAPER), "--vary", f"{GAIN}=20", "-o",
                                       str(out), "--jobs", "1", "--report", ""])
     assert result.exit_code == 0, result.output
     from boomtool.adapters.sweep.table import read_parquet_rows
-    from boomtool.app import check as gating
 
     row = read_parquet_rows(out / "table.parquet")[0]
     assert row["status"] == "ok", row["error"]
     assert row["lower_bound_s"] > 10 and 0.9 < row["bound_ratio"] < 1.5
-    expected = gating.check_variant(str(out / "best" / "variant-0000.yaml"), gating.Criteria())
+    assert len(checked) == 1
+    spec, expected = checked[0]
+    assert load_spec(out / "best" / "variant-0000.yaml") == spec
+    assert [g.gate for g in expected.gates] == list(GATES)
     for g in expected.gates:
         assert row[f"pass.{g.gate}"] == g.passed
         if g.value is not None:
@@ -395,11 +412,20 @@ def _run(engine, out, gains=(5, 10, 20, 30, 45, 60)):
                          run.SweepOptions(grid=40, stages=(), report=()))
 
 
-@pytest.mark.slow
-def test_dask_local_cluster_table_equals_the_process_pool_table(tmp_path):
-    from boomtool.adapters.sweep.engines import DaskEngine, ProcessEngine
+@pytest.fixture(scope="module")
+def pool_table(tmp_path_factory):
+    """The six-variant sweep of :func:`_run` on a process pool of 2: the reference table."""
+    from boomtool.adapters.sweep.engines import ProcessEngine
 
-    _run(ProcessEngine(2), tmp_path / "pool")
+    out = tmp_path_factory.mktemp("pool")
+    _run(ProcessEngine(2), out)
+    return out
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_table_equals_the_process_pool_table(tmp_path, pool_table):
+    from boomtool.adapters.sweep.engines import DaskEngine
+
     engine = DaskEngine("local:2")
     try:
         assert len(engine.client.scheduler_info()["workers"]) == 2
@@ -407,19 +433,16 @@ def test_dask_local_cluster_table_equals_the_process_pool_table(tmp_path):
     finally:
         engine.close()
     for name in ("table.csv", "table.parquet", "front.csv"):
-        assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "pool" / name
-                                                            ).read_bytes()
+        assert (tmp_path / "dask" / name).read_bytes() == (pool_table / name).read_bytes()
 
 
 @pytest.mark.slow
-def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path):
+def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path, pool_table):
     """After the first result, the worker process that has tasks in hand is killed (SIGKILL);
     its tasks run again elsewhere and the table is the same as without the kill."""
     from boomtool.adapters.sweep import engines
-    from boomtool.adapters.sweep.engines import DaskEngine, ProcessEngine
+    from boomtool.adapters.sweep.engines import DaskEngine
 
-    gains = tuple(range(5, 65, 5))
-    _run(ProcessEngine(1), tmp_path / "ref", gains)
     engine = DaskEngine("local:2")
     killed = {}
     original = engine.map
@@ -439,13 +462,13 @@ def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path
 
     engine.map = map_and_kill
     try:
-        result = _run(engine, tmp_path / "dask", gains)
+        result = _run(engine, tmp_path / "dask")
     finally:
         engine.close()
     assert killed["tasks"] >= 1
-    assert [r["variant"] for r in result.rows] == list(range(len(gains)))
+    assert [r["variant"] for r in result.rows] == list(range(6))
     assert all(r["status"] == "ok" for r in result.rows)
-    assert (tmp_path / "dask" / "table.csv").read_bytes() == (tmp_path / "ref" / "table.csv"
+    assert (tmp_path / "dask" / "table.csv").read_bytes() == (pool_table / "table.csv"
                                                               ).read_bytes()
 
 
