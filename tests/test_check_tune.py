@@ -280,13 +280,27 @@ def test_directory_skips_urdfs_that_a_yaml_uses():
 
 @pytest.fixture(scope="module")
 def booms_serial():
-    return gating.run_checks(gating.spec_paths([str(BOOMS)]), gating.Criteria(), jobs=1)
+    """check_variant of every boom in booms/, in this process (every row is a full check)."""
+    results = gating.run_checks(gating.spec_paths([str(BOOMS)]), gating.Criteria(), jobs=1)
+    for r in results:
+        assert [g.gate for g in r.gates] == list(core_gates.GATES), r.variant
+        assert gate(r, "valid").passed and gate(r, "export").passed, r.variant
+    return results
+
+
+#: The two booms/ variants that check fastest: enough for one per worker process.
+PARALLEL_PAIR = ("paper-forwarder.yaml", "paper-forwarder-accel.yaml")
 
 
 @pytest.mark.slow
 def test_jobs_2_equals_jobs_1(booms_serial):
-    parallel = gating.run_checks(gating.spec_paths([str(BOOMS)]), gating.Criteria(), jobs=2)
-    assert check_results.to_json(parallel) == check_results.to_json(booms_serial)
+    """Two variants in two worker processes give the serial run's rows (booms_serial, which
+    checks every boom), in order."""
+    paths = [p for p in gating.spec_paths([str(BOOMS)]) if Path(p).name in PARALLEL_PAIR]
+    assert len(paths) == 2
+    parallel = gating.run_checks(paths, gating.Criteria(), jobs=2)
+    serial = [r for r in booms_serial if Path(r.path).name in PARALLEL_PAIR]
+    assert check_results.to_json(parallel) == check_results.to_json(serial)
 
 
 @pytest.mark.slow  # a C export with verification
