@@ -383,12 +383,19 @@ class _AnalyticGradientTwin:
     did before issue 13, for comparison."""
 
     def __init__(self, tables):
+        import dataclasses
+
         self.tables = tables
+        # the scalar path: each table's bilinear value by the table twin's scalar lookup (the
+        # float64 bilinear_lookup's operations; the gradient tables unclipped)
+        free = (-math.inf, math.inf)
+        self._lookups = [TableTwinSchedule(tables)] + [
+            TableTwinSchedule(dataclasses.replace(tables, d3=t, d3_range=free))
+            for t in (tables.d3_dr, tables.d3_dz)]
 
     def evaluate_scalar(self, r, z):
-        d3, f, g, _ = bilinear_lookup(self.tables, np.array([r]), np.array([z]),
-                                      dtype=np.float64)
-        return float(d3[0]), float(f[0]), float(g[0])
+        d3, f, g = (lookup.evaluate_scalar(r, z)[0] for lookup in self._lookups)
+        return d3, f, g
 
     def evaluate(self, r, z):
         d3, f, g, _ = bilinear_lookup(self.tables, np.asarray(r, float), np.asarray(z, float),
@@ -415,6 +422,12 @@ def test_calibration_edit_of_the_d3_table_keeps_the_law_consistent(tmp_path):
     assert blob.count(old) == 1
     exe.write_bytes(blob.replace(old, new))
     cycle = spec.cycles[0]
+    rng = np.random.default_rng(0)  # the analytic twin's scalar path is its vector path
+    analytic = _AnalyticGradientTwin(edited)
+    for r, z in zip(rng.uniform(t.r.start - 0.5, t.r.stop + 0.5, 200),
+                    rng.uniform(t.z.start - 0.5, t.z.stop + 0.5, 200), strict=True):
+        want = analytic.evaluate(np.array([r]), np.array([z]))
+        assert analytic.evaluate_scalar(r, z) == (want.d3[0], want.d3_dr[0], want.d3_dz[0])
     cols = {n: SERIES_COLUMNS.index(n) for n in SERIES_COLUMNS}
     tracking = {}
     for name, twin in (("law", TableTwinSchedule(edited)),
