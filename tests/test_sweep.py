@@ -241,13 +241,22 @@ def _sweep_args(out, *extra):
             "--grid", "40", "-o", str(out), *extra]
 
 
-@pytest.mark.slow  # the whole sweep command: table, front, report, resume (~6 s)
-def test_sweep_command_table_front_report_and_resume(tmp_path):
-    runner = CliRunner()
-    out = tmp_path / "sw"
-    result = runner.invoke(cli, _sweep_args(out, "--jobs", "2"))
+@pytest.fixture(scope="module")
+def pool_sweep(tmp_path_factory):
+    """The sweep of :func:`_sweep_args` on 2 processes with its report: (folder, CLI output,
+    the table files' bytes as first written; the resume test changes the folder later)."""
+    out = tmp_path_factory.mktemp("sweep") / "sw"
+    result = CliRunner().invoke(cli, _sweep_args(out, "--jobs", "2"))
     assert result.exit_code == 0, result.output
-    assert "6 variants (3 ok, 0 failed, 3 invalid, 0 excluded; 0 reused)" in result.output
+    tables = {name: (out / name).read_bytes() for name in ("table.csv", "table.parquet")}
+    return out, result.output, tables
+
+
+@pytest.mark.slow  # the whole sweep command: table, front, report, resume (~6 s)
+def test_sweep_command_table_front_report_and_resume(pool_sweep):
+    runner = CliRunner()
+    out, output, _ = pool_sweep
+    assert "6 variants (3 ok, 0 failed, 3 invalid, 0 excluded; 0 reused)" in output
     from boomtool.adapters.sweep.table import read_parquet_rows
 
     rows = read_parquet_rows(out / "table.parquet")
@@ -289,15 +298,13 @@ def test_sweep_command_table_front_report_and_resume(tmp_path):
 
 
 @pytest.mark.slow
-def test_sweep_is_deterministic_across_engines_and_runs(tmp_path):
-    """The process pool (2 processes) and one process give the same table bytes."""
-    runner = CliRunner()
-    a, b = tmp_path / "a", tmp_path / "b"
-    for out, jobs in ((a, "2"), (b, "1")):
-        result = runner.invoke(cli, _sweep_args(out, "--jobs", jobs, "--report", ""))
-        assert result.exit_code == 0, result.output
-    assert (a / "table.csv").read_bytes() == (b / "table.csv").read_bytes()
-    assert (a / "table.parquet").read_bytes() == (b / "table.parquet").read_bytes()
+def test_sweep_is_deterministic_across_engines_and_runs(tmp_path, pool_sweep):
+    """The process pool (2 processes, pool_sweep) and one process give the same table bytes."""
+    out = tmp_path / "b"
+    result = CliRunner().invoke(cli, _sweep_args(out, "--jobs", "1", "--report", ""))
+    assert result.exit_code == 0, result.output
+    for name, data in pool_sweep[2].items():
+        assert (out / name).read_bytes() == data, name
 
 
 def test_constraints_exclude_variants(tmp_path):
