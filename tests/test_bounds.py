@@ -656,9 +656,10 @@ def test_chained_bound_infeasible_start_and_bad_inputs(paper):
 
 
 @pytest.mark.slow  # fast lane: among its most CPU-heavy tests
-def test_compare_uses_the_chained_bound(paper):
+def test_compare_uses_the_chained_bound(paper, chained_bounds):
     from boomtool.core.compare import compare_cycle
 
     cycle = paper.cycle("paper-abc")
     c = compare_cycle(paper, cycle, strategies=())
-    assert c.bound_s == pytest.approx(cycle_schedule_free_bound(paper, cycle).time_s, rel=1e-12)
+    chained = chained_bounds(BOOMS / "paper-forwarder.yaml")["paper-abc"]
+    assert c.bound_s == pytest.approx(chained.time_s, rel=1e-12)
