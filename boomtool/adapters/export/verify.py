@@ -264,39 +264,37 @@ def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
     command to the C control step and compare."""
     twin = cast("Schedule", TableTwinSchedule(pkg.tables))  # a Schedule by its methods
     ctrl = Controller.from_spec(spec, twin, "exact")
-    lines, expected = [], []
+    lines: list[str] = []
+    states: list[tuple[float, ...]] = []  # (q0..q3, r_dot, z_dot, slew_rate, couple) per line
     cols = {name: SERIES_COLUMNS.index(name) for name in SERIES_COLUMNS}
     runs = standard_runs(spec, ctrl)
     cycles_run = len(runs)
     for run in runs:
         series = run.series
-        q = series[:, cols["theta_slew_rad"]:cols["d3_m"] + 1].astype(np.float32)
+        q = series[:, cols["theta_slew_rad"]:cols["d3_m"] + 1].astype(np.float32).tolist()
         cmd = series[:, cols["cmd_r_dot_m_per_s"]:cols["cmd_couple_slew"] + 1]
-        for i in range(len(series)):
-            qi = tuple(float(v) for v in q[i])
-            c: tuple[float, ...] = (float(np.float32(cmd[i, 0])), float(np.float32(cmd[i, 1])),
-                 float(np.float32(cmd[i, 2])))
-            lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c))
-                         + f" {int(cmd[i, 3])} {_fmt(ctrl.dt)}")
-            res = control_step(ctrl, qi, c[0], c[1], c[2], couple_slew=bool(cmd[i, 3]))
-            expected.append((*res.joint_speed, res.scale))
-    n_cycle_steps = len(lines)
+        c32 = cmd[:, :3].astype(np.float32).tolist()
+        for qi, ci, couple in zip(q, c32, cmd[:, 3].astype(int).tolist(), strict=True):
+            states.append((*qi, *ci, couple))
+    n_cycle_steps = len(states)
     # random states inside the limits and commands up to 2.5 m/s, both joystick modes: the
     # saturated and pump-limited cases that the cycles may not reach
     rng = np.random.default_rng(1)
     lower = np.array([spec.joints[n].lower for n in JOINT_NAMES])
     upper = np.array([spec.joints[n].upper for n in JOINT_NAMES])
     for k in range(2000):
-        qi = tuple(float(v) for v in rng.uniform(lower, upper).astype(np.float32))
+        qi = rng.uniform(lower, upper).astype(np.float32).tolist()
         heading, speed = rng.uniform(0, 2 * np.pi), rng.uniform(0.0, 2.5)
-        c = tuple(float(np.float32(v)) for v in (speed * np.cos(heading), speed * np.sin(heading),
-                                                 rng.uniform(-1.0, 1.0)))
-        couple = k % 2
-        lines.append("S " + " ".join(_fmt(v) for v in (*qi, *c)) + f" {couple} {_fmt(ctrl.dt)}")
-        res = control_step(ctrl, qi, c[0], c[1], c[2], couple_slew=bool(couple))
-        expected.append((*res.joint_speed, res.scale))
+        ci = np.array([speed * np.cos(heading), speed * np.sin(heading),
+                       rng.uniform(-1.0, 1.0)]).astype(np.float32).tolist()
+        states.append((*qi, *ci, k % 2))
+    dt = _fmt(ctrl.dt)
+    lines = ["S " + " ".join(_fmt(v) for v in row[:7]) + f" {row[7]} {dt}" for row in states]
+    table = np.array(states)
+    speeds, scales = control_steps(ctrl, table[:, :4], table[:, 4], table[:, 5], table[:, 6],
+                                   table[:, 7] != 0)
     out = np.array([[float(v) for v in row[:5]] for row in run_harness(exe, lines)])
-    exp = np.array(expected)
+    exp = np.column_stack([speeds, scales])
     limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
                        for n in JOINT_NAMES])
     err = np.abs(out[:, :4] - exp[:, :4]) / limits
