@@ -89,6 +89,10 @@ def _index(i: int, size: int) -> int:
     return i
 
 
+def _index_error(i: int, size: int) -> int:
+    raise ExportError(f"Structured Text array index {i} outside [0, {size - 1}]")
+
+
 def _trunc(x: Any) -> int:
     value = float(x)
     if not math.isfinite(value) or abs(value) >= 2.0**31:
@@ -116,8 +120,9 @@ def _idiv(a: int, b: int) -> int:
     return q if (a >= 0) == (b >= 0) else -q
 
 
-_RUNTIME = {"_F32": _F32, "_ix": _index, "_trunc": _trunc, "_min": _min, "_max": _max,
-            "_limit": _limit, "_idiv": _idiv, "_np": np}
+_RUNTIME = {"_F32": _F32, "_ix": _index, "_ixe": _index_error, "_trunc": _trunc, "_min": _min,
+            "_max": _max, "_limit": _limit, "_idiv": _idiv, "_np": np, "_sqrt": np.sqrt,
+            "_sin": np.sin, "_cos": np.cos}
 
 #: Standard function: (python template, result type or None for "the first argument's").
 _STANDARD = {"SQRT": ("_np.sqrt({0})", "REAL"), "SIN": ("_np.sin({0})", "REAL"),
@@ -126,6 +131,11 @@ _STANDARD = {"SQRT": ("_np.sqrt({0})", "REAL"), "SIN": ("_np.sin({0})", "REAL"),
              "LIMIT": ("_limit({0}, {1}, {2})", None), "TRUNC": ("_trunc({0})", "DINT"),
              "DINT_TO_REAL": ("_F32({0})", "REAL"), "SHR": ("({0} >> {1})", None)}
 _INT_TYPES = {"DINT": (-2**31, 2**31 - 1), "INT": (-2**15, 2**15 - 1), "BYTE": (0, 255)}
+#: The fast code's spelling of the standard functions it does not inline (the same numpy
+#: ufuncs, bound once).
+_FAST_STANDARD = {"SQRT": "_sqrt({0})", "SIN": "_sin({0})", "COS": "_cos({0})"}
+_NAME_RE = re.compile(r"[A-Za-z_]\w*\Z")
+_INT_RE = re.compile(r"-?\d+\Z")
 
 
 # ---------------------------------------------------------------- compiler
@@ -157,14 +167,56 @@ def _name(token: Any) -> str:
     return str(token).lower()
 
 
-class _Compiler:
-    """Compiles the blark tree of a source file into Python classes and functions."""
+#: Where the fast code of a function block writes its assigned variables back to the instance.
+_WRITE_BACK = "# write back"
 
-    def __init__(self, source: Any, big: dict[str, list[str]]):
-        self.tf = _blark()[1]
+
+def _assigns(block: Any, name: str) -> bool:
+    """Whether a statement list (blark's tree) assigns the whole variable ``name`` anywhere,
+    nested statements included (FOR control variables count)."""
+    for st in (list(block.statements) if block is not None else []):
+        kind = type(st).__name__
+        if kind == "AssignmentStatement":
+            if any(type(v).__name__ == "SimpleVariable" and _name(v.name) == name
+                   for v in st.variables):
+                return True
+        elif kind == "IfStatement":
+            blocks = [st.statements, *(b.statements for b in st.else_ifs)]
+            if st.else_clause is not None:
+                blocks.append(st.else_clause.statements)
+            if any(_assigns(b, name) for b in blocks):
+                return True
+        elif kind == "ForStatement" and (
+                (type(st.control).__name__ == "SimpleVariable"
+                 and _name(st.control.name) == name) or _assigns(st.statements, name)):
+            return True
+    return False
+
+
+class _Compiler:
+    """Compiles the blark tree of a source file into Python classes and functions.
+
+    fast (the default): the same operations on the same numpy float32 scalars in the same
+    order, in leaner Python: a function block's variables are locals within a call (read from
+    the instance on entry, those it assigns written back on exit), no run-time bounds check
+    where the index is a literal or the control variable of a FOR with literal bounds inside
+    the array (and not assigned in the loop), the check inlined where the index is a name,
+    MIN and MAX inlined, conditions without ``bool()`` (a BOOL variable still holds a Python
+    bool). fast=False: the plain translation (each access through the instance, each index
+    through a checking call), kept to prove the two give the same bits
+    (tests/test_export_st_step.py)."""
+
+    def __init__(self, source: Any, big: dict[str, list[str]], fast: bool = True):
+        self.fast = fast
         self.big = big
         self.pous: dict[str, Pou] = {}
         self.consts: dict[str, Any] = {}
+        #: per POU while compiling (fast code): variables read or written, scalars written,
+        #: FOR control variables with literal bounds {name: (first, last)}, temporaries made
+        self._used: set[str] = set()
+        self._assigned: set[str] = set()
+        self._safe: dict[str, tuple[int, int]] = {}
+        self._temps = 0
         for item in source.items:
             kind = type(item).__name__
             if kind not in ("Function", "FunctionBlock"):
@@ -278,7 +330,10 @@ class _Compiler:
             key = f"K_{pou.name}_{name}"
             self.consts[key] = var.init
             return key, var
-        return (f"s.v_{name}" if pou.kind == "function_block" else f"v_{name}"), var
+        if pou.kind == "function_block" and not self.fast:
+            return f"s.v_{name}", var
+        self._used.add(name)
+        return f"v_{name}", var
 
     def _variable(self, pou: Pou, node: Any) -> tuple[str, str, Var | None]:
         """(python text, type, the declared variable if a whole variable)."""
@@ -296,7 +351,8 @@ class _Compiler:
                 index, itype = self._expr(pou, element.subscripts[0])
                 if itype not in _INT_TYPES:
                     raise ExportError(f"Structured Text: array index of type {itype}")
-                return f"{base}[_ix({index}, {var.size})]", var.type, None
+                return f"{base}[{self._checked(element.subscripts[0], index, var.size)}]", \
+                    var.type, None
             if ekind == "FieldSelector" and var.type in self.pous:
                 fb = self.pous[var.type]
                 fname = _name(element.field.name)
@@ -305,6 +361,32 @@ class _Compiler:
                     raise ExportError(f"Structured Text: {var.type}.{fname} is not an output")
                 return f"{base}.v_{fname}", fvar.type, None
         raise ExportError(f"Structured Text: variable form {kind} is outside the subset")
+
+    def _checked(self, node: Any, index: str, size: int) -> str:
+        """Python text of a bounds-checked index (ExportError outside [0, size - 1])."""
+        if self.fast:
+            if _INT_RE.match(index) and 0 <= int(index) < size:
+                return index
+            first, last = self._range(node)
+            if first >= 0 and last < size:
+                return index
+            if _NAME_RE.match(index):
+                return f"{index} if 0 <= {index} < {size} else _ixe({index}, {size})"
+        return f"_ix({index}, {size})"
+
+    def _range(self, node: Any) -> tuple[int, int]:
+        """The values an index expression takes: a FOR control variable with literal bounds
+        (not assigned in the loop), plus or minus an integer literal; (-1, -1) if unknown."""
+        kind = type(node).__name__
+        if kind == "SimpleVariable":
+            return self._safe.get(_name(node.name), (-1, -1))
+        if kind == "BinaryOperation" and str(node.op) in ("+", "-") and \
+                type(node.right).__name__ == "Integer":
+            first, last = self._range(node.left)
+            step = int(str(node.right.value)) * (1 if str(node.op) == "+" else -1)
+            if first >= 0:
+                return first + step, last + step
+        return -1, -1
 
     def _const(self, value: Any) -> str:
         key = f"C{len(self.consts)}"
@@ -349,6 +431,8 @@ class _Compiler:
         if op in ("AND", "OR", "XOR", "&"):
             if lt == rt == "BOOL":
                 py = {"AND": "and", "&": "and", "OR": "or", "XOR": "!="}[op]
+                if self.fast and py != "!=":  # the truth value is all a condition needs
+                    return f"({left} {py} {right})", "BOOL"
                 return f"(bool({left}) {py} bool({right}))", "BOOL"
             if lt in _INT_TYPES and rt in _INT_TYPES:
                 py = {"AND": "&", "&": "&", "OR": "|", "XOR": "^"}[op]
@@ -359,12 +443,16 @@ class _Compiler:
                               f"conversion)")
         if op in ("=", "<>", "<", ">", "<=", ">="):
             py = {"=": "==", "<>": "!="}.get(op, op)
+            if self.fast:
+                return f"({left} {py} {right})", "BOOL"
             return f"bool({left} {py} {right})", "BOOL"
         if op in ("+", "-", "*"):
             return f"({left} {op} {right})", lt
         if op == "/":
             if lt == "REAL":
                 return f"({left} / {right})", "REAL"
+            if self.fast and _NAME_RE.match(left) and _INT_RE.match(right) and int(right) > 0:
+                return f"({left} // {right} if {left} >= 0 else -(-{left} // {right}))", lt
             return f"_idiv({left}, {right})", lt
         if op == "MOD" and lt in _INT_TYPES:
             return f"({left} % {right})", lt
@@ -381,6 +469,13 @@ class _Compiler:
             if template.count("{") != len(args):
                 raise ExportError(f"Structured Text: {name.upper()} takes "
                                   f"{template.count('{')} inputs, not {len(args)}")
+            if self.fast and name.upper() in ("MIN", "MAX"):  # _min, _max inlined
+                a, b = self._temp(), self._temp()
+                py = "<" if name.upper() == "MIN" else ">="
+                return (f"({a} if ({a} := {args[0][0]}) {py} ({b} := {args[1][0]}) else {b})",
+                        result or args[0][1])
+            if self.fast:
+                template = _FAST_STANDARD.get(name.upper(), template)
             return template.format(*(a for a, _ in args)), result or args[0][1]
         callee = self.pous.get(name)
         if callee is None or callee.kind != "function":
@@ -396,8 +491,19 @@ class _Compiler:
         listed = ", ".join(values.get(i, "None") for i in callee.inputs)
         return f"f_{name}({listed})", callee.return_type or "REAL"
 
+    def _temp(self) -> str:
+        self._temps += 1
+        return f"_t{self._temps}"
+
     def _convert(self, value: tuple[str, str], target: str) -> str:
         text, type_name = value
+        if self.fast and target in _INT_TYPES and _INT_RE.match(text):
+            lo, hi = _INT_TYPES[target]
+            if target == "BYTE" or lo <= int(text) <= hi:
+                return str(int(text) & 255 if target == "BYTE" else int(text))
+        if self.fast and target == "BOOL" and type_name == "BOOL" and not (
+                text in ("True", "False") or text.startswith("(not ") or _NAME_RE.match(text)):
+            return f"bool({text})"  # a BOOL variable holds a Python bool
         if target == "REAL":
             if type_name != "REAL":
                 raise ExportError(f"Structured Text: {type_name} assigned to REAL (no implicit "
@@ -429,6 +535,8 @@ class _Compiler:
                     raise ExportError(f"Structured Text: assignment to {target}")
                 value = self._convert(self._expr(pou, st.expression), ttype)
                 out.append(f"{pad}{target} = {value}")
+                if var is not None:
+                    self._assigned.add(var.name)
             elif kind == "IfStatement":
                 cond, ctype = self._expr(pou, st.if_expression)
                 self._need_bool(ctype)
@@ -445,16 +553,31 @@ class _Compiler:
             elif kind == "ForStatement":
                 if st.step is not None:
                     raise ExportError("Structured Text: FOR ... BY is outside the subset")
-                control, ctype, _ = self._variable(pou, st.control)
+                control, ctype, cvar = self._variable(pou, st.control)
                 start, t1 = self._expr(pou, st.from_)
                 stop, t2 = self._expr(pou, st.to)
                 if not (ctype in _INT_TYPES and t1 in _INT_TYPES and t2 in _INT_TYPES):
                     raise ExportError("Structured Text: FOR needs integer bounds")
-                loop = f"_i{depth}"
-                out.append(f"{pad}for {loop} in range({start}, ({stop}) + 1):")
-                out.append(f"{pad}    {control} = {loop}")
+                if not (self.fast and cvar is not None and _NAME_RE.match(control)):
+                    loop = f"_i{depth}"
+                    out.append(f"{pad}for {loop} in range({start}, ({stop}) + 1):")
+                    out.append(f"{pad}    {control} = {loop}")
+                    self._statements(pou, st.statements, depth + 1, out)
+                    continue
+                # the Python loop binds the control variable as the loop above assigns it
+                self._assigned.add(cvar.name)
+                out.append(f"{pad}for {control} in range({start}, ({stop}) + 1):")
+                before = self._safe.pop(cvar.name, None)
+                if _INT_RE.match(start) and _INT_RE.match(stop) and not _assigns(
+                        st.statements, cvar.name):
+                    self._safe[cvar.name] = (int(start), int(stop))
                 self._statements(pou, st.statements, depth + 1, out)
+                self._safe.pop(cvar.name, None)
+                if before is not None:
+                    self._safe[cvar.name] = before
             elif kind == "ReturnStatement":
+                if self.fast and pou.kind == "function_block":
+                    out.append(pad + _WRITE_BACK)
                 out.append(pad + ("return _ret" if pou.kind == "function" else "return"))
             elif kind == "FunctionCallStatement":
                 out.append(pad + self._invoke(pou, st))
@@ -487,6 +610,23 @@ class _Compiler:
 
     # -- POUs
 
+    def _fast_body(self, pou: Pou) -> list[str]:
+        """The fast code of a function block's call: its variables read into locals, the body,
+        the assigned scalars written back (at each RETURN and at the end)."""
+        self._used, self._assigned, self._safe = set(), set(), {}
+        body: list[str] = []
+        self._statements(pou, pou.body, 2, body)
+        body.append("        " + _WRITE_BACK)
+        back = sorted(n for n in self._assigned if pou.vars[n].size is None)
+        lines = [f"        v_{n} = s.v_{n}" for n in sorted(self._used)]
+        for line in body:
+            if line.strip() == _WRITE_BACK:
+                pad = line[:len(line) - len(line.lstrip())]
+                lines.extend(f"{pad}s.v_{n} = v_{n}" for n in back)
+            else:
+                lines.append(line)
+        return lines
+
     def python(self) -> str:
         out: list[str] = []
         for pou in self.pous.values():
@@ -511,7 +651,10 @@ class _Compiler:
                                    + ("[:]" if var.size is not None else ""))
                 out.append("        pass")
                 out.append("    def __call__(s):")
-                self._statements(pou, pou.body, 2, out)
+                if self.fast:
+                    out.extend(self._fast_body(pou))
+                else:
+                    self._statements(pou, pou.body, 2, out)
             out.append("")
         return "\n".join(out)
 
@@ -533,42 +676,40 @@ class StProgram:
         return self.namespace[f"f_{name.lower()}"]
 
 
-#: Texts compiled in this process: SHA-256 -> (python source, constants, blark's
-#: ParseResult or None), the most recently used last; at most :data:`MEMO_SIZE` kept.
-_MEMO: OrderedDict[str, tuple[str, dict, Any]] = OrderedDict()
+#: Texts compiled in this process: SHA-256 -> (blark's ParseResult or None, {fast: (python
+#: source, constants)}), the most recently used last; at most :data:`MEMO_SIZE` kept.
+_MEMO: OrderedDict[str, tuple[Any, dict[bool, tuple[str, dict]]]] = OrderedDict()
 MEMO_SIZE = 4
 
 
-def load_st(text: str, cache: Path | None = None) -> StProgram:
+def load_st(text: str, cache: Path | None = None, fast: bool = True) -> StProgram:
     """Parse ``text`` with blark (ExportError on a syntax error) and compile it. A text
     compiled before in this process is not parsed again (the last :data:`MEMO_SIZE` texts, by
     SHA-256; each call still gets a fresh namespace). cache: a folder of this process's own
     making where the compiled program of a text is kept (by the text's SHA-256), so the
-    harness's later runs (other processes) skip blark's slow parse."""
+    harness's later runs (other processes) skip blark's slow parse. fast: the compiler's lean
+    code (False: its plain translation, the same results; see :class:`_Compiler`)."""
     key = hashlib.sha256(text.encode("utf-8")).hexdigest()
-    stored = None if cache is None else Path(cache) / f"{key}.pickle"
-    result = None
+    stored = None if cache is None else Path(cache) / f"{key}{'' if fast else '-plain'}.pickle"
+    result, compiled = _MEMO.get(key, (None, {}))
     if key in _MEMO:
         _MEMO.move_to_end(key)
-        source, consts, result = _MEMO[key]
-        if stored is not None and not stored.is_file():
-            stored.write_bytes(pickle.dumps((source, consts)))
-    elif stored is not None and stored.is_file():
-        source, consts = pickle.loads(stored.read_bytes())
-    else:
-        parse, _ = _blark()
-        small, big = shrink_arrays(text)
-        result = parse.parse_source_code(small)
-        if result.exception is not None:
-            raise ExportError(f"blark cannot parse the Structured Text: {result.exception}")
-        compiler = _Compiler(result.transform(), big)
-        source, consts = compiler.python(), compiler.consts
-        if stored is not None:
-            stored.write_bytes(pickle.dumps((source, consts)))
-    if key not in _MEMO:
-        _MEMO[key] = (source, consts, result)
-        while len(_MEMO) > MEMO_SIZE:
-            _MEMO.popitem(last=False)
+    if fast not in compiled and stored is not None and stored.is_file():
+        compiled[fast] = pickle.loads(stored.read_bytes())
+    if fast not in compiled:
+        if result is None:
+            parse, _ = _blark()
+            result = parse.parse_source_code(shrink_arrays(text)[0])
+            if result.exception is not None:
+                raise ExportError(f"blark cannot parse the Structured Text: {result.exception}")
+        compiler = _Compiler(result.transform(), shrink_arrays(text)[1], fast)
+        compiled[fast] = (compiler.python(), compiler.consts)
+    source, consts = compiled[fast]
+    if stored is not None and not stored.is_file():
+        stored.write_bytes(pickle.dumps((source, consts)))
+    _MEMO[key] = (result, compiled)
+    while len(_MEMO) > MEMO_SIZE:
+        _MEMO.popitem(last=False)
     namespace = dict(_RUNTIME)
     namespace.update(consts)
     exec(compile(source, "<structured text>", "exec"), namespace)
