@@ -15,10 +15,11 @@ Large array literals are slow to parse (blark's Earley parser), so arrays with m
 :data:`SHRINK_OVER` initial values are parsed as a one-element literal and their values read
 from the text's literal list directly (numpy float32 of each literal, the PLC's reading).
 
-``python -m boomtool.adapters.export.st_eval FILE.st PREFIX`` answers the C harness's protocol on
-stdin ("L r z", "S ..."/"M ..." steps, "R" reset; see ``templates/c/harness.c.j2``) with the ST
-function blocks ``PREFIX_schedule`` and ``PREFIX_step``, so :mod:`boomtool.adapters.export.verify`'s
-back-to-back checks run unchanged against the ST.
+:func:`serve` answers the C harness's protocol ("L r z", "S ..."/"M ..." steps, "R" reset; see
+``templates/c/harness.c.j2``) with the ST function blocks ``PREFIX_schedule`` and
+``PREFIX_step``, so :mod:`boomtool.adapters.export.verify`'s back-to-back checks run unchanged
+against the ST: in this process (:class:`StHarness`, what :func:`verify_st_package` uses), or on
+stdin and stdout with ``python -m boomtool.adapters.export.st_eval FILE.st PREFIX``.
 """
 
 from __future__ import annotations
@@ -27,9 +28,7 @@ import hashlib
 import math
 import pickle
 import re
-import shlex
 import sys
-import tempfile
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -793,15 +792,24 @@ if __name__ == "__main__":  # pragma: no cover - run by the verification as a su
 # ---------------------------------------------------------------- back to back
 
 
-def harness_script(st_file: Path, prefix: str, folder: Path) -> Path:
-    """An executable that runs :func:`main` on ``st_file``: what
-    :func:`boomtool.adapters.export.verify.run_harness` runs in place of the compiled C harness."""
-    script = folder / "st_harness"
-    script.write_text("#!/bin/sh\nexec " + " ".join(shlex.quote(a) for a in (
-        sys.executable, "-m", "boomtool.adapters.export.st_eval", str(st_file), prefix,
-        str(folder))) + "\n")
-    script.chmod(0o755)
-    return script
+@dataclass(frozen=True)
+class StHarness:
+    """The ST in place of the compiled C harness, in this process:
+    :func:`boomtool.adapters.export.verify.run_harness` calls it with the harness lines and
+    gets the answer lines, as :func:`main` would write them (each run on fresh instances of
+    the program, as a new harness process; the text is parsed once: :func:`load_st`)."""
+
+    text: str
+    prefix: str
+    name: str = "st_harness"
+
+    def __call__(self, lines: list[str]) -> list[str]:
+        out: list[str] = []
+        try:
+            serve(load_st(self.text), self.prefix, lines, out.append)
+        except ExportError as exc:
+            raise ExportError(f"the verification harness {self.name} failed: {exc}") from exc
+        return "".join(out).splitlines()
 
 
 def verify_st_package(spec: BoomSpec, pkg: StPackage, out_dir: Path) -> VerifyReport:
@@ -818,11 +826,10 @@ def verify_st_package(spec: BoomSpec, pkg: StPackage, out_dir: Path) -> VerifyRe
     report = verify.VerifyReport(compiler=f"blark {blark.__version__} + "
                                           f"boomtool.adapters.export.st_eval "
                                           f"(REAL as numpy float32)")
-    st_file = Path(out_dir) / f"{pkg.prefix}.st"
-    with tempfile.TemporaryDirectory(prefix="boomtool-st-verify-") as tmp:
-        exe = harness_script(st_file, pkg.prefix, Path(tmp))
-        report.checks.extend(verify.verify_lookup(exe, spec, pkg))  # type: ignore[arg-type]
-        report.checks.extend(verify.verify_cycles(exe, spec, pkg))  # type: ignore[arg-type]
+    text = (Path(out_dir) / f"{pkg.prefix}.st").read_text(encoding="utf-8")
+    exe = StHarness(text, pkg.prefix)
+    report.checks.extend(verify.verify_lookup(exe, spec, pkg))  # type: ignore[arg-type]
+    report.checks.extend(verify.verify_cycles(exe, spec, pkg))  # type: ignore[arg-type]
     for check in report.checks:  # the checks are named for the C: this is the ST
         check.name = check.name.replace("C vs", "ST vs").replace("C acceleration",
                                                                  "ST acceleration")

@@ -16,6 +16,7 @@ import hashlib
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import cast
@@ -145,13 +146,20 @@ def compile_harness(out_dir: Path, pkg: CPackage, build_dir: Path, flags: list[s
     return exe
 
 
-def run_harness(exe: Path, lines: list[str]) -> list[list[str]]:
-    proc = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True,
-                          text=True, timeout=600)
-    if proc.returncode != 0:
-        raise ExportError(f"the verification harness {exe.name} failed (exit "
-                          f"{proc.returncode}):\n{proc.stderr.strip()[-2000:]}")
-    out = [line.split() for line in proc.stdout.splitlines()]
+def run_harness(exe: Path | Callable[[list[str]], list[str]],
+                lines: list[str]) -> list[list[str]]:
+    """The harness's answers to ``lines``, split into words. exe: the compiled harness, or an
+    in-process one called with the lines (:class:`boomtool.adapters.export.st_eval.StHarness`)."""
+    if callable(exe):
+        answers = exe(lines)
+    else:
+        proc = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True,
+                              text=True, timeout=600)
+        if proc.returncode != 0:
+            raise ExportError(f"the verification harness {exe.name} failed (exit "
+                              f"{proc.returncode}):\n{proc.stderr.strip()[-2000:]}")
+        answers = proc.stdout.splitlines()
+    out = [line.split() for line in answers]
     if len(out) != len(lines):
         raise ExportError(f"the harness answered {len(out)} lines for {len(lines)} inputs")
     return out
