@@ -24,8 +24,10 @@ stdin and stdout with ``python -m boomtool.adapters.export.st_eval FILE.st PREFI
 
 from __future__ import annotations
 
+import bisect
 import hashlib
 import math
+import os
 import pickle
 import re
 import sys
@@ -77,6 +79,173 @@ def shrink_arrays(text: str) -> tuple[str, dict[str, list[str]]]:
         return f"{m.group(1)} : ARRAY[0..{m.group(2)}] OF {m.group(3)} := [{items[0]}];"
 
     return _ARRAY_RE.sub(cut, text), big
+
+
+# ---------------------------------------------------------------- parsing, once per skeleton
+
+#: Stands for the identifier prefix in a skeleton (see :func:`skeleton`).
+SKELETON_PREFIX = "stpfx"
+#: Environment variable naming a folder where skeleton parse trees are kept between processes
+#: (unset: in this process only).
+PARSE_CACHE_ENV = "BOOMTOOL_ST_PARSE_CACHE"
+_DIGITS_RE = re.compile(r"(?<![\w#])\d+(?!#)")
+#: Parse trees of skeletons parsed in this process (SHA-256 -> lark tree), the last few.
+_TREES: OrderedDict[str, Any] = OrderedDict()
+TREES_SIZE = 8
+
+
+@dataclass(frozen=True)
+class Skeleton:
+    """A text with the parts that do not change its parse replaced by fixed ones (each comment
+    by ``(**)``, every run of digits outside comments and identifiers by
+    ``1``, the identifier prefix by :data:`SKELETON_PREFIX`): texts of one template with other
+    numbers, names or comments share a skeleton, and blark's parse of it. edits: (start, end
+    in the skeleton, start, end in the text) of each replaced code part, in order."""
+
+    text: str
+    edits: tuple[tuple[int, int, int, int], ...]
+
+    def original(self, start: int, end: int, source: str) -> str:
+        """The text's characters of the skeleton's [start, end)."""
+        return source[self._position(start):self._position(end)]
+
+    def _position(self, pos: int) -> int:
+        k = bisect.bisect_right([e[0] for e in self.edits], pos) - 1
+        if k < 0:
+            return pos
+        s0, s1, o0, o1 = self.edits[k]
+        return o1 + (pos - s1) if pos >= s1 else o0 + (0 if pos == s0 else o1 - o0)
+
+
+def skeleton(text: str, comments: list[Any], prefix: str | None) -> Skeleton:
+    """The :class:`Skeleton` of ``text`` (the processed source blark parses; comments: blark's
+    comment tokens of it, from ``blark.util.find_and_clean_comments``)."""
+    spans = sorted((int(c.start_pos), int(c.end_pos)) for c in comments
+                   if c.type == "MULTI_LINE_COMMENT")
+    code_re = [_DIGITS_RE]
+    if prefix and f"{SKELETON_PREFIX}_" not in text.lower():
+        code_re.insert(0, re.compile(rf"(?<!\w){re.escape(prefix)}_"))
+    out: list[str] = []
+    edits: list[tuple[int, int, int, int]] = []
+    size = 0
+
+    def code(start: int, end: int) -> None:
+        nonlocal size
+        part = text[start:end]
+        found = sorted((m.start(), m.end(), k) for k, rx in enumerate(code_re)
+                       for m in rx.finditer(part))
+        pos = 0
+        for a, b, k in found:
+            if a < pos:  # inside an earlier match (digits of a prefix)
+                continue
+            out.append(part[pos:a])
+            size += a - pos
+            new = "1" if code_re[k] is _DIGITS_RE else f"{SKELETON_PREFIX}_"
+            edits.append((size, size + len(new), start + a, start + b))
+            out.append(new)
+            size += len(new)
+            pos = b
+        out.append(part[pos:])
+        size += len(part) - pos
+
+    pos = 0
+    for a, b in spans:
+        code(pos, a)
+        out.append("(**)")
+        size += 4
+        pos = b
+    code(pos, len(text))
+    return Skeleton("".join(out), tuple(edits))
+
+
+def _restore(tree: Any, skel: Skeleton, source: str, terminals: dict[str, Any]) -> tuple[Any, int]:
+    """``tree`` (blark's lark tree of ``skel``) with every token that covers an edit holding
+    the source's characters instead, each checked against its terminal's pattern (ExportError
+    if one fails); and how many edits the tokens covered."""
+    import lark
+
+    starts = [e[0] for e in skel.edits]
+    covered = 0
+
+    def token(tok: Any) -> Any:
+        nonlocal covered
+        a, b = int(tok.start_pos), int(tok.end_pos)
+        k = bisect.bisect_left(starts, a)
+        n = bisect.bisect_left(starts, b) - k
+        if n == 0:
+            return tok
+        covered += n
+        value = skel.original(a, b, source)
+        pattern = terminals.get(tok.type)
+        if pattern is None or not pattern.fullmatch(value):
+            raise ExportError(f"Structured Text: {value!r} is not a {tok.type} (blark)")
+        return lark.Token.new_borrow_pos(tok.type, value, tok)
+
+    def walk(node: Any) -> Any:
+        children = [walk(c) if isinstance(c, lark.Tree) else
+                    token(c) if isinstance(c, lark.Token) else c for c in node.children]
+        return lark.Tree(node.data, children, node._meta)
+
+    return walk(tree), covered
+
+
+def _skeleton_tree(skel: Skeleton) -> Any:
+    """blark's lark tree of a skeleton: from this process's memo, the folder named by
+    :data:`PARSE_CACHE_ENV`, or parsed (None on a syntax error)."""
+    import blark
+
+    key = hashlib.sha256(f"{blark.__version__}\0{skel.text}".encode()).hexdigest()
+    if key in _TREES:
+        _TREES.move_to_end(key)
+        return _TREES[key]
+    folder = os.environ.get(PARSE_CACHE_ENV)
+    stored = Path(folder) / f"{key}.tree.pickle" if folder else None
+    if stored is not None and stored.is_file():
+        tree = pickle.loads(stored.read_bytes())
+    else:
+        parse, _ = _blark()
+        result = parse.parse_source_code(skel.text)
+        if result.exception is not None:
+            return None
+        tree = result.tree
+        if stored is not None:  # atomically: processes may share the folder
+            stored.parent.mkdir(parents=True, exist_ok=True)
+            part = stored.with_suffix(f".{os.getpid()}.part")
+            part.write_bytes(pickle.dumps(tree))
+            os.replace(part, stored)
+    _TREES[key] = tree
+    while len(_TREES) > TREES_SIZE:
+        _TREES.popitem(last=False)
+    return tree
+
+
+def parse_text(text: str, prefix: str | None = None, direct: bool = False) -> Any:
+    """blark's ParseResult of ``text`` (ExportError on a syntax error). By default through the
+    text's :class:`Skeleton`: blark parses the skeleton (once per process, or per cache folder)
+    and each token covering a replaced part gets the text's characters back, checked against
+    its terminal's pattern: the tree blark gives for the text itself (a parse tree depends on
+    tokens' kinds, not their characters; tests/test_export_st_step.py compares the two).
+    direct: blark parses the text itself."""
+    import blark.util
+
+    parse, _ = _blark()
+    if direct:
+        result = parse.parse_source_code(text)
+        if result.exception is not None:
+            raise ExportError(f"blark cannot parse the Structured Text: {result.exception}")
+        return result
+    comments, processed = blark.util.find_and_clean_comments(text)
+    skel = skeleton(processed, comments, prefix)
+    parser = parse.get_parser()
+    terminals = {t.name: re.compile(t.pattern.to_regexp()) for t in parser.terminals}
+    tree = _skeleton_tree(skel)
+    if tree is None:  # the text's own parse reports the error where it is
+        return parse_text(text, direct=True)
+    tree, covered = _restore(tree, skel, processed, terminals)
+    if covered != len(skel.edits):  # a replaced part outside every token: not the same parse
+        return parse_text(text, direct=True)
+    return parse.ParseResult(source_code=text, item=None, processed_source_code=processed,
+                             comments=comments, tree=tree)
 
 
 # ---------------------------------------------------------------- run-time helpers
@@ -681,13 +850,16 @@ _MEMO: OrderedDict[str, tuple[Any, dict[bool, tuple[str, dict]]]] = OrderedDict(
 MEMO_SIZE = 4
 
 
-def load_st(text: str, cache: Path | None = None, fast: bool = True) -> StProgram:
+def load_st(text: str, cache: Path | None = None, fast: bool = True,
+            prefix: str | None = None) -> StProgram:
     """Parse ``text`` with blark (ExportError on a syntax error) and compile it. A text
     compiled before in this process is not parsed again (the last :data:`MEMO_SIZE` texts, by
     SHA-256; each call still gets a fresh namespace). cache: a folder of this process's own
     making where the compiled program of a text is kept (by the text's SHA-256), so the
     harness's later runs (other processes) skip blark's slow parse. fast: the compiler's lean
-    code (False: its plain translation, the same results; see :class:`_Compiler`)."""
+    code (False: its plain translation, the same results; see :class:`_Compiler`). prefix:
+    the export's identifier prefix, if known (texts of other booms then share a skeleton:
+    :func:`parse_text`)."""
     key = hashlib.sha256(text.encode("utf-8")).hexdigest()
     stored = None if cache is None else Path(cache) / f"{key}{'' if fast else '-plain'}.pickle"
     result, compiled = _MEMO.get(key, (None, {}))
@@ -697,10 +869,7 @@ def load_st(text: str, cache: Path | None = None, fast: bool = True) -> StProgra
         compiled[fast] = pickle.loads(stored.read_bytes())
     if fast not in compiled:
         if result is None:
-            parse, _ = _blark()
-            result = parse.parse_source_code(shrink_arrays(text)[0])
-            if result.exception is not None:
-                raise ExportError(f"blark cannot parse the Structured Text: {result.exception}")
+            result = parse_text(shrink_arrays(text)[0], prefix)
         compiler = _Compiler(result.transform(), shrink_arrays(text)[1], fast)
         compiled[fast] = (compiler.python(), compiler.consts)
     source, consts = compiled[fast]
@@ -806,7 +975,7 @@ class StHarness:
     def __call__(self, lines: list[str]) -> list[str]:
         out: list[str] = []
         try:
-            serve(load_st(self.text), self.prefix, lines, out.append)
+            serve(load_st(self.text, prefix=self.prefix), self.prefix, lines, out.append)
         except ExportError as exc:
             raise ExportError(f"the verification harness {self.name} failed: {exc}") from exc
         return "".join(out).splitlines()
