@@ -103,3 +103,19 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
     terminalreporter.section("CPU time per file")
     for path, seconds in sorted(per_file.items(), key=lambda kv: -kv[1]):
         write(f"{seconds:8.2f}s {100 * seconds / total:5.1f}%  {path}")
+
+
+@pytest.fixture(scope="session")
+def st_parse_cache(tmp_path_factory):
+    """One folder of blark parse trees of ST skeletons for the whole session, shared by the
+    xdist workers (boomtool.adapters.export.st_eval.PARSE_CACHE_ENV): texts of one template
+    are parsed once per session, not once per test or per worker."""
+    import os
+
+    from boomtool.adapters.export.st_eval import PARSE_CACHE_ENV
+
+    base = tmp_path_factory.getbasetemp()
+    folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "st-parse-cache"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(PARSE_CACHE_ENV, str(folder))
+        yield folder

@@ -96,16 +96,8 @@ def _bits(values: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------- Structured Text
 
 
-@pytest.mark.slow  # one blark parse of the whole text (~10 s CPU); the fast lane parses the
-# lookup and the step of the paper boom with acceleration limits (test_export_st_step.py)
-def test_st_parses_with_blark(small_st):
-    parse = importlib.import_module("blark.parse")
-    result = parse.parse_source_code(_st_text(small_st))
-    assert result.exception is None, result.exception
-    blocks = list(result.tree.find_data("function_block_type_declaration"))
-    assert len(blocks) == 2
-    assert [str(b.children[2]) for b in blocks] == [small_st.fb_name, small_st.step_name] == [
-        "paper_forwarder_schedule", "paper_forwarder_step"]
+# blark's parse of a whole exported text (lookup and step):
+# test_export_st_step.py::test_skeleton_parse_is_blarks_parse_of_the_whole_text
 
 
 def test_st_tables_equal_c_float32_exactly(small_st, small_c):

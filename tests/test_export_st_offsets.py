@@ -33,6 +33,8 @@ DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
 RUN_TIME_INPUTS = {"q", "r_dot", "z_dot", "slew_rate", "couple_slew", "dt", "use_memory",
                    "reset"}
 
+pytestmark = pytest.mark.usefixtures("st_parse_cache")
+
 
 def _st_text(pkg) -> str:
     return pkg.files[f"{pkg.prefix}.st"]

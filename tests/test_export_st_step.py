@@ -15,10 +15,17 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from boomtool.adapters.export import st_eval
 from boomtool.adapters.export.c_code import ExportOptions
 from boomtool.adapters.export.st import build_st_package
 from boomtool.adapters.export.st_eval import load_st, serve
-from boomtool.adapters.export.verify import STEP_TOL, _accel_excess, _memory_sequences
+from boomtool.adapters.export.verify import (
+    STEP_TOL,
+    _accel_excess,
+    _memory_sequences,
+    verify_cycles,
+    verify_lookup,
+)
 from boomtool.adapters.io.loader import load_spec
 from boomtool.app.cli import cli
 from boomtool.core.control import Controller, StepState, control_step
@@ -30,8 +37,13 @@ ROOT = Path(__file__).resolve().parent.parent
 BOOMS = sorted((ROOT / "booms").glob("*.yaml"))
 ACCEL = ROOT / "booms" / "paper-forwarder-accel.yaml"
 SMALL = ExportOptions(max_bytes=256, node_values="sampled")  # 4 x 5 tables: quick to build
+#: the default table size: its text has the skeleton of the CLI's exports of the paper booms
+#: (one blark parse for both: st_eval.parse_text)
+SAMPLED = ExportOptions(node_values="sampled")
 FLAG_INPUT_INVALID = 8
 FLAG_DEVIATED = 32
+
+pytestmark = pytest.mark.usefixtures("st_parse_cache")
 
 
 @pytest.fixture(scope="module")
@@ -48,10 +60,11 @@ def accel_spec():
 
 @pytest.fixture(scope="module")
 def accel_st(accel_spec):
-    """(package, compiled program, Python controller on the same tables); one blark parse."""
-    pkg = build_st_package(accel_spec, SMALL)
+    """(package, compiled program, Python controller on the same tables); default table
+    size, so the parse is the skeleton's of every paper boom's export."""
+    pkg = build_st_package(accel_spec, SAMPLED)
     (text,) = pkg.files.values()
-    program = load_st(text)
+    program = load_st(text, prefix=pkg.prefix)
     ctrl = Controller.from_spec(accel_spec, TableTwinSchedule(pkg.tables), "exact")
     return pkg, program, ctrl
 
@@ -248,6 +261,111 @@ def test_array_bounds_are_checked():
 def test_syntax_errors_are_reported():
     with pytest.raises(ExportError, match="blark cannot parse"):
         load_st("FUNCTION_BLOCK t\nVAR\nx : REAL;\nEND_VAR\nx := ;\nEND_FUNCTION_BLOCK\n")
+
+
+# ---------------------------------------------------------------- one parse per skeleton
+
+
+def _tiny(prefix: str, value: float, note: str) -> str:
+    return (f"(* {note} *)\nFUNCTION_BLOCK {prefix}_t\nVAR\nx : REAL;\ni : DINT;\n"
+            f"a : ARRAY[0..1] OF REAL := [{value}, 2.5];\nEND_VAR\n"
+            f"x := x + a[0] * {value};\ni := {round(value * 10)};\nEND_FUNCTION_BLOCK\n")
+
+
+def test_texts_of_one_template_share_one_parse(monkeypatch):
+    """Texts that differ in numbers, comments and the identifier prefix share a skeleton: the
+    second needs no blark parse (a broken parser is not reached) and runs with its own numbers
+    and names; the parse is blark's of the text itself."""
+    load_st(_tiny("sk_one", 1.5, "first"), prefix="sk_one")
+    for prefix, value, note in (("sk_one", 1.5, "first"), ("other_boom", 0.25, "2")):
+        text = _tiny(prefix, value, note)  # (the transformation to blark's tree is in place)
+        assert st_eval.parse_text(text, prefix).tree == st_eval.parse_text(text, direct=True).tree
+
+    def no_parse(text):
+        raise AssertionError("parsed again")
+
+    monkeypatch.setattr(st_eval, "_parse_source", no_parse)
+    second = load_st(_tiny("other_boom", 0.25, "second (* nested *) 12"), prefix="other_boom")
+    fb = second.new("other_boom_t")
+    fb()
+    assert (fb.v_x, fb.v_i) == (np.float32(0.25) * np.float32(0.25), 2)
+    with pytest.raises(AssertionError, match="parsed again"):  # another template
+        load_st(_tiny("sk_one", 1.5, "first").replace("x := x +", "x := x -"), prefix="sk_one")
+
+
+def test_a_keyword_made_by_the_prefix_is_refused():
+    """The prefix "end" makes the identifier END_IF, a keyword: its skeleton (the prefix
+    replaced) parses, but the token's characters fail blark's IDENTIFIER pattern; blark
+    itself refuses the text too."""
+    text = "FUNCTION_BLOCK end_if\nVAR\nx : REAL;\nEND_VAR\nx := 1.0;\nEND_FUNCTION_BLOCK\n"
+    with pytest.raises(ExportError, match="'end_if' is not a IDENTIFIER"):
+        load_st(text, prefix="end")
+    with pytest.raises(ExportError, match="blark cannot parse"):
+        load_st(text)
+
+
+@pytest.mark.slow
+def test_skeleton_parse_is_blarks_parse_of_the_whole_text(accel_st):
+    """blark parses a whole exported text (the paper boom with acceleration and deceleration
+    limits: lookup and step) itself: no error, the two function blocks, and the same tree,
+    token for token, as through the skeleton, so the same compiled program, constant for
+    constant (bits)."""
+    pkg, program, _ = accel_st
+    small, big = st_eval.shrink_arrays(pkg.files[f"{pkg.prefix}.st"])
+    direct = st_eval.parse_text(small, direct=True)
+    assert direct.exception is None
+    blocks = list(direct.tree.find_data("function_block_type_declaration"))
+    assert [str(b.children[2]) for b in blocks] == [pkg.fb_name, pkg.step_name] == [
+        "paper_forwarder_accel_schedule", "paper_forwarder_accel_step"]
+    through = st_eval.parse_text(small, pkg.prefix)  # the skeleton's (program's) parse
+    assert through.tree == direct.tree
+    assert [(t.type, str(t)) for t in through.tree.scan_values(lambda v: v is not None)] == \
+        [(t.type, str(t)) for t in direct.tree.scan_values(lambda v: v is not None)]
+    compiled = st_eval._Compiler(direct.transform(), big)
+    assert compiled.python() == program.source
+
+    def bits(value):
+        return [np.float32(v).tobytes() if isinstance(v, np.float32) else v for v in (
+            value if isinstance(value, list) else [value])]
+
+    assert {k: bits(v) for k, v in compiled.consts.items()} == \
+        {k: bits(program.namespace[k]) for k in compiled.consts}
+
+
+class _Both:
+    """A harness running the fast and the plain code of one text on fresh instances and
+    asserting the same answer lines (StHarness's interface)."""
+
+    name = "fast and plain"
+
+    def __init__(self, text: str, prefix: str):
+        self.text, self.prefix, self.lines = text, prefix, 0
+
+    def __call__(self, lines: list[str]) -> list[str]:
+        answers = []
+        for fast in (True, False):
+            out: list[str] = []
+            serve(load_st(self.text, fast=fast, prefix=self.prefix), self.prefix, lines,
+                  out.append)
+            answers.append(out)
+        assert answers[0] == answers[1]
+        self.lines += len(lines)
+        return "".join(answers[0]).splitlines()
+
+
+@pytest.mark.slow
+def test_fast_code_gives_the_plain_translations_bits_on_the_verify_cases(accel_st, accel_spec):
+    """The compiler's fast code and its plain translation answer the verification's every
+    case alike, character for character (9 significant digits: float32 exactly): the 10,014
+    lookups, the standard cycles, 2,000 random states and the step with memory along the
+    cycles and 6 random command sequences (acceleration and deceleration limits)."""
+    pkg, _, _ = accel_st
+    both = _Both(pkg.files[f"{pkg.prefix}.st"], pkg.prefix)
+    checks = verify_lookup(both, accel_spec, pkg) + verify_cycles(both, accel_spec, pkg)
+    assert any("step with memory" in c.name for c in checks)
+    assert all(c.passed for c in checks if "ST vs" in c.name or "C vs" in c.name), [
+        c.line() for c in checks]
+    assert both.lines > 10014 + 2000 + 6 * 1500
 
 
 # ---------------------------------------------------------------- whole exports (slow)

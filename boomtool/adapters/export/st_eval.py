@@ -25,6 +25,7 @@ stdin and stdout with ``python -m boomtool.adapters.export.st_eval FILE.st PREFI
 from __future__ import annotations
 
 import bisect
+import functools
 import hashlib
 import math
 import os
@@ -203,8 +204,7 @@ def _skeleton_tree(skel: Skeleton) -> Any:
     if stored is not None and stored.is_file():
         tree = pickle.loads(stored.read_bytes())
     else:
-        parse, _ = _blark()
-        result = parse.parse_source_code(skel.text)
+        result = _parse_source(skel.text)
         if result.exception is not None:
             return None
         tree = result.tree
@@ -219,6 +219,19 @@ def _skeleton_tree(skel: Skeleton) -> Any:
     return tree
 
 
+def _parse_source(text: str) -> Any:
+    """blark's ParseResult of ``text`` (its parse: the slow part)."""
+    parse, _ = _blark()
+    return parse.parse_source_code(text)
+
+
+@functools.lru_cache(maxsize=1)
+def _terminals() -> dict[str, re.Pattern]:
+    """Each terminal of blark's grammar: its pattern, compiled."""
+    parse, _ = _blark()
+    return {t.name: re.compile(t.pattern.to_regexp()) for t in parse.get_parser().terminals}
+
+
 def parse_text(text: str, prefix: str | None = None, direct: bool = False) -> Any:
     """blark's ParseResult of ``text`` (ExportError on a syntax error). By default through the
     text's :class:`Skeleton`: blark parses the skeleton (once per process, or per cache folder)
@@ -226,26 +239,25 @@ def parse_text(text: str, prefix: str | None = None, direct: bool = False) -> An
     its terminal's pattern: the tree blark gives for the text itself (a parse tree depends on
     tokens' kinds, not their characters; tests/test_export_st_step.py compares the two).
     direct: blark parses the text itself."""
-    import blark.util
-
-    parse, _ = _blark()
     if direct:
-        result = parse.parse_source_code(text)
+        result = _parse_source(text)
         if result.exception is not None:
             raise ExportError(f"blark cannot parse the Structured Text: {result.exception}")
         return result
+    terminals = _terminals()  # blark is there
+    import blark.parse
+    import blark.util
+
     comments, processed = blark.util.find_and_clean_comments(text)
     skel = skeleton(processed, comments, prefix)
-    parser = parse.get_parser()
-    terminals = {t.name: re.compile(t.pattern.to_regexp()) for t in parser.terminals}
     tree = _skeleton_tree(skel)
     if tree is None:  # the text's own parse reports the error where it is
         return parse_text(text, direct=True)
     tree, covered = _restore(tree, skel, processed, terminals)
     if covered != len(skel.edits):  # a replaced part outside every token: not the same parse
         return parse_text(text, direct=True)
-    return parse.ParseResult(source_code=text, item=None, processed_source_code=processed,
-                             comments=comments, tree=tree)
+    return blark.parse.ParseResult(source_code=text, item=None,
+                                   processed_source_code=processed, comments=comments, tree=tree)
 
 
 # ---------------------------------------------------------------- run-time helpers
