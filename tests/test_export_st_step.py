@@ -272,10 +272,11 @@ def _tiny(prefix: str, value: float, note: str) -> str:
             f"x := x + a[0] * {value};\ni := {round(value * 10)};\nEND_FUNCTION_BLOCK\n")
 
 
-def test_texts_of_one_template_share_one_parse(monkeypatch):
+def test_texts_of_one_template_share_one_parse(monkeypatch, st_parse_cache):
     """Texts that differ in numbers, comments and the identifier prefix share a skeleton: the
-    second needs no blark parse (a broken parser is not reached) and runs with its own numbers
-    and names; the parse is blark's of the text itself."""
+    second needs no blark parse (a broken parser is not reached; this process's trees
+    forgotten: the tree comes from the cache folder) and runs with its own numbers and names;
+    the parse is blark's of the text itself."""
     load_st(_tiny("sk_one", 1.5, "first"), prefix="sk_one")
     for prefix, value, note in (("sk_one", 1.5, "first"), ("other_boom", 0.25, "2")):
         text = _tiny(prefix, value, note)  # (the transformation to blark's tree is in place)
@@ -285,6 +286,8 @@ def test_texts_of_one_template_share_one_parse(monkeypatch):
         raise AssertionError("parsed again")
 
     monkeypatch.setattr(st_eval, "_parse_source", no_parse)
+    monkeypatch.setattr(st_eval, "_TREES", type(st_eval._TREES)())
+    assert list(st_parse_cache.glob("*.tree.pickle"))
     second = load_st(_tiny("other_boom", 0.25, "second (* nested *) 12"), prefix="other_boom")
     fb = second.new("other_boom_t")
     fb()

@@ -190,6 +190,32 @@ def _restore(tree: Any, skel: Skeleton, source: str, terminals: dict[str, Any]) 
     return walk(tree), covered
 
 
+def _token(*args: Any) -> Any:
+    import lark
+
+    return lark.Token(*args)
+
+
+def _tree_bytes(tree: Any) -> bytes:
+    """``tree`` pickled with every token's positions (lark's own pickling of a token keeps
+    neither its end nor its end line)."""
+    import copyreg
+    import io
+
+    import lark
+
+    def token(t: Any) -> tuple:
+        return _token, (t.type, t.value, t.start_pos, t.line, t.column, t.end_line,
+                        t.end_column, t.end_pos)
+
+    buffer = io.BytesIO()
+    pickler = pickle.Pickler(buffer)
+    pickler.dispatch_table = copyreg.dispatch_table.copy()
+    pickler.dispatch_table[lark.Token] = token
+    pickler.dump(tree)
+    return buffer.getvalue()
+
+
 def _skeleton_tree(skel: Skeleton) -> Any:
     """blark's lark tree of a skeleton: from this process's memo, the folder named by
     :data:`PARSE_CACHE_ENV`, or parsed (None on a syntax error)."""
@@ -211,7 +237,7 @@ def _skeleton_tree(skel: Skeleton) -> Any:
         if stored is not None:  # atomically: processes may share the folder
             stored.parent.mkdir(parents=True, exist_ok=True)
             part = stored.with_suffix(f".{os.getpid()}.part")
-            part.write_bytes(pickle.dumps(tree))
+            part.write_bytes(_tree_bytes(tree))
             os.replace(part, stored)
     _TREES[key] = tree
     while len(_TREES) > TREES_SIZE:
