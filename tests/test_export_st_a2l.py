@@ -36,6 +36,7 @@ from .conftest import console_script
 ROOT = Path(__file__).resolve().parent.parent
 FORWARDER = ROOT / "booms" / "paper-forwarder.yaml"
 SMALL = ExportOptions(max_bytes=256)  # a 4 x 5 grid: quick to parse
+pytestmark = pytest.mark.usefixtures("st_parse_cache")
 HOSTILE_NAMES = ['x*) END_FUNCTION_BLOCK (*', 'q"uote\'s \\ back\nnew */ line /* (* *) //',
                  "(*)(**)**)", "end_if"]
 
@@ -118,7 +119,7 @@ def _st_evaluator(pkg):
     from boomtool.adapters.export.st_eval import load_st
 
     text = render_st(pkg.tables, pkg.prefix, "boom", "0" * 64)
-    fb = load_st(text).new(pkg.fb_name)
+    fb = load_st(text, prefix=pkg.prefix).new(pkg.fb_name)
 
     def run(r, z):
         fb.v_r, fb.v_z = np.float32(r), np.float32(z)
@@ -167,9 +168,13 @@ def test_st_refuses_int16(spec, tmp_path):
 @pytest.mark.parametrize("name", [HOSTILE_NAMES[1], *(
     pytest.param(n, marks=pytest.mark.slow) for n in HOSTILE_NAMES if n != HOSTILE_NAMES[1])])
 def test_st_hostile_names_give_valid_files(small_st, name):
-    parse = importlib.import_module("blark.parse")
+    """The fast lane's name parsed by blark itself; the others through the lookup's skeleton
+    (st_eval.parse_text: the comments found by blark's own scanner in the text itself, each
+    replaced; one parse for all of them and the lookup tests')."""
+    from boomtool.adapters.export.st_eval import parse_text
+
     text = render_st(small_st.tables, "x_end_function_block", name, "0" * 64)
-    result = parse.parse_source_code(text)
+    result = parse_text(text, "x_end_function_block", direct=name == HOSTILE_NAMES[1])
     assert result.exception is None, result.exception
     assert len(list(result.tree.find_data("function_block_type_declaration"))) == 1
     assert st_comment_text(name) in text
@@ -179,14 +184,15 @@ def test_st_hostile_names_give_valid_files(small_st, name):
 
 
 def test_st_from_hostile_spec_name(spec):
-    parse = importlib.import_module("blark.parse")
+    from boomtool.adapters.export.st_eval import parse_text
+
     pkg = build_st_package(_renamed(spec, HOSTILE_NAMES[0]), SMALL)
     assert pkg.fb_name == "x_end_function_block_schedule"
     text = _st_text(pkg)
     # the name reaches only the header comment, before the step (whose parse is slow and
-    # covered by test_st_parses_with_blark): parse the header and the lookup
+    # covered by test_export_st_step.py): parse the header and the lookup (its skeleton)
     head, step = text.split("\nFUNCTION x_end_function_block_finite : BOOL\n")
-    assert parse.parse_source_code(head).exception is None
+    assert parse_text(head, pkg.prefix).exception is None
     assert "FUNCTION_BLOCK x_end_function_block_step\n" in step
 
 
