@@ -296,15 +296,22 @@ def test_texts_of_one_template_share_one_parse(monkeypatch, st_parse_cache):
         load_st(_tiny("sk_one", 1.5, "first").replace("x := x +", "x := x -"), prefix="sk_one")
 
 
-def test_a_keyword_made_by_the_prefix_is_refused():
+def test_a_keyword_made_by_the_prefix_is_refused(monkeypatch):
     """The prefix "end" makes the identifier END_IF, a keyword: its skeleton (the prefix
-    replaced) parses, but the token's characters fail blark's IDENTIFIER pattern; blark
-    itself refuses the text too."""
+    replaced) parses, but the token's characters fail blark's IDENTIFIER pattern, so blark
+    parses the text itself, and refuses it."""
     text = "FUNCTION_BLOCK end_if\nVAR\nx : REAL;\nEND_VAR\nx := 1.0;\nEND_FUNCTION_BLOCK\n"
-    with pytest.raises(ExportError, match="'end_if' is not a IDENTIFIER"):
-        load_st(text, prefix="end")
+    import blark.util
+
+    comments, processed = blark.util.find_and_clean_comments(text)
+    skel = st_eval.skeleton(processed, comments, "end")
+    assert "stpfx_if" in skel.text and st_eval._skeleton_tree(skel) is not None
+    parsed: list[str] = []
+    direct = st_eval._parse_source
+    monkeypatch.setattr(st_eval, "_parse_source", lambda t: parsed.append(t) or direct(t))
     with pytest.raises(ExportError, match="blark cannot parse"):
-        load_st(text)
+        load_st(text, prefix="end")
+    assert parsed == [text]
 
 
 @pytest.mark.slow

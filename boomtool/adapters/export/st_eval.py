@@ -159,10 +159,14 @@ def skeleton(text: str, comments: list[Any], prefix: str | None) -> Skeleton:
     return Skeleton("".join(out), tuple(edits))
 
 
+class _NotTheSame(Exception):
+    """A token's own characters do not match its terminal."""
+
+
 def _restore(tree: Any, skel: Skeleton, source: str, terminals: dict[str, Any]) -> tuple[Any, int]:
     """``tree`` (blark's lark tree of ``skel``) with every token that covers an edit holding
-    the source's characters instead, each checked against its terminal's pattern (ExportError
-    if one fails); and how many edits the tokens covered."""
+    the source's characters instead, each checked against its terminal's pattern
+    (_NotTheSame if one fails); and how many edits the tokens covered."""
     import lark
 
     starts = [e[0] for e in skel.edits]
@@ -179,7 +183,7 @@ def _restore(tree: Any, skel: Skeleton, source: str, terminals: dict[str, Any]) 
         value = skel.original(a, b, source)
         pattern = terminals.get(tok.type)
         if pattern is None or not pattern.fullmatch(value):
-            raise ExportError(f"Structured Text: {value!r} is not a {tok.type} (blark)")
+            raise _NotTheSame(f"{value!r} is not a {tok.type}")
         return lark.Token.new_borrow_pos(tok.type, value, tok)
 
     def walk(node: Any) -> Any:
@@ -262,7 +266,8 @@ def parse_text(text: str, prefix: str | None = None, direct: bool = False) -> An
     """blark's ParseResult of ``text`` (ExportError on a syntax error). By default through the
     text's :class:`Skeleton`: blark parses the skeleton (once per process, or per cache folder)
     and each token covering a replaced part gets the text's characters back, checked against
-    its terminal's pattern: the tree blark gives for the text itself (a parse tree depends on
+    its terminal's pattern (if one fails, blark parses the text itself): the tree blark gives
+    for the text itself (a parse tree depends on
     tokens' kinds, not their characters; tests/test_export_st_step.py compares the two).
     direct: blark parses the text itself."""
     if direct:
@@ -279,7 +284,10 @@ def parse_text(text: str, prefix: str | None = None, direct: bool = False) -> An
     tree = _skeleton_tree(skel)
     if tree is None:  # the text's own parse reports the error where it is
         return parse_text(text, direct=True)
-    tree, covered = _restore(tree, skel, processed, terminals)
+    try:
+        tree, covered = _restore(tree, skel, processed, terminals)
+    except _NotTheSame:  # the text's own parse decides
+        return parse_text(text, direct=True)
     if covered != len(skel.edits):  # a replaced part outside every token: not the same parse
         return parse_text(text, direct=True)
     return blark.parse.ParseResult(source_code=text, item=None,
