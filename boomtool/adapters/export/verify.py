@@ -18,6 +18,7 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import cast
@@ -157,9 +158,13 @@ def _run_harness_text(exe: Path, text: str) -> str:
     return proc.stdout
 
 
-def run_harness(exe: Path, lines: list[str]) -> list[list[str]]:
-    """The harness's answer to each input line, split into words."""
-    out = [line.split() for line in _run_harness_text(exe, "\n".join(lines) + "\n").splitlines()]
+def run_harness(exe: Path | Callable[[list[str]], list[str]],
+                lines: list[str]) -> list[list[str]]:
+    """The harness's answers to ``lines``, split into words. exe: the compiled harness, or an
+    in-process one called with the lines (:class:`boomtool.adapters.export.st_eval.StHarness`)."""
+    answers = (exe(lines) if callable(exe)
+               else _run_harness_text(exe, "\n".join(lines) + "\n").splitlines())
+    out = [line.split() for line in answers]
     if len(out) != len(lines):
         raise ExportError(f"the harness answered {len(out)} lines for {len(lines)} inputs")
     return out
