@@ -254,6 +254,35 @@ def test_line_saturation_matches_linprog_for_boxes_without_zero(p, n, centre, wi
     assert np.all(qdot <= np.array(hi) + 1e-9) and np.all(qdot >= np.array(lo) - 1e-9)
 
 
+def _planes_by_definition(p, n, disp_pos, disp_neg, flow, slew_flow):
+    """The pump's half-planes summed as defined: per sign pattern (bit i set: D⁺_i, else
+    −D⁻_i) α = s_flow + Σ_i c_i p_i, β = 0 + Σ_i c_i n_i, in joint order."""
+    planes = []
+    for mask in range(8):
+        alpha, beta = slew_flow, 0.0
+        for i in range(3):
+            c = disp_pos[i] if (mask >> i) & 1 else -disp_neg[i]
+            alpha += c * p[i]
+            beta += c * n[i]
+        planes.append((alpha, beta, flow))
+    return planes
+
+
+@settings(max_examples=300, deadline=None)
+@given(p=st.lists(st.floats(-5, 5), min_size=3, max_size=3),
+       n=st.lists(st.floats(-1, 1), min_size=3, max_size=3),
+       disp_pos=st.lists(st.floats(0.0, 1e-2), min_size=3, max_size=3),
+       disp_neg=st.lists(st.floats(0.0, 1e-2), min_size=3, max_size=3),
+       flow=st.floats(0.0, 1e-2), slew_flow=st.floats(-1e-2, 1e-2))
+def test_pump_half_planes_are_the_sign_patterns(p, n, disp_pos, disp_neg, flow, slew_flow):
+    """pump_half_planes (partial sums shared between the planes) gives the definition's
+    planes bit for bit, signed zeros too."""
+    got = pump_half_planes(p, n, disp_pos, disp_neg, flow, slew_flow)
+    want = _planes_by_definition(p, n, disp_pos, disp_neg, flow, slew_flow)
+    assert [tuple(v.hex() for v in plane) for plane in got] == [
+        tuple(v.hex() for v in plane) for plane in want]
+
+
 @settings(max_examples=400, deadline=None)
 @given(jac=st.lists(st.floats(-5, 5), min_size=6, max_size=6),
        target=st.lists(st.floats(-3, 3), min_size=2, max_size=2),

@@ -570,16 +570,24 @@ def pump_half_planes(p: tuple[float, ...], n: tuple[float, ...], disp_pos: Seque
                      slew_flow_per_scale: float = 0.0) -> list[tuple[float, float, float]]:
     """The pump limit Σ_i flow_i(s p_i + λ n_i) + s·slew_flow_per_scale ≤ flow as half-planes
     in (s, λ): flow_i(v) = max(D⁺_i v, −D⁻_i v), so the sum is at most ``flow`` iff it is for
-    every choice of sign per joint (2³ linear constraints). Joints (θ1, θ2, d3)."""
+    every choice of sign per joint (2³ linear constraints). Joints (θ1, θ2, d3).
+
+    Plane ``mask`` takes D⁺_i for the joints whose bit i is set, −D⁻_i for the others, and sums
+    the joints in order (α = ((s_flow + c0 p0) + c1 p1) + c2 p2, β alike from 0), the partial
+    sums of the first two joints shared between the planes."""
+    neg0, neg1, neg2 = -disp_neg[0], -disp_neg[1], -disp_neg[2]
+    pos0, pos1, pos2 = disp_pos[0], disp_pos[1], disp_pos[2]
+    a_lo, a_hi = slew_flow_per_scale + neg0 * p[0], slew_flow_per_scale + pos0 * p[0]
+    b_lo, b_hi = 0.0 + neg0 * n[0], 0.0 + pos0 * n[0]
+    a1, a2 = neg1 * p[1], pos1 * p[1]
+    b1, b2 = neg1 * n[1], pos1 * n[1]
+    alpha = (a_lo + a1, a_hi + a1, a_lo + a2, a_hi + a2)  # by the bits of joints 0 and 1
+    beta = (b_lo + b1, b_hi + b1, b_lo + b2, b_hi + b2)
     planes = []
-    for mask in range(8):
-        alpha = slew_flow_per_scale
-        beta = 0.0
-        for i in range(3):
-            c = disp_pos[i] if (mask >> i) & 1 else -disp_neg[i]
-            alpha += c * p[i]
-            beta += c * n[i]
-        planes.append((alpha, beta, flow))
+    for c in (neg2, pos2):
+        ap, bn = c * p[2], c * n[2]
+        planes += [(alpha[0] + ap, beta[0] + bn, flow), (alpha[1] + ap, beta[1] + bn, flow),
+                   (alpha[2] + ap, beta[2] + bn, flow), (alpha[3] + ap, beta[3] + bn, flow)]
     return planes
 
 
