@@ -532,29 +532,35 @@ def box_least_squares(jac: tuple[tuple[float, ...], tuple[float, ...]],
     best = (min(max(0.0, lo[0]), hi[0]), min(max(0.0, lo[1]), hi[1]),
             min(max(0.0, lo[2]), hi[2]))
     tr, tz = target
+    row_r, row_z = jac
     best_err = math.inf
-    for free in range(3):
-        i, j = [k for k in range(3) if k != free]
-        cr, cz = jac[0][free], jac[1][free]
+    for free, i, j in _FREE_AND_OTHERS:
+        cr, cz = row_r[free], row_z[free]
+        ri, rj, zi, zj = row_r[i], row_r[j], row_z[i], row_z[j]
+        lo_i, hi_i, lo_j, hi_j = lo[i], hi[i], lo[j], hi[j]
         norm = cr * cr + cz * cz
         # face: joint `free` at a bound, i and j exact
-        det = jac[0][i] * jac[1][j] - jac[0][j] * jac[1][i]
+        det = ri * zj - rj * zi
         if abs(det) > 1e-12:
             for bound in (lo[free], hi[free]):
                 rr, rz = tr - cr * bound, tz - cz * bound
-                vi = (rr * jac[1][j] - jac[0][j] * rz) / det
-                vj = (jac[0][i] * rz - rr * jac[1][i]) / det
-                if lo[i] <= vi <= hi[i] and lo[j] <= vj <= hi[j]:
+                vi = (rr * zj - rj * rz) / det
+                vj = (ri * rz - rr * zi) / det
+                if lo_i <= vi <= hi_i and lo_j <= vj <= hi_j:
                     out = [0.0, 0.0, 0.0]
                     out[free], out[i], out[j] = bound, vi, vj
                     return (out[0], out[1], out[2])
         # edges: i and j at bounds, `free` by 1-D least squares
-        for bi in (lo[i], hi[i]):
-            for bj in (lo[j], hi[j]):
-                rr = tr - jac[0][i] * bi - jac[0][j] * bj
-                rz = tz - jac[1][i] * bi - jac[1][j] * bj
+        lo_f, hi_f = lo[free], hi[free]
+        for bi in (lo_i, hi_i):
+            for bj in (lo_j, hi_j):
+                rr = tr - ri * bi - rj * bj
+                rz = tz - zi * bi - zj * bj
                 v = (cr * rr + cz * rz) / norm if norm > 0.0 else 0.0
-                v = min(max(v, lo[free]), hi[free])
+                if lo_f > v:  # min(max(v, lo_f), hi_f) without the calls
+                    v = lo_f
+                if hi_f < v:
+                    v = hi_f
                 er, ez = rr - cr * v, rz - cz * v
                 err = er * er + ez * ez
                 if err < best_err:
@@ -563,6 +569,10 @@ def box_least_squares(jac: tuple[tuple[float, ...], tuple[float, ...]],
                     out[free], out[i], out[j] = v, bi, bj
                     best = (out[0], out[1], out[2])
     return best
+
+
+#: (free joint, the other two) for :func:`box_least_squares`, in its search order
+_FREE_AND_OTHERS = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 
 
 def pump_half_planes(p: tuple[float, ...], n: tuple[float, ...], disp_pos: Sequence[float],
