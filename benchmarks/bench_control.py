@@ -1,6 +1,6 @@
 """Control step and paper-cycle speed, against a naive step in the same run.
 
-Run: python benchmarks/bench_control.py
+Run: python benchmarks/bench_control.py [--identical-to REV]
 Prints µs per control step (exact and paper saturation) and for a naive step
 (np.linalg.pinv of the 2×3 Jacobian plus clipping each joint to its limit), and the wall time of
 the whole paper cycle A→B→C→A at dt = 1 ms. Targets (issue 3): ≤ 10 µs per step, ≤ 0.3 s per
@@ -11,12 +11,22 @@ that boom's paper cycle replayed step by step; issue 14: "exact, offsets" is the
 of an offset geometry; "control_steps": control.control_steps, the memoryless step for many
 states at once in numpy, per state, on 10^5 random states). Best of several repeats, to damp a
 shared machine's noise.
+
+--identical-to REV (a git revision): instead, run random command sequences through the step
+(with memory: acceleration limits, the pump, the least-squares fallback; both saturation modes;
+four booms) and 200,000 direct box_least_squares calls (zero columns, rank one, point boxes) with
+this tree's code and with REV's (``git archive``, a subprocess), and print whether every output
+is the same bit for bit: the proof for a speedup that should not change a number.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import time
 import timeit
 from pathlib import Path
@@ -24,12 +34,13 @@ from pathlib import Path
 import numpy as np
 
 from boomtool.adapters.io.loader import load_spec
-from boomtool.core.control import Controller, StepState, control_step, control_steps
+from boomtool.core.control import Controller, StepState, control_step
 from boomtool.core.kinematics import jacobian_planar
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SERIES_COLUMNS, simulate
 
-SPEC = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
+ROOT = Path(__file__).resolve().parent.parent
+SPEC = ROOT / "booms" / "paper-forwarder.yaml"
 
 
 def naive_step(spec, q, r_dot, z_dot):
@@ -87,6 +98,8 @@ def main() -> None:
 
     results["exact, offsets"] = per_call_us(run_offsets)
     # many memoryless states at once (numpy; equal to control_step bit for bit)
+    from boomtool.core.control import control_steps  # (not in older trees: --identical-to)
+
     exact = Controller.from_spec(spec, schedule, "exact")
     count = 100_000
     lo, hi = np.array(exact.lower), np.array(exact.upper)
@@ -151,5 +164,85 @@ def main() -> None:
               f"with integration and logging)")
 
 
+def step_outputs(out: str) -> None:
+    """Save the outputs :func:`identical_to` compares to ``out`` (.npz): per boom and mode the
+    results of 8 random command sequences of 1,500 steps with memory, and box_least_squares."""
+    from boomtool.core.control import box_least_squares
+
+    arrays = {}
+    limits = {"truck-loader.yaml": ((0.8, 1.5, 2.0, 1.0), (1.6, 3.0, 1.0, 2.0)),
+              "harvester-long-reach.yaml": ((0.8, 1.5, 2.0, 1.0), None),
+              "truck-loader-offset.yaml": (None, None), "paper-forwarder-accel.yaml": (None, None)}
+    for name, (accel, decel) in limits.items():
+        spec = load_spec(ROOT / "booms" / name)
+        for mode in ("exact", "paper"):
+            ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), mode)
+            if accel is not None:
+                ctrl = dataclasses.replace(ctrl, accel=accel,
+                                           decel=(math.inf,) * 4 if decel is None else decel)
+            rng = np.random.default_rng(1)
+            rows = []
+            for k in range(8):
+                state = StepState()
+                q = [lo + rng.uniform(0.05, 0.95) * (hi - lo)
+                     for lo, hi in zip(ctrl.lower, ctrl.upper, strict=True)]
+                rd = zd = slew = 0.0
+                for _ in range(1500):
+                    if rng.random() < 0.03:
+                        heading, mag = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2.5)
+                        rd, zd = ((mag * math.cos(heading), mag * math.sin(heading))
+                                  if rng.random() >= 0.25 else (0.0, 0.0))
+                        slew = rng.uniform(-0.8, 0.8) if rd or zd else 0.0
+                    res = control_step(ctrl, tuple(q), rd, zd, slew, bool(k % 2), state)
+                    rows.append([*res.joint_speed, res.scale, res.pump_limited, res.deviated,
+                                 res.accel_limited, *res.saturated, *res.blocked])
+                    q = [min(max(q[i] + 1e-3 * res.joint_speed[i], ctrl.lower[i]),
+                             ctrl.upper[i]) for i in range(4)]
+            arrays[f"{name} {mode}"] = np.array(rows, dtype=float)
+    rng = np.random.default_rng(3)
+    boxes = []
+    for k in range(200_000):
+        jac = rng.uniform(-3, 3, (2, 3))
+        if k % 7 == 0:
+            jac[:, rng.integers(0, 3)] = 0.0
+        if k % 11 == 0:
+            jac[1] = jac[0] * rng.uniform(-2, 2)
+        centre, width = rng.uniform(-1, 1, 3), rng.uniform(0, 0.5, 3)
+        if k % 5 == 0:
+            width[rng.integers(0, 3)] = 0.0
+        target = rng.uniform(-2, 2, 2) if k % 13 else np.zeros(2)
+        boxes.append(box_least_squares((tuple(jac[0].tolist()), tuple(jac[1].tolist())),
+                                       tuple(target.tolist()), tuple((centre - width).tolist()),
+                                       tuple((centre + width).tolist())))
+    arrays["box_least_squares"] = np.array(boxes)
+    np.savez(out, **arrays)
+
+
+def identical_to(rev: str) -> None:
+    """Print, per boom and mode, whether this tree's step gives REV's outputs bit for bit."""
+    with tempfile.TemporaryDirectory() as tmp:
+        old = Path(tmp) / "old"
+        old.mkdir()
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
+        files = {}
+        for label, tree in (("this tree", ROOT), (rev, old)):
+            files[label] = Path(tmp) / f"{len(files)}.npz"
+            code = (f"import sys; sys.path.insert(0, {str(tree)!r}); "
+                    f"sys.path.insert(1, {str(ROOT / 'benchmarks')!r}); "
+                    f"import bench_control; bench_control.step_outputs({str(files[label])!r})")
+            env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+            subprocess.run([sys.executable, "-c", code], check=True, cwd=tree, env=env)
+        new, ref = np.load(files["this tree"]), np.load(files[rev])
+        print(f"control step outputs of this tree against {rev} (bit for bit)")
+        for key in ref.files:
+            same = np.array_equal(new[key].view(np.int64), ref[key].view(np.int64))
+            print(f"  {key:<36} {len(ref[key]):>7} rows  {'identical' if same else 'DIFFERENT'}")
+
+
 if __name__ == "__main__":
-    main()
+    if "--identical-to" in sys.argv:
+        identical_to(sys.argv[sys.argv.index("--identical-to") + 1])
+    else:
+        main()
