@@ -532,29 +532,35 @@ def box_least_squares(jac: tuple[tuple[float, ...], tuple[float, ...]],
     best = (min(max(0.0, lo[0]), hi[0]), min(max(0.0, lo[1]), hi[1]),
             min(max(0.0, lo[2]), hi[2]))
     tr, tz = target
+    row_r, row_z = jac
     best_err = math.inf
-    for free in range(3):
-        i, j = [k for k in range(3) if k != free]
-        cr, cz = jac[0][free], jac[1][free]
+    for free, i, j in _FREE_AND_OTHERS:
+        cr, cz = row_r[free], row_z[free]
+        ri, rj, zi, zj = row_r[i], row_r[j], row_z[i], row_z[j]
+        lo_i, hi_i, lo_j, hi_j = lo[i], hi[i], lo[j], hi[j]
         norm = cr * cr + cz * cz
         # face: joint `free` at a bound, i and j exact
-        det = jac[0][i] * jac[1][j] - jac[0][j] * jac[1][i]
+        det = ri * zj - rj * zi
         if abs(det) > 1e-12:
             for bound in (lo[free], hi[free]):
                 rr, rz = tr - cr * bound, tz - cz * bound
-                vi = (rr * jac[1][j] - jac[0][j] * rz) / det
-                vj = (jac[0][i] * rz - rr * jac[1][i]) / det
-                if lo[i] <= vi <= hi[i] and lo[j] <= vj <= hi[j]:
+                vi = (rr * zj - rj * rz) / det
+                vj = (ri * rz - rr * zi) / det
+                if lo_i <= vi <= hi_i and lo_j <= vj <= hi_j:
                     out = [0.0, 0.0, 0.0]
                     out[free], out[i], out[j] = bound, vi, vj
                     return (out[0], out[1], out[2])
         # edges: i and j at bounds, `free` by 1-D least squares
-        for bi in (lo[i], hi[i]):
-            for bj in (lo[j], hi[j]):
-                rr = tr - jac[0][i] * bi - jac[0][j] * bj
-                rz = tz - jac[1][i] * bi - jac[1][j] * bj
+        lo_f, hi_f = lo[free], hi[free]
+        for bi in (lo_i, hi_i):
+            for bj in (lo_j, hi_j):
+                rr = tr - ri * bi - rj * bj
+                rz = tz - zi * bi - zj * bj
                 v = (cr * rr + cz * rz) / norm if norm > 0.0 else 0.0
-                v = min(max(v, lo[free]), hi[free])
+                if lo_f > v:  # min(max(v, lo_f), hi_f) without the calls
+                    v = lo_f
+                if hi_f < v:
+                    v = hi_f
                 er, ez = rr - cr * v, rz - cz * v
                 err = er * er + ez * ez
                 if err < best_err:
@@ -565,21 +571,33 @@ def box_least_squares(jac: tuple[tuple[float, ...], tuple[float, ...]],
     return best
 
 
+#: (free joint, the other two) for :func:`box_least_squares`, in its search order
+_FREE_AND_OTHERS = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+
+
 def pump_half_planes(p: tuple[float, ...], n: tuple[float, ...], disp_pos: Sequence[float],
                      disp_neg: Sequence[float], flow: float,
                      slew_flow_per_scale: float = 0.0) -> list[tuple[float, float, float]]:
     """The pump limit Σ_i flow_i(s p_i + λ n_i) + s·slew_flow_per_scale ≤ flow as half-planes
     in (s, λ): flow_i(v) = max(D⁺_i v, −D⁻_i v), so the sum is at most ``flow`` iff it is for
-    every choice of sign per joint (2³ linear constraints). Joints (θ1, θ2, d3)."""
+    every choice of sign per joint (2³ linear constraints). Joints (θ1, θ2, d3).
+
+    Plane ``mask`` takes D⁺_i for the joints whose bit i is set, −D⁻_i for the others, and sums
+    the joints in order (α = ((s_flow + c0 p0) + c1 p1) + c2 p2, β alike from 0), the partial
+    sums of the first two joints shared between the planes."""
+    neg0, neg1, neg2 = -disp_neg[0], -disp_neg[1], -disp_neg[2]
+    pos0, pos1, pos2 = disp_pos[0], disp_pos[1], disp_pos[2]
+    a_lo, a_hi = slew_flow_per_scale + neg0 * p[0], slew_flow_per_scale + pos0 * p[0]
+    b_lo, b_hi = 0.0 + neg0 * n[0], 0.0 + pos0 * n[0]
+    a1, a2 = neg1 * p[1], pos1 * p[1]
+    b1, b2 = neg1 * n[1], pos1 * n[1]
+    alpha = (a_lo + a1, a_hi + a1, a_lo + a2, a_hi + a2)  # by the bits of joints 0 and 1
+    beta = (b_lo + b1, b_hi + b1, b_lo + b2, b_hi + b2)
     planes = []
-    for mask in range(8):
-        alpha = slew_flow_per_scale
-        beta = 0.0
-        for i in range(3):
-            c = disp_pos[i] if (mask >> i) & 1 else -disp_neg[i]
-            alpha += c * p[i]
-            beta += c * n[i]
-        planes.append((alpha, beta, flow))
+    for c in (neg2, pos2):
+        ap, bn = c * p[2], c * n[2]
+        planes += [(alpha[0] + ap, beta[0] + bn, flow), (alpha[1] + ap, beta[1] + bn, flow),
+                   (alpha[2] + ap, beta[2] + bn, flow), (alpha[3] + ap, beta[3] + bn, flow)]
     return planes
 
 
