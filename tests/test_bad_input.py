@@ -597,17 +597,5 @@ def test_escapes_are_not_echoed_raw(corpus):
     assert "\x1b" not in result.output and "\\x1b" in result.output
 
 
-@pytest.mark.slow
-def test_tune_lists_and_replaces_only_its_own_files(tmp_path):
-    out = tmp_path / "pkg"
-    out.mkdir()
-    (out / "notes.txt").write_text("mine")
-    result = CliRunner().invoke(cli, ["tune", "-o", str(out), "--grid", "40"])
-    assert result.exit_code == 0, result.output
-    listed = [line.strip() for line in result.stdout.splitlines()[1:]]
-    assert "notes.txt" not in listed and "tuned.yaml" in listed and "c/paper_forwarder.c" in listed
-    assert (out / "notes.txt").read_text() == "mine"
-    assert _no_stage_left(tmp_path)
-    assert ".stage-" not in (out / "report.html").read_text()
-    manifest = json.loads((out / ".boomtool-manifest.json").read_text())
-    assert sorted(manifest["files"]) == sorted(listed)
+
+# tune lists and replaces only its own files: tests/test_check_tune.py's whole tune run

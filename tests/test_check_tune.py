@@ -333,9 +333,21 @@ def test_junit_counts_and_cli(tmp_path):
 
 @pytest.mark.slow  # the whole tune: fit, C export with verification, HTML and PDF
 def test_tune_writes_every_promised_file_and_its_c_compiles(tmp_path):
+    """One whole tune into a folder that holds a file of the user's: every promised file, the
+    results, the verdict, a C file that compiles; and tune lists and replaces only its own
+    files (the user's stays, no staging folder is left, the manifest lists what it wrote)."""
     out = tmp_path / "pkg"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
     result = CliRunner().invoke(cli, ["tune", "-o", str(out), "--grid", "60"])
     assert result.exit_code == 0, result.output
+    listed = [line.strip() for line in result.stdout.splitlines()[1:]]
+    assert "notes.txt" not in listed and "tuned.yaml" in listed and "c/paper_forwarder.c" in listed
+    assert (out / "notes.txt").read_text() == "mine"
+    assert not [p for p in tmp_path.iterdir() if ".stage-" in p.name]
+    assert ".stage-" not in (out / "report.html").read_text()
+    manifest = json.loads((out / ".boomtool-manifest.json").read_text())
+    assert sorted(manifest["files"]) == sorted(listed)
     for name in ("tuned.yaml", "report.html", "report.pdf", "results.json",
                  "c/paper_forwarder.h", "c/paper_forwarder.c", "c/paper_forwarder_data.c",
                  "c/paper_forwarder.a2l"):
