@@ -597,5 +597,4 @@ def test_escapes_are_not_echoed_raw(corpus):
     assert "\x1b" not in result.output and "\\x1b" in result.output
 
 
-
 # tune lists and replaces only its own files: tests/test_check_tune.py's whole tune run
