@@ -80,8 +80,12 @@ def _verifiable_specs():
 @pytest.mark.parametrize("path", _verifiable_specs())
 @pytest.mark.parametrize("storage", ["float32", "int16"])
 def test_verify_passes_on_every_boom_with_a_schedule(path, storage, tmp_path):
+    """The C export verifies back to back on every boom. The float32 default export (minimax
+    nodes) is verified on every boom by check's export gate (test_check_tune.py's
+    booms_serial), so here float32 takes sampled nodes (no LP); int16 keeps the defaults."""
     spec = load_spec(path)
-    res = export_c(spec, tmp_path, storage=storage, verify=True)
+    nodes = "sampled" if storage == "float32" else "minimax"
+    res = export_c(spec, tmp_path, storage=storage, verify=True, node_values=nodes)
     assert res.verification.passed, res.text()
     names = [c.name for c in res.verification.checks]
     assert any("sanitizer" in n for n in names)
