@@ -338,18 +338,6 @@ def test_templates_are_found():
     assert (template_dir() / "report.html.j2").is_file()
 
 
-@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
-def test_report_modules_never_load_pyplot():
-    code = ("import sys\nfrom boomtool.adapters.io.loader import load_spec\n"
-            "from boomtool.adapters.report import build_report, render\n"
-            f"data = build_report(load_spec({str(PAPER)!r}))\n"
-            "render(data, 'html'); render(data, 'pdf')\n"
-            "print('matplotlib.pyplot' in sys.modules)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.strip() == "False"
-
-
 # ------------------------------------------------------------------ the HTML
 
 def test_html_is_self_contained(paper_html, paper_data):
@@ -587,22 +575,60 @@ def runner() -> CliRunner:
     return CliRunner()
 
 
-# the fast lane's PDF is of the URDF boom (no schedule: 4 pages); the slow lane's the paper boom's
-@pytest.mark.parametrize("pdf_spec", [pytest.param(BOOMS / "truck-loader.urdf", id="urdf-pdf"),
-                                      pytest.param(PAPER, id="paper-pdf",
-                                                   marks=pytest.mark.slow)])
-def test_cli_report_html_and_pdf(runner, tmp_path, monkeypatch, pdf_spec):
-    monkeypatch.setenv("SOURCE_DATE_EPOCH", str(int(NOW.timestamp())))
-    html = tmp_path / "out" / "report.html"
-    result = runner.invoke(cli, ["report", str(PAPER), "-o", str(html), "--cycle", "paper-abc"])
-    assert result.exit_code == 0, result.output
-    assert f"wrote {html}" in result.output
+def _check_cli_reports(runs: list[tuple[int, str]], html: Path, pdf: Path) -> None:
+    """The two `boomtool report` runs of :func:`_cli_report_args` (exit code, output) and
+    their files."""
+    (code, output), (pdf_code, pdf_output) = runs
+    assert code == 0, output
+    assert f"wrote {html}" in output
     assert "2024-05-01 12:30:00 UTC" in html.read_text(encoding="utf-8")
-    pdf = tmp_path / "report.bin"
-    result = runner.invoke(cli, ["report", str(pdf_spec), "-o", str(pdf), "--format", "pdf",
-                                 "--mode", "paper"])
-    assert result.exit_code == 0, result.output
+    assert pdf_code == 0, pdf_output
     assert pdf.read_bytes().startswith(b"%PDF")
+
+
+def _cli_report_args(tmp_path: Path, pdf_spec: Path) -> tuple[list[list[str]], Path, Path]:
+    """The paper boom's HTML report (one cycle) and ``pdf_spec``'s PDF (paper mode), by CLI."""
+    html, pdf = tmp_path / "out" / "report.html", tmp_path / "report.bin"
+    return ([["report", str(PAPER), "-o", str(html), "--cycle", "paper-abc"],
+             ["report", str(pdf_spec), "-o", str(pdf), "--format", "pdf", "--mode", "paper"]],
+            html, pdf)
+
+
+def test_cli_report_html_and_pdf(runner, tmp_path, monkeypatch):
+    """The fast lane's PDF is of the URDF boom (no schedule: 4 pages); the paper boom's is
+    made by test_cli_report_in_a_fresh_interpreter_never_loads_pyplot."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", str(int(NOW.timestamp())))
+    commands, html, pdf = _cli_report_args(tmp_path, BOOMS / "truck-loader.urdf")
+    runs = []
+    for args in commands:
+        result = runner.invoke(cli, args)
+        runs.append((result.exit_code, result.output))
+    _check_cli_reports(runs, html, pdf)
+
+
+#: Runs `boomtool report` (CliRunner) for each argument list in argv[1] (JSON) and prints the
+#: exit codes and outputs, and whether matplotlib.pyplot was ever imported, as JSON.
+_FRESH_REPORT = """import json, sys
+from click.testing import CliRunner
+from boomtool.app.cli import cli
+runs = [(r.exit_code, r.output) for r in (CliRunner().invoke(cli, a)
+                                          for a in json.loads(sys.argv[1]))]
+print(json.dumps({"runs": runs, "pyplot": "matplotlib.pyplot" in sys.modules}))
+"""
+
+
+@pytest.mark.slow  # two whole reports of the paper boom (HTML, PDF) in a new interpreter
+def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path):
+    """The paper boom's HTML and PDF reports by the CLI, in an interpreter that imported
+    nothing else: the files are written, and the report modules never load pyplot (only the
+    object-oriented Figure API, which keeps no global state between reports)."""
+    commands, html, pdf = _cli_report_args(tmp_path, PAPER)
+    env = {**os.environ, "SOURCE_DATE_EPOCH": str(int(NOW.timestamp()))}
+    done = subprocess.run([sys.executable, "-c", _FRESH_REPORT, json.dumps(commands)],
+                          capture_output=True, text=True, check=True, env=env)
+    answer = json.loads(done.stdout)
+    _check_cli_reports([tuple(r) for r in answer["runs"]], html, pdf)
+    assert answer["pyplot"] is False
 
 
 def test_cli_report_errors(runner, tmp_path):
