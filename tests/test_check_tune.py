@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
+import sys
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -301,6 +303,21 @@ def test_jobs_2_equals_jobs_1(booms_serial):
     parallel = gating.run_checks(paths, gating.Criteria(), jobs=2)
     serial = [r for r in booms_serial if Path(r.path).name in PARALLEL_PAIR]
     assert check_results.to_json(parallel) == check_results.to_json(serial)
+
+
+@pytest.mark.slow  # a check of the truck loader on a one-worker Dask cluster
+def test_check_on_a_scheduler_gives_the_same_results(booms_serial):
+    """`check --scheduler local:1 --json` in a new interpreter (the variant checked on a Dask
+    worker) prints the serial check's row (booms_serial) of the truck loader, a spec over a
+    URDF (the worker reads the URDF beside it)."""
+    row = next(r for r in booms_serial if Path(r.path).name == "truck-loader.yaml")
+    root = BOOMS.parent
+    done = subprocess.run([sys.executable, "-m", "boomtool.app.cli", "check", row.path,
+                           "--json", "--scheduler", "local:1"], capture_output=True, text=True,
+                          cwd=root, env={**os.environ, "PYTHONPATH": str(root)})
+    assert done.returncode == (0 if row.passed else 1), done.stderr
+    expected = json.dumps(check_results.to_json([row]), allow_nan=False)
+    assert json.loads(done.stdout) == json.loads(expected)
 
 
 @pytest.mark.slow  # a C export with verification

@@ -479,20 +479,6 @@ def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path
                                                               ).read_bytes()
 
 
-@pytest.mark.slow
-def test_check_on_a_scheduler_gives_the_same_results(tmp_path):
-    target = "booms/truck-loader.yaml"
-    root = PAPER.parent.parent
-    env = {**os.environ, "PYTHONPATH": str(root)}
-    local = subprocess.run([sys.executable, "-m", "boomtool.app.cli", "check", target, "--json"],
-                           capture_output=True, text=True, cwd=root, env=env)
-    dask = subprocess.run([sys.executable, "-m", "boomtool.app.cli", "check", target, "--json",
-                           "--scheduler", "local:1"], capture_output=True, text=True, cwd=root,
-                          env=env)
-    assert dask.returncode == local.returncode, dask.stderr
-    assert json.loads(dask.stdout) == json.loads(local.stdout)
-
-
 def test_sweep_core_is_pure():
     code = ("import sys, json\nimport boomtool.core.sweep.space, boomtool.core.sweep.pareto, "
             "boomtool.core.sweep.optimize\nprint(json.dumps([m for m in ['click', 'yaml', "
