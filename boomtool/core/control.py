@@ -41,7 +41,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from boomtool.core.errors import SimulationError
-from boomtool.core.hydraulics import JointActuator, joint_actuators
+from boomtool.core.hydraulics import CylinderGeometry, JointActuator, joint_actuators
 from boomtool.core.kinematics import (
     arm_vectors_scalar,
     horizontal_radius,
@@ -1000,15 +1000,15 @@ def control_steps(ctrl: Controller, q: np.ndarray, r_dot: np.ndarray, z_dot: np.
     row (tests/test_control.py proves it; the same IEEE operations in the same order, the
     trigonometry from :mod:`math`).
 
-    numpy carries the common case (exact saturation, no pump, off the singular band, every
-    null-vector component beyond ``NULL_EPS``); the other rows, and every row in paper mode or
-    with the pump, are handed to control_step itself."""
+    numpy carries the common case (exact saturation, with or without the pump, off the
+    singular band, every null-vector component beyond ``NULL_EPS``); the other rows, and every
+    row in paper mode, are handed to control_step itself."""
     q = np.asarray(q, dtype=float)
     rd, zd, sr = (np.asarray(v, dtype=float) for v in (r_dot, z_dot, slew_rate))
     couple = np.asarray(couple_slew, dtype=bool)
     count = len(q)
     speeds, scale = np.zeros((count, 4)), np.zeros(count)
-    if ctrl.mode == "exact" and ctrl.pump is None:
+    if ctrl.mode == "exact":
         with np.errstate(all="ignore"):  # rows left to control_step may divide by zero
             slow = _batch_rows(ctrl, q, rd, zd, sr, couple, speeds, scale)
     else:
@@ -1080,7 +1080,7 @@ def _tapers(distance: np.ndarray, width: float) -> np.ndarray:
 def _batch_rows(ctrl: Controller, q: np.ndarray, rd: np.ndarray, zd: np.ndarray,
                 sr: np.ndarray, couple: np.ndarray, speeds: np.ndarray,
                 scale: np.ndarray) -> np.ndarray:
-    """:func:`control_steps`' numpy path (exact mode, no pump, no memory): fills ``speeds``
+    """:func:`control_steps`' numpy path (exact mode, no memory): fills ``speeds``
     and ``scale`` in place and returns the indices of the rows it leaves to control_step."""
     geo = ctrl.geometry
     t1, t2, d3 = q[:, 1], q[:, 2], q[:, 3]
@@ -1137,18 +1137,71 @@ def _batch_rows(ctrl: Controller, q: np.ndarray, rd: np.ndarray, zd: np.ndarray,
     slew_cap = np.where(couple & (sr != 0.0), _min(1.0, up), 1.0)
     for i in range(3):
         fallback |= (n[i] >= -NULL_EPS) & (n[i] <= NULL_EPS)
-    s, lam = _exact_rows(p, n, lo, hi, lambda_pref, slew_cap)
+    slew_fixed = _min(_max(sr, slew_lo), slew_hi)
+    planes = None
+    if ctrl.pump is not None:
+        slew_fixed, planes = _pump_rows(ctrl.pump, q, p, n, sr, couple, slew_fixed)
+    s, lam = _exact_rows(p, n, lo, hi, lambda_pref, slew_cap, planes)
     planar = []
     for i in range(3):
         v = s * p[i] + lam * n[i]
         planar.append(np.where(v > hi[i], hi[i], np.where(v < lo[i], lo[i], v)))
-    slew = np.where(couple, _min(_max(s * sr, slew_lo), slew_hi),
-                    _min(_max(sr, slew_lo), slew_hi))
+    slew = np.where(couple, _min(_max(s * sr, slew_lo), slew_hi), slew_fixed)
     out = np.stack([slew, *planar], axis=1)
     finite = np.all(np.isfinite(out), axis=1) & np.isfinite(s)
     speeds[:] = np.where(finite[:, None], out, 0.0)
     scale[:] = np.where(finite, s, 0.0)
     return np.flatnonzero(fallback)
+
+
+def _displacements(pump: PumpModel, q: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """:meth:`PumpModel.displacement` for N states (N, 4): (D⁺, D⁻) per joint, (N,) each, with
+    :meth:`CylinderGeometry.length_lever`'s operations (its trigonometry from :mod:`math`)."""
+    pos, neg = [], []
+    for i, model in enumerate(pump.joints):
+        if not isinstance(model, CylinderGeometry):
+            big, small = model.displacement(0.0)
+            pos.append(np.full(len(q), big))
+            neg.append(np.full(len(q), small))
+            continue
+        a, b = model.a, model.b
+        gamma = q[:, i] + model.gamma0
+        length = np.sqrt(np.abs(a * a + b * b - 2.0 * a * b * _math(math.cos, gamma)))
+        lever = a * b * _math(math.sin, gamma) / (length + (length == 0.0))
+        mag = np.abs(lever)
+        big, small = model.piston * mag, model.annulus * mag
+        extends = lever >= 0.0
+        pos.append(np.where(extends, big, small))
+        neg.append(np.where(extends, small, big))
+    return pos, neg
+
+
+def _pump_rows(pump: PumpModel, q: np.ndarray, p, n, sr: np.ndarray, couple: np.ndarray,
+               slew_fixed: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
+    """:func:`saturate`'s pump for N memoryless rows: the slew's share (the cylindrical slew
+    cut to the whole pump) and :func:`pump_half_planes`. Returns (the cylindrical slew speed
+    [rad/s] (N,), the 8 half-planes (α, β, γ), (N,) each)."""
+    dpos, dneg = _displacements(pump, q)
+    flow = pump.flow
+    slew_term = np.where(couple, np.where(sr > 0.0, dpos[0] * sr, -dneg[0] * sr), 0.0)
+    slew_flow = np.where(slew_fixed > 0.0, dpos[0] * slew_fixed, -dneg[0] * slew_fixed)
+    over = ~couple & (slew_flow > flow)
+    slew_fixed = np.where(over, slew_fixed * (flow / slew_flow), slew_fixed)
+    gamma = np.where(couple, flow, np.where(over, flow - flow, flow - slew_flow))
+    # pump_half_planes, element by element
+    neg0, neg1, neg2 = -dneg[1], -dneg[2], -dneg[3]
+    pos0, pos1, pos2 = dpos[1], dpos[2], dpos[3]
+    a_lo, a_hi = slew_term + neg0 * p[0], slew_term + pos0 * p[0]
+    b_lo, b_hi = 0.0 + neg0 * n[0], 0.0 + pos0 * n[0]
+    a1, a2 = neg1 * p[1], pos1 * p[1]
+    b1, b2 = neg1 * n[1], pos1 * n[1]
+    alpha = (a_lo + a1, a_hi + a1, a_lo + a2, a_hi + a2)
+    beta = (b_lo + b1, b_hi + b1, b_lo + b2, b_hi + b2)
+    planes = []
+    for c in (neg2, pos2):
+        ap, bn = c * p[2], c * n[2]
+        planes += [(alpha[k] + ap, beta[k] + bn, gamma) for k in range(4)]
+    return slew_fixed, planes
 
 
 def _schedule_rows(schedule: Schedule, r: np.ndarray, z: np.ndarray
@@ -1165,41 +1218,69 @@ def _schedule_rows(schedule: Schedule, r: np.ndarray, z: np.ndarray
     return rows[:, 0], rows[:, 1], rows[:, 2]
 
 
-def _exact_rows(p, n, lo, hi, lambda_pref: np.ndarray, s_max: np.ndarray
+def _exact_rows(p, n, lo, hi, lambda_pref: np.ndarray, s_max: np.ndarray,
+                half_planes: list[tuple[np.ndarray, ...]] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`exact_saturation` (no half-planes, not strict) element by element, for null
-    components beyond NULL_EPS: (s, λ), (N,) each."""
-    lower, upper = [], []  # (a, b, 1 + |b|) per joint
+    """:func:`exact_saturation` (not strict) element by element, for null components beyond
+    NULL_EPS: (s, λ), (N,) each. half_planes: (α, β, γ), (N,) each, as exact_saturation's;
+    each row's lines in the scalar's order (a line a row does not have is masked out)."""
+    count = len(s_max)
+    lower, upper = [], []  # (a, b, 1 + |b|, mask or None) per line
     for i in range(3):
         b = -p[i] / n[i]
         size = 1.0 + np.abs(b)
         positive = n[i] > 0.0
-        lower.append((np.where(positive, lo[i], hi[i]) / n[i], b, size))
-        upper.append((np.where(positive, hi[i], lo[i]) / n[i], b, size))
-    s_best, s_low = s_max, np.zeros(len(s_max))
-    feasible = np.ones(len(s_max), dtype=bool)
-    for a_lo, b_lo, m_lo in lower:
-        for a_hi, b_hi, m_hi in upper:
+        lower.append((np.where(positive, lo[i], hi[i]) / n[i], b, size, None))
+        upper.append((np.where(positive, hi[i], lo[i]) / n[i], b, size, None))
+    s_best, s_low = s_max, np.zeros(count)
+    feasible = np.ones(count, dtype=bool)
+    for alpha, beta, gamma in half_planes or ():
+        null = (beta >= -NULL_EPS) & (beta <= NULL_EPS)
+        ratio = gamma / alpha
+        s_best = np.where(null & (alpha > 0.0) & (ratio < s_best), ratio, s_best)
+        s_low = np.where(null & (alpha < 0.0) & (ratio > s_low), ratio, s_low)
+        feasible &= ~(null & (alpha == 0.0) & (gamma < 0.0))
+        b = -alpha / beta
+        line = (gamma / beta, b, 1.0 + np.abs(alpha / beta))
+        upper.append((*line, ~null & (beta > 0.0)))
+        lower.append((*line, ~null & ~(beta > 0.0)))
+    for k, (a_lo, b_lo, m_lo, in_lo) in enumerate(lower):
+        for j, (a_hi, b_hi, m_hi, in_hi) in enumerate(upper):
+            if k == j and k >= 3:  # a half-plane is a lower or an upper line, never both
+                continue
             slope = b_lo - b_hi
             tol = PARALLEL_EPS * (m_lo + m_hi - 1.0)
             crossing = (a_hi - a_lo) / slope
             above, below = slope > tol, slope < -tol
+            parallel_ok = (above | below
+                           | ~(a_lo > a_hi + FEASIBLE_EPS * (1.0 + np.abs(a_lo) + np.abs(a_hi))))
+            pair = _both(in_lo, in_hi)
+            if pair is not None:
+                above, below, parallel_ok = above & pair, below & pair, parallel_ok | ~pair
             s_best = np.where(above & (crossing < s_best), crossing, s_best)
             s_low = np.where(below & (crossing > s_low), crossing, s_low)
-            feasible &= (above | below
-                         | ~(a_lo > a_hi + FEASIBLE_EPS * (1.0 + np.abs(a_lo) + np.abs(a_hi))))
+            feasible &= parallel_ok
     ok = feasible & (s_low <= s_best + FEASIBLE_EPS * (1.0 + _min(np.abs(s_best), 1e300)))
     s_best = np.where(s_best < s_low, s_low, s_best)
-    lam_lo = np.full(len(s_max), -math.inf)
-    lam_hi = np.full(len(s_max), math.inf)
-    for a, b, _ in lower:
+    lam_lo = np.full(count, -math.inf)
+    lam_hi = np.full(count, math.inf)
+    for a, b, _, mask in lower:
         line = a + b * s_best
-        lam_lo = np.where(line > lam_lo, line, lam_lo)
-    for a, b, _ in upper:
+        better = line > lam_lo
+        lam_lo = np.where(better if mask is None else better & mask, line, lam_lo)
+    for a, b, _, mask in upper:
         line = a + b * s_best
-        lam_hi = np.where(line < lam_hi, line, lam_hi)
+        better = line < lam_hi
+        lam_hi = np.where(better if mask is None else better & mask, line, lam_hi)
     lam = np.where(lam_lo > lam_hi, 0.5 * (lam_lo + lam_hi),
                    np.where(lambda_pref < lam_lo, lam_lo,
                             np.where(lambda_pref > lam_hi, lam_hi, lambda_pref)))
     lam = np.where(np.isfinite(lam), lam, 0.0)
     return np.where(ok, s_best, 0.0), np.where(ok, lam, 0.0)
+
+
+def _both(x: np.ndarray | None, y: np.ndarray | None) -> np.ndarray | None:
+    """x & y for optional masks (None: every row)."""
+    if x is None:
+        return y
+    return x if y is None else x & y
