@@ -382,7 +382,7 @@ def _variants(path) -> dict[str, Controller]:
     out["accel"] = dataclasses.replace(ctrl, accel=(0.8, 1.5, 2.0, 1.0),
                                        decel=(1.6, 3.0, 1.0, math.inf))
     out["no braking zone"] = dataclasses.replace(ctrl, braking_zone=(0.0, 0.0, 0.0, 0.0))
-    if spec.hydraulics is not None:  # the pump and paper mode: control_step for every row
+    if spec.hydraulics is not None:  # the pump (see also test_control_steps_with_the_pump)
         out["pump"] = Controller.from_spec(spec, make_schedule(spec.schedule), "exact")
     out["paper"] = dataclasses.replace(ctrl, mode="paper")
     return out
@@ -413,16 +413,77 @@ def test_control_steps_equal_control_step_bit_for_bit(path, monkeypatch):
     """control_steps (numpy over many states) gives control_step's speeds and scale bit for
     bit, on random states and on the step's decision boundaries, for every boom with its own
     schedule and with acceleration limits, without braking zones, with the pump and in paper
-    mode; the numpy path carries most rows (the rest go to control_step itself)."""
+    mode; the numpy path carries most rows (the rest go to control_step itself), paper mode
+    none."""
     rng = np.random.default_rng(7)
     for name, ctrl in _variants(path).items():
         rows = _decision_states(ctrl, rng, 40)
         left = _rows_left_to_control_step(ctrl, rows, monkeypatch)
-        if name in ("pump", "paper"):
+        if name == "paper":
             assert left == len(rows[0])
         else:
             assert 0 < left < 0.5 * len(rows[0]), (name, left)
         _assert_same_bits(ctrl, *rows)
+
+
+def _pump_states(ctrl: Controller, rng: np.random.Generator, count: int):
+    """``count`` random states (up to 10 % beyond each position limit), tip commands up to
+    2.5 m/s and slew rates up to 1 rad/s (both joystick modes), then the pump's decision
+    boundaries: each row's command scaled by the scale control_step found for it and that
+    scale's floating-point neighbours (the pump just binding, or just not), cylindrical slew
+    rates whose flow is the whole pump (and neighbours), pure-slew and zero tip commands.
+    Returns (q (N, 4), r_dot, z_dot, slew_rate, couple)."""
+    lo, hi = np.array(ctrl.lower), np.array(ctrl.upper)
+    span = hi - lo
+    q = rng.uniform(lo - 0.1 * span, hi + 0.1 * span, (count, 4))
+    cmd = rng.uniform(-2.5, 2.5, (count, 3))
+    cmd[:, 2] /= 2.5
+    couple = rng.integers(0, 2, count).astype(bool)
+    qs, cmds, couples = [q], [cmd], [couple]
+    scales = _one_by_one(ctrl, q, cmd[:, 0], cmd[:, 1], cmd[:, 2], couple)[:, 4]
+    for direction in (-np.inf, None, np.inf):
+        factor = scales if direction is None else np.nextafter(scales, direction)
+        qs.append(q)
+        cmds.append(cmd * factor[:, None])
+        couples.append(couple)
+    assert ctrl.pump is not None
+    whole = np.array([ctrl.pump.flow / ctrl.pump.displacement(tuple(row))[0][0] for row in q])
+    for v in (np.nextafter(whole, -np.inf), whole, np.nextafter(whole, np.inf)):
+        for sign in (1.0, -1.0):
+            slew = cmd.copy()
+            slew[:, 2] = sign * v
+            qs.append(q)
+            cmds.append(slew)
+            couples.append(np.zeros(count, dtype=bool))
+    for keep in ((2,), ()):
+        only = np.zeros_like(cmd)
+        only[:, keep] = cmd[:, keep]
+        qs.append(q)
+        cmds.append(only)
+        couples.append(couple)
+    cmd_all = np.concatenate(cmds)
+    return (np.concatenate(qs), cmd_all[:, 0], cmd_all[:, 1], cmd_all[:, 2],
+            np.concatenate(couples))
+
+
+BOOMS_WITH_PUMPS = [p for p in BOOMS_WITH_SCHEDULES if load_spec(p).hydraulics is not None]
+
+
+@pytest.mark.parametrize("path", BOOMS_WITH_PUMPS, ids=lambda p: p.name)
+def test_control_steps_with_the_pump_bit_for_bit(path, monkeypatch):
+    """With the pump (exact mode, memoryless) control_steps gives control_step's speeds and
+    scale bit for bit on random states with commands up to 2.5 m/s and on the pump's decision
+    boundaries, and numpy carries most rows, most of the rows where the pump binds among them."""
+    spec = load_spec(path)
+    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), "exact")
+    rows = _pump_states(ctrl, np.random.default_rng(5), 300)
+    left = _rows_left_to_control_step(ctrl, rows, monkeypatch)
+    q, rd, zd, sr, couple = rows
+    bound = sum(control_step(ctrl, tuple(q[k].tolist()), float(rd[k]), float(zd[k]),
+                             float(sr[k]), bool(couple[k])).pump_limited for k in range(len(q)))
+    assert left < 0.5 * len(q), left
+    assert bound > 0.3 * len(q) and bound - left > 0.5 * bound, (bound, left)
+    _assert_same_bits(ctrl, *rows)
 
 
 @pytest.mark.slow

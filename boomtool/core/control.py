@@ -1176,8 +1176,12 @@ def _displacements(pump: PumpModel, q: np.ndarray) -> tuple[list[np.ndarray], li
     return pos, neg
 
 
+#: a half-plane α s + β λ ≤ γ for N rows: (α, β, γ), (N,) each
+_Plane = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
 def _pump_rows(pump: PumpModel, q: np.ndarray, p, n, sr: np.ndarray, couple: np.ndarray,
-               slew_fixed: np.ndarray) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]]]:
+               slew_fixed: np.ndarray) -> tuple[np.ndarray, list[_Plane]]:
     """:func:`saturate`'s pump for N memoryless rows: the slew's share (the cylindrical slew
     cut to the whole pump) and :func:`pump_half_planes`. Returns (the cylindrical slew speed
     [rad/s] (N,), the 8 half-planes (α, β, γ), (N,) each)."""
@@ -1197,7 +1201,7 @@ def _pump_rows(pump: PumpModel, q: np.ndarray, p, n, sr: np.ndarray, couple: np.
     b1, b2 = neg1 * n[1], pos1 * n[1]
     alpha = (a_lo + a1, a_hi + a1, a_lo + a2, a_hi + a2)
     beta = (b_lo + b1, b_hi + b1, b_lo + b2, b_hi + b2)
-    planes = []
+    planes: list[_Plane] = []
     for c in (neg2, pos2):
         ap, bn = c * p[2], c * n[2]
         planes += [(alpha[k] + ap, beta[k] + bn, gamma) for k in range(4)]
@@ -1219,13 +1223,15 @@ def _schedule_rows(schedule: Schedule, r: np.ndarray, z: np.ndarray
 
 
 def _exact_rows(p, n, lo, hi, lambda_pref: np.ndarray, s_max: np.ndarray,
-                half_planes: list[tuple[np.ndarray, ...]] | None = None
+                half_planes: list[_Plane] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`exact_saturation` (not strict) element by element, for null components beyond
     NULL_EPS: (s, λ), (N,) each. half_planes: (α, β, γ), (N,) each, as exact_saturation's;
     each row's lines in the scalar's order (a line a row does not have is masked out)."""
     count = len(s_max)
-    lower, upper = [], []  # (a, b, 1 + |b|, mask or None) per line
+    # (a, b, 1 + |b|, the rows that have the line: a mask, or None for every row) per line
+    lower: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]] = []
+    upper: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]] = []
     for i in range(3):
         b = -p[i] / n[i]
         size = 1.0 + np.abs(b)
