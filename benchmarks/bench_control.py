@@ -9,7 +9,8 @@ cycle on a 2-core machine; issue 11: ≤ 12 µs per step with acceleration limit
 limits bind, every 5th command a release, mostly the least-squares fallback; "accel, cycle":
 that boom's paper cycle replayed step by step; issue 14: "exact, offsets" is the general P law
 of an offset geometry; "control_steps": control.control_steps, the memoryless step for many
-states at once in numpy, per state, on 10^5 random states). Best of several repeats, to damp a
+states at once in numpy, per state, on 10^5 random states; issue 15: "control_steps, pump": the
+same with the pump, on the offset truck loader). Best of several repeats, to damp a
 shared machine's noise.
 
 --identical-to REV (a git revision): instead, run random command sequences through the step
@@ -109,6 +110,20 @@ def main() -> None:
              np.arange(count) % 2 == 1)
     results["control_steps"] = min(timeit.repeat(lambda: control_steps(exact, *batch), number=1,
                                                  repeat=3)) / count * 1e6
+    # ... with the pump (issue 15): the offset truck loader, 20,000 random states, tip commands
+    # up to 2.5 m/s and slew rates up to 1 rad/s, so that the pump binds on most rows
+    truck = load_spec(SPEC.parent / "truck-loader-offset.yaml")
+    pumped = Controller.from_spec(truck, make_schedule(truck.schedule), "exact")
+    count = 20_000
+    lo, hi = np.array(pumped.lower), np.array(pumped.upper)
+    cmd = rng.uniform(-2.5, 2.5, (count, 3))
+    pump_batch = (rng.uniform(lo, hi, (count, 4)), cmd[:, 0], cmd[:, 1], cmd[:, 2] / 2.5,
+                  np.arange(count) % 2 == 1)
+    results["control_steps, pump"] = min(timeit.repeat(lambda: control_steps(pumped, *pump_batch),
+                                                       number=1, repeat=3)) / count * 1e6
+    bound = np.mean([control_step(pumped, tuple(row[0].tolist()), *map(float, row[1:4]),
+                                  bool(row[4])).pump_limited
+                     for row in zip(*(a[:2000] for a in pump_batch), strict=True)])
     # the step with acceleration limits active (issue 11): the paper boom with limits, one
     # StepState carried from call to call across the random states, every 5th command released
     accel_spec = load_spec(SPEC.parent / "paper-forwarder-accel.yaml")
@@ -147,10 +162,11 @@ def main() -> None:
     results["accel, cycle"] = per_call_us(run_cycle)
     print(f"  (accel, random: the state carried across random states, every 5th command a "
           f"release; accel, cycle: the paper cycle replayed, {share:.0%} of its steps at an "
-          f"acceleration limit; cycle, no state: the same steps without acceleration limits)")
+          f"acceleration limit; cycle, no state: the same steps without acceleration limits; "
+          f"control_steps, pump: the pump binds on {bound:.0%} of the rows)")
     for name, us in results.items():
         base = results["cycle, no state"] if name == "accel, cycle" else results["exact"]
-        print(f"  {name:<16} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "
+        print(f"  {name:<19} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "
               f"{us / base:.2f} x {'no state' if name == 'accel, cycle' else 'exact'})")
     print("paper cycle A-B-C-A at dt = 1 ms, end to end (best of 3)")
     for mode in ("exact", "paper"):
