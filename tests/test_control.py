@@ -486,6 +486,26 @@ def test_control_steps_with_the_pump_bit_for_bit(path, monkeypatch):
     _assert_same_bits(ctrl, *rows)
 
 
+@pytest.fixture(scope="module")
+def offset_pump_ctrl() -> Controller:
+    spec = load_spec(next(p for p in BOOMS_WITH_PUMPS if p.name == "truck-loader-offset.yaml"))
+    return Controller.from_spec(spec, make_schedule(spec.schedule), "exact")
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.1, 1.1), st.floats(-0.1, 1.1), st.floats(-0.1, 1.1),
+                          st.floats(-0.1, 1.1), st.floats(-2.5, 2.5), st.floats(-2.5, 2.5),
+                          st.floats(-1.0, 1.0), st.booleans()), min_size=1, max_size=12))
+def test_control_steps_with_the_pump_property(offset_pump_ctrl, rows):
+    """Any states (as fractions of each joint's range, up to 10 % beyond) and commands: the
+    pump step of control_steps is control_step's, bit for bit."""
+    ctrl = offset_pump_ctrl
+    table = np.array(rows)
+    lo, hi = np.array(ctrl.lower), np.array(ctrl.upper)
+    q = lo + table[:, :4] * (hi - lo)
+    _assert_same_bits(ctrl, q, table[:, 4], table[:, 5], table[:, 6], table[:, 7] == 1.0)
+
+
 @pytest.mark.slow
 def test_control_steps_on_the_table_twin(paper_spec):
     """The table twin's numpy lookup (the exporters' Python reference) inside control_steps:
