@@ -177,13 +177,15 @@ def test_parameter_list_is_written_next_to_the_st(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("boom", ["truck-loader", "truck-loader-offset"])
+@pytest.mark.parametrize("boom", ["truck-loader-offset"])
 def test_decel_and_offsets_in_the_st_verify_back_to_back(boom, tmp_path):
-    """The truck loader and its offset variant with accel and decel limits on every joint
-    (decel above accel on some, below on others), the pump and, for the offset variant, every
-    geometry offset: ``export --target st --verify`` (the written ST parsed with blark and run
-    against the Python step along the standard cycles, 2,000 random states and 6 random
-    command sequences with memory) passes; the figures are printed (pytest -s)."""
+    """The offset truck loader with accel and decel limits on every joint (decel above accel
+    on some, below on others), the pump and every geometry offset: ``export --target st
+    --verify`` (the written ST parsed with blark and run against the Python step along the
+    standard cycles, 2,000 random states and 6 random command sequences with memory) passes;
+    the figures are printed (pytest -s). The decel rule is the same ST with or without
+    offsets; the truck loader without offsets verifies in test_export_st_verify_every_boom
+    (its decel in the C: test_export.py's test_decel_limits_in_the_c_match_python)."""
     spec = _with_decel(load_spec(BOOMS / f"{boom}.yaml"))
     assert spec.geometry.has_offsets == (boom == "truck-loader-offset")
     res = export_st(spec, tmp_path, verify=True, node_values="sampled")
