@@ -86,6 +86,7 @@ def _line(kind: str, q, cmd, couple: int, dt: float) -> str:
     return f"{kind} " + " ".join(f"{float(v):.9g}" for v in (*q, *cmd)) + f" {couple} {dt:.9g}"
 
 
+@pytest.mark.slow  # the accel boom's ST step: one blark parse (~12 s CPU) per session
 def test_step_parses_with_state_in_the_instance(accel_st, accel_spec):
     pkg, program, _ = accel_st
     assert program.parsed.exception is None
@@ -104,6 +105,7 @@ def test_step_parses_with_state_in_the_instance(accel_st, accel_spec):
     assert "ATAN2" not in text and "LREAL" not in text
 
 
+@pytest.mark.slow  # the accel boom's ST step: one blark parse (~12 s CPU) per session
 def test_step_back_to_back_random_states_and_sequences(accel_st, accel_spec):
     """Memoryless random states (both joystick modes) and random command sequences with memory
     (acceleration limits active): ST speeds within STEP_TOL of each limit of the Python step,
@@ -135,6 +137,7 @@ def test_step_back_to_back_random_states_and_sequences(accel_st, accel_spec):
     assert np.any((out[300:, 8].astype(int) & FLAG_DEVIATED) != 0)  # the fallback ran
 
 
+@pytest.mark.slow  # the accel boom's ST step: one blark parse (~12 s CPU) per session
 def test_zero_command_gives_exactly_zero_speeds(accel_st):
     """Stop on release in the ST: zero command, any state, memoryless or from rest: every
     speed exactly 0 (not merely small)."""
@@ -150,6 +153,7 @@ def test_zero_command_gives_exactly_zero_speeds(accel_st):
     assert np.all(out[:, :4] == 0.0)
 
 
+@pytest.mark.slow  # the accel boom's ST step: one blark parse (~12 s CPU) per session
 def test_calibrated_speed_limit_is_obeyed(accel_st, accel_spec):
     """A calibratable written on the instance takes effect: halve every speed limit and the ST
     equals the Python step of a controller with halved limits."""
@@ -176,6 +180,7 @@ def test_calibrated_speed_limit_is_obeyed(accel_st, accel_spec):
                 accel_spec).max() / 2)
 
 
+@pytest.mark.slow  # the accel boom's ST step: one blark parse (~12 s CPU) per session
 def test_invalid_inputs_stop_with_a_flag(accel_st):
     pkg, program, ctrl = accel_st
     good = (0.1, 0.5, 1.0, 0.5)
