@@ -82,9 +82,11 @@ def _verifiable_specs():
 def test_verify_passes_on_every_boom_with_a_schedule(path, storage, tmp_path):
     """The C export verifies back to back on every boom. The float32 default export (minimax
     nodes) is verified on every boom by check's export gate (test_check_tune.py's
-    booms_serial), so here float32 takes sampled nodes (no LP); int16 keeps the defaults."""
+    booms_serial), so here float32 takes sampled nodes (no LP); int16 keeps the default
+    minimax nodes on the paper boom (the verification does not depend on how the nodes were
+    chosen; test_table_design.py fits int16 minimax tables at the default options)."""
     spec = load_spec(path)
-    nodes = "sampled" if storage == "float32" else "minimax"
+    nodes = "minimax" if storage == "int16" and path.name == PAPER.name else "sampled"
     res = export_c(spec, tmp_path, storage=storage, verify=True, node_values=nodes)
     assert res.verification.passed, res.text()
     names = [c.name for c in res.verification.checks]
