@@ -301,6 +301,29 @@ def test_texts_of_one_template_share_one_parse(monkeypatch, st_parse_cache):
         load_st(_tiny("sk_one", 1.5, "first").replace("x := x +", "x := x -"), prefix="sk_one")
 
 
+def test_a_damaged_or_unwritable_parse_cache_is_only_a_miss(monkeypatch, tmp_path):
+    """A cache file that is not a pickled tree is parsed again and rewritten; a cache
+    "folder" that is a file loses only the cache: the parse is blark's either way, no
+    traceback."""
+    text = _tiny("sk_cache", 0.5, "cache")
+    direct = st_eval.parse_text(text, direct=True).tree
+
+    def parse(folder: Path):
+        monkeypatch.setenv(st_eval.PARSE_CACHE_ENV, str(folder))
+        monkeypatch.setattr(st_eval, "_TREES", type(st_eval._TREES)())
+        return st_eval.parse_text(text, "sk_cache").tree
+
+    assert parse(tmp_path / "cache") == direct
+    (entry,) = (tmp_path / "cache").glob("*.tree.pickle")
+    entry.write_text("garbage\n")
+    assert parse(tmp_path / "cache") == direct
+    assert entry.read_bytes() != b"garbage\n"  # rewritten with the tree
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    assert parse(blocker) == direct
+    assert blocker.read_text() == "x"
+
+
 def test_a_keyword_made_by_the_prefix_is_refused(monkeypatch):
     """The prefix "end" makes the identifier END_IF, a keyword: its skeleton (the prefix
     replaced) parses, but the token's characters fail blark's IDENTIFIER pattern, so blark

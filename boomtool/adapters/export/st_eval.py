@@ -25,6 +25,7 @@ stdin and stdout with ``python -m boomtool.adapters.export.st_eval FILE.st PREFI
 from __future__ import annotations
 
 import bisect
+import contextlib
 import functools
 import hashlib
 import math
@@ -231,22 +232,43 @@ def _skeleton_tree(skel: Skeleton) -> Any:
         return _TREES[key]
     folder = os.environ.get(PARSE_CACHE_ENV)
     stored = Path(folder) / f"{key}.tree.pickle" if folder else None
-    if stored is not None and stored.is_file():
-        tree = pickle.loads(stored.read_bytes())
-    else:
+    tree = _stored_tree(stored) if stored is not None else None
+    if tree is None:
         result = _parse_source(skel.text)
         if result.exception is not None:
             return None
         tree = result.tree
-        if stored is not None:  # atomically: processes may share the folder
-            stored.parent.mkdir(parents=True, exist_ok=True)
-            part = stored.with_suffix(f".{os.getpid()}.part")
-            part.write_bytes(_tree_bytes(tree))
-            os.replace(part, stored)
+        if stored is not None:
+            _store_tree(stored, tree)
     _TREES[key] = tree
     while len(_TREES) > TREES_SIZE:
         _TREES.popitem(last=False)
     return tree
+
+
+def _stored_tree(stored: Path) -> Any:
+    """The tree kept in the cache file ``stored``, or None if there is none or it cannot be
+    read (a damaged or foreign file is a miss: the skeleton is parsed again and rewritten)."""
+    import lark
+
+    try:
+        tree = pickle.loads(stored.read_bytes())
+    except Exception:  # any unreadable entry is only a miss
+        return None
+    return tree if isinstance(tree, lark.Tree) else None
+
+
+def _store_tree(stored: Path, tree: Any) -> None:
+    """Keep ``tree`` in the cache file ``stored``, atomically (processes may share the folder);
+    a folder that cannot be written only loses the cache."""
+    part = stored.with_suffix(f".{os.getpid()}.part")
+    try:
+        stored.parent.mkdir(parents=True, exist_ok=True)
+        part.write_bytes(_tree_bytes(tree))
+        os.replace(part, stored)
+    except OSError:
+        with contextlib.suppress(OSError):
+            part.unlink()
 
 
 def _parse_source(text: str) -> Any:
