@@ -265,9 +265,8 @@ def _categories() -> dict[str, str]:
     return out
 
 
-@pytest.mark.parametrize("storage,pow2", [("float32", False),
-                                          pytest.param("int16", False, marks=pytest.mark.slow),
-                                          pytest.param("int16", True, marks=pytest.mark.slow)])
+@pytest.mark.slow  # cppcheck's MISRA addon: ~3.5 s of the test per case plus cppcheck's own CPU
+@pytest.mark.parametrize("storage,pow2", [("float32", False), ("int16", False), ("int16", True)])
 def test_misra_no_required_or_mandatory_findings(tmp_path, storage, pow2):
     cppcheck = shutil.which("cppcheck")
     assert cppcheck is not None, "cppcheck is needed (apt-get install cppcheck)"
@@ -300,6 +299,7 @@ def _section(elf: Path, name: str, tmp: Path) -> tuple[int, bytes]:
     return int(m.group(2), 16), blob.read_bytes()
 
 
+@pytest.mark.slow  # compiles an object file and reads it back with objcopy (~3 s)
 def test_a2l_constants_read_back_from_the_elf(truck, tmp_path):
     """Compile the package with debug info, let a2ltool fill in every address from the ELF,
     then read each CHARACTERISTIC's value at its address in the ELF's read-only data, convert

@@ -179,6 +179,7 @@ def test_table_gradient_limit_at_a_design_speed(paper_spec, coarse_map):
     assert np.max(np.abs(np.diff(values, axis=1))) <= 0.8 * g * dz + rounding
 
 
+@pytest.mark.slow  # two whole fits (~3.4 s); export determinism stays in the fast lane
 def test_fit_is_deterministic(paper_spec):
     a = fit(paper_spec, "circles", grid=60, nd3=21)
     b = fit(paper_spec, "circles", grid=60, nd3=21)

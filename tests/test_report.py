@@ -96,7 +96,11 @@ def evil_data(paper_mapping_module):
 
 @pytest.fixture(scope="module")
 def evil_html(evil_data) -> str:
-    return render_html(evil_data)
+    """The evil spec's HTML with every figure drawn empty: titles, captions and names go
+    through the template as in a real report, without drawing eight figures again (the paper
+    report's HTML draws them; the evil spec's figures are drawn by the all-pages PDF test)."""
+    blank = tuple(dataclasses.replace(f, draw=lambda fig: None) for f in evil_data.figures)
+    return render_html(dataclasses.replace(evil_data, figures=blank))
 
 
 # ------------------------------------------------------------------ the data
@@ -369,6 +373,7 @@ def test_spec_strings_in_pdf_are_plain_text(evil_data, figures):
 
 # ------------------------------------------------------------------ the PDF
 
+@pytest.mark.slow  # the whole paper PDF (~4.5 s) and poppler; fast lane: the text pages
 def test_pdf_renders_with_the_expected_pages(paper_pdf, tmp_path):
     pdftoppm = _tool("pdftoppm", "poppler-utils")
     path = tmp_path / "report.pdf"
@@ -528,6 +533,7 @@ IMAGES_JS = """Promise.all(Array.from(document.images).map(img => img.decode().t
     () => [0, 0, 0])))"""
 
 
+@pytest.mark.slow  # a browser (CPU outside the test's own); fast lane: the HTML checks above
 def test_html_in_headless_chromium(paper_html, paper_data, tmp_path, chromium):
     page = tmp_path / "report.html"
     page.write_text(paper_html, encoding="utf-8")
@@ -557,6 +563,7 @@ def test_html_in_headless_chromium(paper_html, paper_data, tmp_path, chromium):
         (Path(SHOTS) / "html-printed.pdf").write_bytes(printed)
 
 
+@pytest.mark.slow  # a browser; fast lane: test_spec_strings_are_escaped_in_html
 def test_escaped_name_shows_as_text_in_chromium(evil_data, evil_html, tmp_path, chromium):
     page = tmp_path / "evil.html"
     page.write_text(evil_html, encoding="utf-8")
@@ -594,6 +601,7 @@ def _cli_report_args(tmp_path: Path, pdf_spec: Path) -> tuple[list[list[str]], P
             html, pdf)
 
 
+@pytest.mark.slow  # two whole reports by the CLI (~6 s); fast lane: test_cli_report_errors
 def test_cli_report_html_and_pdf(runner, tmp_path, monkeypatch):
     """The fast lane's PDF is of the URDF boom (no schedule: 4 pages); the paper boom's is
     made by test_cli_report_in_a_fresh_interpreter_never_loads_pyplot."""
