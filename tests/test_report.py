@@ -94,13 +94,17 @@ def evil_data(paper_mapping_module):
     return build_report(_spec(mapping), ReportOptions(now=NOW))
 
 
+def _text_html(data) -> str:
+    """``data``'s HTML with every figure drawn empty, for tests of the page's text: titles,
+    captions and names go through the template as in a real report, without drawing the
+    figures again (paper_html draws them; the evil spec's are drawn by the all-pages PDF test)."""
+    blank = tuple(dataclasses.replace(f, draw=lambda fig: None) for f in data.figures)
+    return render_html(dataclasses.replace(data, figures=blank))
+
+
 @pytest.fixture(scope="module")
 def evil_html(evil_data) -> str:
-    """The evil spec's HTML with every figure drawn empty: titles, captions and names go
-    through the template as in a real report, without drawing eight figures again (the paper
-    report's HTML draws them; the evil spec's figures are drawn by the all-pages PDF test)."""
-    blank = tuple(dataclasses.replace(f, draw=lambda fig: None) for f in evil_data.figures)
-    return render_html(dataclasses.replace(evil_data, figures=blank))
+    return _text_html(evil_data)
 
 
 # ------------------------------------------------------------------ the data
@@ -151,7 +155,7 @@ def test_unfitted_spec_is_fitted_first_and_says_so(paper_mapping_module):
     assert any("fitted first" in n for n in d.notes)
     assert {"workspace", "profile", "capacity"} <= {f.key for f in d.figures}
     assert len(d.segments) == 3
-    assert "fitted first" in render_html(d)
+    assert "fitted first" in _text_html(d)
 
 
 @pytest.mark.slow  # renders every figure of a whole report (~4 s)
@@ -230,7 +234,7 @@ def test_export_verification_is_a_table_of_checks(paper_mapping_module, paper_ht
     assert table.rows[1][1].startswith("no memory error or undefined behaviour")
     assert table.rows[2][0] == "tables within the export tolerance"
     assert table.rows[2][2:] == ("7.38 / 5 mm", "FAIL")  # the run-on dump said "no" here
-    html = render_html(d)
+    html = _text_html(d)
     assert "no export made" not in html
     assert "back-to-back verification passed" in html and "tables NOT within tolerance" in html
     # the export's gates in the verdict, with the figures of check
@@ -245,7 +249,7 @@ def test_export_verification_is_a_table_of_checks(paper_mapping_module, paper_ht
                                          "passed": False, "worst": 1.0}]
     d = build_report(_spec(paper_mapping_module),
                      ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=failed))
-    assert d.export_passed is False and "verification failed" in render_html(d)
+    assert d.export_passed is False and "verification failed" in _text_html(d)
     assert d.export_table().rows[0][3] == "FAIL"
 
 
