@@ -15,7 +15,12 @@ from click.testing import CliRunner
 
 from boomtool.adapters.export.c_code import ExportOptions, build_c_package, c_float, c_identifier
 from boomtool.adapters.export.package import export_c
-from boomtool.adapters.export.verify import verify_package
+from boomtool.adapters.export.verify import (
+    STRICT_FLAGS,
+    compile_harness,
+    verify_lookup,
+    verify_package,
+)
 from boomtool.adapters.io.loader import load_spec
 from boomtool.adapters.io.mapping import spec_from_mapping
 from boomtool.app.cli import cli
@@ -118,13 +123,22 @@ def test_corrupted_table_is_caught(paper_mapping, tmp_path):
     assert any("d3: C vs numpy" in n for n in failed), failed
 
 
-@pytest.mark.parametrize("name", ['*/ int evil; /*', 'x" ??/ #include <stdio.h> ??/', "123 for",
-                                  "Ünïcödé kran ✓", "auto", "a???/b ??= ??' ??("])
-@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
+#: Hostile boom names; the first runs in the fast lane (~0.7 s each).
+HOSTILE_NAMES = ['*/ int evil; /*', 'x" ??/ #include <stdio.h> ??/', "123 for", "Ünïcödé kran ✓",
+                 "auto", "a???/b ??= ??' ??("]
+
+
+@pytest.mark.parametrize("name", [HOSTILE_NAMES[0], *(
+    pytest.param(n, marks=pytest.mark.slow) for n in HOSTILE_NAMES[1:])])
 def test_names_cannot_break_the_c(paper_mapping, tmp_path, name):
+    """A hostile boom name gives C that compiles with the strict flags, links into the harness
+    and answers its lookups (a name is only identifiers, comments and strings: the step's
+    numbers are verified by test_verify_passes_on_every_boom_with_a_schedule)."""
     spec = small_spec(paper_mapping, name=name)
-    res = export_c(spec, tmp_path, verify=True, **SMALL)
-    assert res.verification.passed
+    res = export_c(spec, tmp_path / "c", **SMALL)
+    exe = compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+    checks = verify_lookup(exe, spec, res.package)
+    assert checks and all(c.passed for c in checks), checks
     assert res.package.prefix.isidentifier()
     assert not any("??" in text for text in res.package.files.values()), "a trigraph"
 
