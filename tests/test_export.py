@@ -81,15 +81,21 @@ def _verifiable_specs():
     return out
 
 
+def _verify_cases() -> list:
+    """int16 on every boom with a schedule; float32 (sampled nodes) on the paper boom only."""
+    return [pytest.param(p.values[0], "int16", id=f"int16-{p.id}") for p in _verifiable_specs()
+            ] + [pytest.param(PAPER, "float32", id=f"float32-{PAPER.name}")]
+
+
 @pytest.mark.slow  # fast lane: among its most CPU-heavy tests
-@pytest.mark.parametrize("path", _verifiable_specs())
-@pytest.mark.parametrize("storage", ["float32", "int16"])
+@pytest.mark.parametrize("path,storage", _verify_cases())
 def test_verify_passes_on_every_boom_with_a_schedule(path, storage, tmp_path):
     """The C export verifies back to back on every boom. The float32 default export (minimax
     nodes) is verified on every boom by check's export gate (test_check_tune.py's
-    booms_serial), so here float32 takes sampled nodes (no LP); int16 keeps the default
-    minimax nodes on the paper boom (the verification does not depend on how the nodes were
-    chosen; test_table_design.py fits int16 minimax tables at the default options)."""
+    booms_serial), so here float32 runs on the paper boom alone, with sampled nodes (no LP);
+    int16 keeps the default minimax nodes on the paper boom (the verification does not depend
+    on how the nodes were chosen; test_table_design.py fits int16 minimax tables at the
+    default options)."""
     spec = load_spec(path)
     nodes = "minimax" if storage == "int16" and path.name == PAPER.name else "sampled"
     res = export_c(spec, tmp_path, storage=storage, verify=True, node_values=nodes)
