@@ -492,8 +492,8 @@ def _code_without_comments(text: str) -> str:
     return re.sub(r"/\*.*?\*/", "", text, flags=re.S)
 
 
-@pytest.mark.parametrize("path", [PAPER, pytest.param(TRUCK, marks=pytest.mark.slow)],
-                         ids=lambda p: p.name)
+@pytest.mark.slow  # an int16 export with verification per boom (3-6 s); fast: test_fixed_step
+@pytest.mark.parametrize("path", [PAPER, TRUCK], ids=lambda p: p.name)
 def test_int16_pow2_spacing_verifies_and_has_no_division(path, tmp_path):
     spec = load_spec(path)
     res = export_c(spec, tmp_path, storage="int16", pow2_spacing=True, verify=True,

@@ -179,6 +179,7 @@ def test_cli_node_values_option(tmp_path):
     assert out["minimax"]["achieved_error_m"] < out["sampled"]["achieved_error_m"]
 
 
+@pytest.mark.slow  # two LP solvers on one grid (~3 s); the certified-bound tests stay fast
 def test_tie_breaking_stage_keeps_nodes_at_their_samples_and_narrows_solver_spread(
         paper_spec, monkeypatch):
     """Stage 1 alone is degenerate: interior point and simplex return optimal node values tens
