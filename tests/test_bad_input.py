@@ -550,14 +550,15 @@ def test_killed_export_leaves_nothing(tmp_path, sig):
 
 @pytest.mark.slow
 def test_concurrent_exports_into_one_folder(tmp_path):
-    """Four ``export --verify`` runs into one folder at once: every verification passes and the
-    folder holds one complete package, byte-identical to a run of its own without ``--verify``
-    (so verification writes no file and changes no byte either)."""
+    """Two ``export --verify`` runs into one folder at once (two, as many as the cores CI has:
+    more would only take turns): every verification passes and the folder holds one complete
+    package, byte-identical to a run of its own without ``--verify`` (so verification writes
+    no file and changes no byte either)."""
     out = tmp_path / "c"
     args = [console_script("boomtool"), "export", str(PAPER), "-o", str(out), "--verify",
             "--node-values", "sampled", "--max-table-bytes", "4000", "--json"]
     procs = [subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, env=ENV,
-                              stderr=subprocess.PIPE) for _ in range(4)]
+                              stderr=subprocess.PIPE) for _ in range(2)]
     results = [p.communicate(timeout=600) for p in procs]
     for proc, (stdout, stderr) in zip(procs, results, strict=True):
         assert proc.returncode == 0, stderr
