@@ -605,17 +605,18 @@ def _cli_report_args(tmp_path: Path, pdf_spec: Path) -> tuple[list[list[str]], P
             html, pdf)
 
 
-@pytest.mark.slow  # two whole reports by the CLI (~6 s); fast lane: test_cli_report_errors
-def test_cli_report_html_and_pdf(runner, tmp_path, monkeypatch):
-    """The fast lane's PDF is of the URDF boom (no schedule: 4 pages); the paper boom's is
-    made by test_cli_report_in_a_fresh_interpreter_never_loads_pyplot."""
+def test_cli_report_pdf_of_a_boom_without_a_schedule(runner, tmp_path, monkeypatch):
+    """`boomtool report --format pdf` of the URDF boom (no schedule: 4 pages) into a file
+    without the extension; the paper boom's reports by the CLI are made by
+    test_cli_report_in_a_fresh_interpreter_never_loads_pyplot."""
     monkeypatch.setenv("SOURCE_DATE_EPOCH", str(int(NOW.timestamp())))
-    commands, html, pdf = _cli_report_args(tmp_path, BOOMS / "truck-loader.urdf")
-    runs = []
-    for args in commands:
-        result = runner.invoke(cli, args)
-        runs.append((result.exit_code, result.output))
-    _check_cli_reports(runs, html, pdf)
+    pdf = tmp_path / "out" / "report.bin"
+    result = runner.invoke(cli, ["report", str(BOOMS / "truck-loader.urdf"), "-o", str(pdf),
+                                 "--format", "pdf"])
+    assert result.exit_code == 0, result.output
+    assert f"wrote {pdf}" in result.output
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF") and b"%%EOF" in data[-32:]  # a whole file
 
 
 #: Runs `boomtool report` (CliRunner) for each argument list in argv[1] (JSON) and prints the
