@@ -401,10 +401,6 @@ def test_pdf_renders_with_the_expected_pages(paper_pdf, tmp_path):
             shutil.copy(page, Path(SHOTS) / f"pdf-{page.name}")
 
 
-@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
-def test_pdf_is_deterministic_for_a_fixed_date(paper_data, paper_pdf):
-    assert render_pdf(paper_data) == paper_pdf
-    assert b"D:20240501123000Z" in paper_pdf  # CreationDate from the provenance
 
 
 # ------------------------------------------------------------------ headless Chromium
@@ -597,12 +593,11 @@ def _check_cli_reports(runs: list[tuple[int, str]], html: Path, pdf: Path) -> No
     assert pdf.read_bytes().startswith(b"%PDF")
 
 
-def _cli_report_args(tmp_path: Path, pdf_spec: Path) -> tuple[list[list[str]], Path, Path]:
-    """The paper boom's HTML report (one cycle) and ``pdf_spec``'s PDF (paper mode), by CLI."""
+def _cli_report_args(tmp_path: Path) -> tuple[list[list[str]], Path, Path]:
+    """The paper boom's HTML report (one cycle) and its PDF (the defaults), by CLI."""
     html, pdf = tmp_path / "out" / "report.html", tmp_path / "report.bin"
     return ([["report", str(PAPER), "-o", str(html), "--cycle", "paper-abc"],
-             ["report", str(pdf_spec), "-o", str(pdf), "--format", "pdf", "--mode", "paper"]],
-            html, pdf)
+             ["report", str(PAPER), "-o", str(pdf), "--format", "pdf"]], html, pdf)
 
 
 def test_cli_report_pdf_of_a_boom_without_a_schedule(runner, tmp_path, monkeypatch):
@@ -631,17 +626,21 @@ print(json.dumps({"runs": runs, "pyplot": "matplotlib.pyplot" in sys.modules}))
 
 
 @pytest.mark.slow  # two whole reports of the paper boom (HTML, PDF) in a new interpreter
-def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path):
+def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path, paper_pdf):
     """The paper boom's HTML and PDF reports by the CLI, in an interpreter that imported
-    nothing else: the files are written, and the report modules never load pyplot (only the
-    object-oriented Figure API, which keeps no global state between reports)."""
-    commands, html, pdf = _cli_report_args(tmp_path, PAPER)
+    nothing else: the files are written, the report modules never load pyplot (only the
+    object-oriented Figure API, which keeps no global state between reports), and the PDF is
+    byte for byte this process's render of the same report (deterministic for a fixed date,
+    across processes)."""
+    commands, html, pdf = _cli_report_args(tmp_path)
     env = {**os.environ, "SOURCE_DATE_EPOCH": str(int(NOW.timestamp()))}
     done = subprocess.run([sys.executable, "-c", _FRESH_REPORT, json.dumps(commands)],
                           capture_output=True, text=True, check=True, env=env)
     answer = json.loads(done.stdout)
     _check_cli_reports([tuple(r) for r in answer["runs"]], html, pdf)
     assert answer["pyplot"] is False
+    assert pdf.read_bytes() == paper_pdf
+    assert b"D:20240501123000Z" in paper_pdf  # CreationDate from the provenance
 
 
 def test_cli_report_errors(runner, tmp_path):
