@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -14,10 +15,15 @@ from . import module_graph
 from .conftest import console_script
 
 MODULES = module_graph.module_files()
-IMPORTS = module_graph.import_graph()
 CORE_MODULES = sorted(m for m in MODULES if module_graph.layer_of(m) == ["core"])
 ADAPTERS = sorted(m for m in MODULES if module_graph.layer_of(m) == ["adapters"])
 FORBIDDEN = ["click", "yaml", "matplotlib", "jinja2", "yourdfpy"]
+
+
+@functools.cache
+def imports() -> tuple:
+    """Every import in boomtool/ (parsed on first use, not while pytest collects)."""
+    return tuple(module_graph.import_graph())
 
 
 def test_every_module_on_disk_is_in_exactly_one_layer():
@@ -36,7 +42,7 @@ def test_every_module_on_disk_is_in_exactly_one_layer():
 
 def test_core_imports_only_stdlib_numpy_scipy_and_core():
     allowed = set(sys.stdlib_module_names) | set(module_graph.CORE_THIRD_PARTY)
-    bad = [f"{i.source}:{i.line} imports {i.target}" for i in IMPORTS
+    bad = [f"{i.source}:{i.line} imports {i.target}" for i in imports()
            if i.source in CORE_MODULES
            and (i.target not in CORE_MODULES if i.target.startswith("boomtool")
                 else i.target not in allowed)]
@@ -46,7 +52,7 @@ def test_core_imports_only_stdlib_numpy_scipy_and_core():
 def test_adapters_never_import_the_application():
     # the folders are the layers: an adapter reaching up into app/ would make them lie
     app = {m for m in MODULES if module_graph.layer_of(m) == ["application"]}
-    bad = [f"{i.source}:{i.line} imports {i.target}" for i in IMPORTS
+    bad = [f"{i.source}:{i.line} imports {i.target}" for i in imports()
            if i.source in ADAPTERS and i.target in app]
     assert app and bad == []
 
@@ -62,7 +68,7 @@ def test_each_layer_is_its_folder():
 
 def test_no_import_cycles():
     # deferred imports (inside functions) count too: a cycle through them is still a tangle
-    assert module_graph.find_cycle(module_graph.internal_edges(IMPORTS)) is None
+    assert module_graph.find_cycle(module_graph.internal_edges(imports())) is None
 
 
 def test_the_cycle_finder_finds_a_cycle():
@@ -73,13 +79,14 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_nothing_imports_the_cli():
     # the command line is the top: adapters, core and the application modules never import it
-    users = [f"{i.source}:{i.line}" for i in IMPORTS if i.target == "boomtool.app.cli"]
+    users = [f"{i.source}:{i.line}" for i in imports() if i.target == "boomtool.app.cli"]
     assert users == []
-    assert ADAPTERS and all(i.target != "boomtool.app.cli" for i in IMPORTS if i.source in ADAPTERS)
+    assert ADAPTERS and all(i.target != "boomtool.app.cli" for i in imports()
+                            if i.source in ADAPTERS)
 
 
 def test_import_scanner_resolves_module_and_name_imports():
-    edges = module_graph.internal_edges(IMPORTS)
+    edges = module_graph.internal_edges(imports())
     # from boomtool.core import bounds; from boomtool.core.spec import X; a package's __init__
     assert ("boomtool.core.compare", "boomtool.core.bounds") in edges
     assert ("boomtool.core.kinematics", "boomtool.core.spec") in edges
