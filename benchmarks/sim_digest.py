@@ -103,12 +103,12 @@ def digests() -> dict[str, str]:
             results: list[tuple] = []
             sent: list[str] = []
 
-            def record(*args, **kwargs):
+            def record(*args, results=results, **kwargs):
                 res = step(*args, **kwargs)
                 results.append(tuple(res))
                 return res
 
-            def harness(lines: list[str]) -> list[str]:
+            def harness(lines: list[str], sent: list[str] = sent) -> list[str]:
                 sent.extend(lines)
                 return ["0 0 0 0 0" for line in lines]
 
