@@ -14,10 +14,11 @@ same with the pump, on the offset truck loader). Best of several repeats, to dam
 shared machine's noise.
 
 --identical-to REV (a git revision): instead, run random command sequences through the step
-(with memory: acceleration limits, the pump, the least-squares fallback; both saturation modes;
-four booms) and 200,000 direct box_least_squares calls (zero columns, rank one, point boxes) with
-this tree's code and with REV's (``git archive``, a subprocess), and print whether every output
-is the same bit for bit: the proof for a speedup that should not change a number.
+(with memory: acceleration limits, the pump, the least-squares fallback, the tip ramp; both
+saturation modes; four booms) and 200,000 direct box_least_squares calls (zero columns, rank
+one, point boxes) with this tree's code and with REV's (``git archive``, a subprocess), and
+print whether every output is the same bit for bit: the proof for a speedup that should not
+change a number. benchmarks/sim_digest.py proves the same for whole simulations.
 """
 
 from __future__ import annotations
@@ -186,16 +187,23 @@ def step_outputs(out: str) -> None:
     from boomtool.core.control import box_least_squares
 
     arrays = {}
-    limits = {"truck-loader.yaml": ((0.8, 1.5, 2.0, 1.0), (1.6, 3.0, 1.0, 2.0)),
-              "harvester-long-reach.yaml": ((0.8, 1.5, 2.0, 1.0), None),
-              "truck-loader-offset.yaml": (None, None), "paper-forwarder-accel.yaml": (None, None)}
-    for name, (accel, decel) in limits.items():
+    # (boom, acceleration limits, deceleration limits, tip ramp (tip_accel, tip_jerk)); None:
+    # the spec's
+    cases = [("truck-loader.yaml", (0.8, 1.5, 2.0, 1.0), (1.6, 3.0, 1.0, 2.0), None),
+             ("harvester-long-reach.yaml", (0.8, 1.5, 2.0, 1.0), None, None),
+             ("truck-loader-offset.yaml", None, None, None),
+             ("paper-forwarder-accel.yaml", None, None, None),
+             ("paper-forwarder-accel.yaml", None, None, (3.0, 30.0)),
+             ("truck-loader.yaml", (0.8, 1.5, 2.0, 1.0), None, (2.0, math.inf))]
+    for name, accel, decel, ramp in cases:
         spec = load_spec(ROOT / "booms" / name)
         for mode in ("exact", "paper"):
             ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), mode)
             if accel is not None:
                 ctrl = dataclasses.replace(ctrl, accel=accel,
                                            decel=(math.inf,) * 4 if decel is None else decel)
+            if ramp is not None:
+                ctrl = dataclasses.replace(ctrl, tip_accel=ramp[0], tip_jerk=ramp[1])
             rng = np.random.default_rng(1)
             rows = []
             for k in range(8):
@@ -211,10 +219,12 @@ def step_outputs(out: str) -> None:
                         slew = rng.uniform(-0.8, 0.8) if rd or zd else 0.0
                     res = control_step(ctrl, tuple(q), rd, zd, slew, bool(k % 2), state)
                     rows.append([*res.joint_speed, res.scale, res.pump_limited, res.deviated,
-                                 res.accel_limited, *res.saturated, *res.blocked])
+                                 res.accel_limited, *res.saturated, *res.blocked,
+                                 res.singular, res.d3_schedule])
                     q = [min(max(q[i] + 1e-3 * res.joint_speed[i], ctrl.lower[i]),
                              ctrl.upper[i]) for i in range(4)]
-            arrays[f"{name} {mode}"] = np.array(rows, dtype=float)
+            key = f"{name} {mode}" + ("" if ramp is None else f" ramp {ramp[0]:g}, {ramp[1]:g}")
+            arrays[key] = np.array(rows, dtype=float)
     rng = np.random.default_rng(3)
     boxes = []
     for k in range(200_000):
@@ -254,7 +264,7 @@ def identical_to(rev: str) -> None:
         print(f"control step outputs of this tree against {rev} (bit for bit)")
         for key in ref.files:
             same = np.array_equal(new[key].view(np.int64), ref[key].view(np.int64))
-            print(f"  {key:<36} {len(ref[key]):>7} rows  {'identical' if same else 'DIFFERENT'}")
+            print(f"  {key:<46} {len(ref[key]):>7} rows  {'identical' if same else 'DIFFERENT'}")
 
 
 if __name__ == "__main__":

@@ -42,12 +42,7 @@ import numpy as np
 
 from boomtool.core.errors import SimulationError
 from boomtool.core.hydraulics import CylinderGeometry, JointActuator, joint_actuators
-from boomtool.core.kinematics import (
-    arm_vectors_scalar,
-    horizontal_radius,
-    jacobian_rows_scalar,
-    tip_scalar,
-)
+from boomtool.core.kinematics import arm_scalar, jacobian_rows_scalar
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.spec import GEOMETRY_OFFSETS, JOINT_NAMES, BoomSpec, Geometry
 
@@ -207,6 +202,12 @@ class Controller(ControllerConstants):
         return cls(schedule=schedule, mode=mode, dt=dt, **values)
 
     @cached_property
+    def ramped(self) -> bool:
+        """True when the step with memory ramps the tip command (a tip acceleration or jerk
+        limit below inf), read once."""
+        return self.tip_accel < math.inf or self.tip_jerk < math.inf
+
+    @cached_property
     def accel_limited(self) -> bool:
         """True when some joint has an acceleration limit."""
         return any(math.isfinite(a) for a in self.accel)
@@ -225,6 +226,22 @@ class Controller(ControllerConstants):
                      for i, a in enumerate(self.accel) if a < math.inf)
 
     @cached_property
+    def box_params(self) -> tuple[tuple, ...]:
+        """Per joint what :func:`speed_box` needs, read once: (lower, upper, speed_neg,
+        speed_pos, False, braking_zone) without an acceleration limit, (lower, upper,
+        speed_neg, speed_pos, True, deceleration limit, its step b·dt, braking_reach lo, hi)
+        with one [rad | m, rad/s | m/s, rad/s² | m/s²]."""
+        out: list[tuple] = []
+        for i in range(4):
+            head = (self.lower[i], self.upper[i], self.speed_neg[i], self.speed_pos[i])
+            if self.accel[i] < math.inf:
+                accel = self.decel_limits[i]
+                out.append((*head, True, accel, accel * self.dt, *self.braking_reach[i]))
+            else:
+                out.append((*head, False, self.braking_zone[i]))
+        return tuple(out)
+
+    @cached_property
     def braking_reach(self) -> tuple[tuple[float, float], ...]:
         """Per joint, the distances [rad | m] beyond which the braking speed exceeds the speed
         limit (towards the lower limit, towards the upper), i.e. the braking speed cannot bind;
@@ -239,6 +256,9 @@ class Controller(ControllerConstants):
             out.append((_braking_distance(self.speed_neg[i], step, self.dt),
                         _braking_distance(self.speed_pos[i], step, self.dt)))
         return tuple(out)
+
+
+_INF = math.inf
 
 
 class StepResult(NamedTuple):
@@ -266,6 +286,10 @@ class StepResult(NamedTuple):
     deviated: bool = False
 
 
+#: StepResult(*fields) without the named tuple's Python-level __new__ (the control loop's)
+_new_result = tuple.__new__
+
+
 @dataclass
 class StepState:
     """What the control step remembers between calls (one per crane; updated in place by
@@ -282,21 +306,37 @@ def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float
     """(lo, hi) speed bounds of joint ``index`` at position q[index]: lo ≤ 0 ≤ hi. With an
     acceleration limit the bound near a position limit is the braking speed
     (:func:`braking_speed`, at the deceleration limit), else the linear braking zone."""
-    pos = q[index]
-    to_upper = ctrl.upper[index] - pos
-    to_lower = pos - ctrl.lower[index]
-    if ctrl.accel[index] < math.inf:
-        accel = ctrl.decel_limits[index]
-        step = accel * ctrl.dt
-        reach_lo, reach_hi = ctrl.braking_reach[index]
-        lo = (-ctrl.speed_neg[index] if to_lower >= reach_lo
-              else -min(ctrl.speed_neg[index], braking_speed(to_lower, accel, step)))
-        hi = (ctrl.speed_pos[index] if to_upper >= reach_hi
-              else min(ctrl.speed_pos[index], braking_speed(to_upper, accel, step)))
+    return _box(ctrl.box_params[index], q[index])
+
+
+def _box(params: tuple, pos: float) -> tuple[float, float]:
+    """:func:`speed_box` of one joint at position ``pos`` from its ``Controller.box_params``."""
+    if params[4]:
+        lower, upper, neg, top, _, accel, step, reach_lo, reach_hi = params
+        to_upper = upper - pos
+        to_lower = pos - lower
+        lo = (-neg if to_lower >= reach_lo
+              else -min(neg, braking_speed(to_lower, accel, step)))
+        hi = (top if to_upper >= reach_hi
+              else min(top, braking_speed(to_upper, accel, step)))
         return lo, hi
-    width = ctrl.braking_zone[index]
-    return (-ctrl.speed_neg[index] * _taper(to_lower, width),
-            ctrl.speed_pos[index] * _taper(to_upper, width))
+    lower, upper, neg, top, _, width = params
+    to_upper = upper - pos
+    to_lower = pos - lower
+    # _taper of both sides, written out (this runs for every joint in every step)
+    if to_lower <= 0.0:
+        t_lo = 0.0
+    elif width <= 0.0 or to_lower >= width:
+        t_lo = 1.0
+    else:
+        t_lo = max(to_lower / width, CREEP)
+    if to_upper <= 0.0:
+        t_hi = 0.0
+    elif width <= 0.0 or to_upper >= width:
+        t_hi = 1.0
+    else:
+        t_hi = max(to_upper / width, CREEP)
+    return -neg * t_lo, top * t_hi
 
 
 def braking_speed(distance: float, accel: float, step: float) -> float:
@@ -321,14 +361,6 @@ def _braking_distance(speed: float, step: float, dt: float) -> float:
     return dt * ((m + 1) * speed - 0.5 * step * m * (m + 1))
 
 
-def _taper(distance: float, width: float) -> float:
-    if distance <= 0.0:
-        return 0.0
-    if width <= 0.0 or distance >= width:
-        return 1.0
-    return max(distance / width, CREEP)
-
-
 def jacobian_rows(ctrl: Controller, q: tuple[float, ...]
                   ) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The planar Jacobian (eq. 15, with offsets) as two rows in (θ1, θ2, d3) order."""
@@ -349,13 +381,20 @@ def planar_law(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: floa
     p22 = [g (d1 c2 + L) − d1 c1 − L c12]/(d1 L s2),
     p31 = f, p32 = g; with offsets see :func:`_planar_law_offsets`.
     """
+    return _planar_law(ctrl, q, arm_scalar(ctrl.geometry, q[1], q[2], q[3]), r_dot, z_dot, f, g)
+
+
+def _planar_law(ctrl: Controller, q: tuple[float, ...], arm: tuple[float, ...], r_dot: float,
+                z_dot: float, f: float, g: float) -> tuple[tuple[float, float, float],
+                                                          tuple[float, float, float], float,
+                                                          bool]:
+    """:func:`planar_law` with the arm's :func:`boomtool.core.kinematics.arm_scalar` at q."""
     if ctrl.has_offsets:
-        return _planar_law_offsets(ctrl, q, r_dot, z_dot, f, g)
-    t1, t2 = q[1], q[2]
+        return _planar_law_offsets(ctrl, q, r_dot, z_dot, f, g, arm)
+    t2 = q[2]
     d1 = ctrl.boom_length
     reach = ctrl.jib_length + q[3]
-    s1, c1 = math.sin(t1), math.cos(t1)
-    s12, c12 = math.sin(t1 + t2), math.cos(t1 + t2)
+    s1, c1, s12, c12 = arm[0], arm[1], arm[2], arm[3]
     s2, c2 = math.sin(t2), math.cos(t2)
     singular = abs(s2) < SINGULAR_SIN
     if singular:
@@ -373,14 +412,18 @@ def planar_law(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: floa
 
 
 def _planar_law_offsets(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: float,
-                        f: float, g: float) -> tuple[tuple[float, float, float],
-                                                      tuple[float, float, float], float, bool]:
+                        f: float, g: float, arm: tuple[float, ...] | None = None
+                        ) -> tuple[tuple[float, float, float], tuple[float, float, float],
+                                   float, bool]:
     """:func:`planar_law` for a geometry with offsets. With b (pivot → jib joint), w (jib joint
     → tip), u2 the jib's direction and L = w·u2 (kinematics module doc):
     Δ = det J₁₂ = b_r w_z − b_z w_r = −|b| |w| sin ψ2 (ψ2 the effective elbow), k = (b + w)·u2,
     p1 = [(L f − w_r) ṙ + (L g − w_z) ż]/Δ, p2 = [(b_r + w_r − k f) ṙ + (b_z + w_z − k g) ż]/Δ,
-    p3 = f ṙ + g ż, n ∝ (L, −k, Δ). The singular band is |sin ψ2| < ``SINGULAR_SIN``."""
-    br, bz, wr, wz, s12, c12, reach = arm_vectors_scalar(ctrl.geometry, q[1], q[2], q[3])
+    p3 = f ṙ + g ż, n ∝ (L, −k, Δ). The singular band is |sin ψ2| < ``SINGULAR_SIN``. arm:
+    :func:`boomtool.core.kinematics.arm_scalar` at q if already made."""
+    if arm is None:
+        arm = arm_scalar(ctrl.geometry, q[1], q[2], q[3])
+    _, _, s12, c12, br, bz, wr, wz, reach = arm
     lengths = math.hypot(br, bz) * math.hypot(wr, wz)
     det = br * wz - bz * wr
     sin_elbow = -det / lengths
@@ -425,20 +468,23 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
     the result is (s_min, 0, False). Each (lower, upper) line pair bounds s from above or from
     below (by the sign of its slope difference), or, when parallel, needs a_lo ≤ a_hi.
     strict requires boxes containing 0 (see :func:`exact_saturation`)."""
-    lower: list[tuple[float, float, float]] = []  # (a, b, 1 + |b|)
-    upper: list[tuple[float, float, float]] = []
+    # lines (a, b, 1 + |b|, tag): a joint's lower and upper line have the same b, so that pair
+    # is parallel and holds iff lo ≤ hi (a_lo ≤ a_hi then: rounding is monotonic); it is
+    # skipped by its equal tags (the joint index), except for an inverted box (tags −3, −4),
+    # and the half-planes' lines never pair with themselves (tags −1, −2)
+    lower: list[tuple[float, float, float, int]] = []
+    upper: list[tuple[float, float, float, int]] = []
     s_best = s_max
     s_low = s_min
     feasible = True
-    for i in range(len(p)):
-        pi, ni = p[i], n[i]
+    for i, (pi, ni, lo_i, hi_i) in enumerate(zip(p, n, lo, hi, strict=False)):
         if -NULL_EPS <= ni <= NULL_EPS:
             if pi > 0.0:
-                top, bottom = hi[i] / pi, lo[i] / pi
+                top, bottom = hi_i / pi, lo_i / pi
             elif pi < 0.0:
-                top, bottom = lo[i] / pi, hi[i] / pi
+                top, bottom = lo_i / pi, hi_i / pi
             else:
-                if lo[i] > 0.0 or hi[i] < 0.0:
+                if lo_i > 0.0 or hi_i < 0.0:
                     feasible = False
                 continue
             if top < s_best:
@@ -448,12 +494,13 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
             continue
         b = -pi / ni
         size = 1.0 + abs(b)
+        tag_lo, tag_hi = (-3, -4) if lo_i > hi_i else (i, i)
         if ni > 0.0:
-            lower.append((lo[i] / ni, b, size))
-            upper.append((hi[i] / ni, b, size))
+            lower.append((lo_i / ni, b, size, tag_lo))
+            upper.append((hi_i / ni, b, size, tag_hi))
         else:
-            lower.append((hi[i] / ni, b, size))
-            upper.append((lo[i] / ni, b, size))
+            lower.append((hi_i / ni, b, size, tag_lo))
+            upper.append((lo_i / ni, b, size, tag_hi))
     for alpha, beta, gamma in half_planes or ():
         if -NULL_EPS <= beta <= NULL_EPS:
             if alpha > 0.0 and gamma / alpha < s_best:
@@ -463,23 +510,25 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
             elif alpha == 0.0 and gamma < 0.0:
                 feasible = False
         elif beta > 0.0:
-            upper.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta)))
+            upper.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta), -2))
         else:
-            lower.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta)))
+            lower.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta), -1))
     if strict:
         lam = lambda_pref
-        lam0_lo = max((a for a, _, _ in lower), default=-math.inf)
-        lam0_hi = min((a for a, _, _ in upper), default=math.inf)
+        lam0_lo = max((line[0] for line in lower), default=-math.inf)
+        lam0_hi = min((line[0] for line in upper), default=math.inf)
         lam = min(max(lam, lam0_lo), lam0_hi)
-        for a, b, _ in lower:  # λ ≥ a + b s
+        for a, b, _, _ in lower:  # λ ≥ a + b s
             if b > 0.0 and (lam - a) / b < s_best:
                 s_best = (lam - a) / b
-        for a, b, _ in upper:  # λ ≤ a + b s
+        for a, b, _, _ in upper:  # λ ≤ a + b s
             if b < 0.0 and (a - lam) / -b < s_best:
                 s_best = (a - lam) / -b
         return max(s_best, 0.0), lam, True
-    for a_lo, b_lo, m_lo in lower:
-        for a_hi, b_hi, m_hi in upper:
+    for a_lo, b_lo, m_lo, t_lo in lower:
+        for a_hi, b_hi, m_hi, t_hi in upper:
+            if t_lo == t_hi:
+                continue
             slope = b_lo - b_hi
             tol = PARALLEL_EPS * (m_lo + m_hi - 1.0)
             if slope > tol:
@@ -498,11 +547,11 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
     if s_best < s_low:  # only by rounding
         s_best = s_low
     lam_lo, lam_hi = -math.inf, math.inf
-    for a, b, _ in lower:
+    for a, b, _, _ in lower:
         line = a + b * s_best
         if line > lam_lo:
             lam_lo = line
-    for a, b, _ in upper:
+    for a, b, _, _ in upper:
         line = a + b * s_best
         if line < lam_hi:
             lam_hi = line
@@ -684,28 +733,34 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
     λ_pref = 0, p = 0 and exactly zero joint speeds (from rest; with acceleration limits the
     joints first brake to zero at their limits).
     """
-    reach = ctrl.jib_length + q[3]
+    d3 = q[3]
+    reach = ctrl.jib_length + d3
     if not reach >= MIN_REACH:  # sensor fault (or NaN): stop, as the C's invalid-input path
         if state is not None:
             state.speed[:] = (0.0, 0.0, 0.0, 0.0)
         return StepResult((0.0, 0.0, 0.0, 0.0), 0.0, (False,) * 4, (False,) * 4, True, 0.0)
-    r, z = tip_scalar(ctrl.geometry, q[1], q[2], q[3])
-    radius = horizontal_radius(ctrl.geometry, r)
-    if state is not None and (ctrl.tip_accel < math.inf or ctrl.tip_jerk < math.inf):
+    geo = ctrl.geometry
+    arm = arm_scalar(geo, q[1], q[2], d3)
+    # the tip (kinematics.tip_scalar) and its distance from the slewing axis (horizontal_radius)
+    r = geo.pivot_offset + arm[4] + arm[6]
+    z = geo.column_height + arm[5] + arm[7]
+    lateral = geo.lateral_offset
+    radius = r if lateral == 0.0 else math.hypot(r, lateral)
+    if state is not None and ctrl.ramped:
         r_dot, z_dot, slew_rate = ramp_command(ctrl, state, radius, r_dot, z_dot, slew_rate)
     d3_sched, f, g = ctrl.schedule.evaluate_scalar(r, z)
-    p, n, n3, singular = planar_law(ctrl, q, r_dot, z_dot, f, g)
+    p, n, n3, singular = _planar_law(ctrl, q, arm, r_dot, z_dot, f, g)
     tangential = radius * slew_rate
     cap = ctrl.tracking_share * math.sqrt(r_dot * r_dot + z_dot * z_dot
                                           + tangential * tangential)
-    track = ctrl.tracking_gain * (d3_sched - q[3])
+    track = ctrl.tracking_gain * (d3_sched - d3)
     if track > cap:
         track = cap
     elif track < -cap:
         track = -cap
     lambda_pref = track / n3
     return saturate(ctrl, q, p, n, lambda_pref, r_dot, z_dot, slew_rate, couple_slew, singular,
-                    d3_sched, state=state)
+                    d3_sched, False, state)
 
 
 def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float, z_dot: float,
@@ -776,7 +831,8 @@ def _accel_box(lo: float, hi: float, prev: float, reach_lo: float, reach_hi: flo
     """The speed box intersected with the reachable speeds [reach_lo, reach_hi]
     (:func:`reachable_speeds`); if the speed box has moved further than a step allows (only by
     rounding with the braking speed), its nearest side wins."""
-    a, b = max(lo, reach_lo), min(hi, reach_hi)
+    a = reach_lo if reach_lo > lo else lo  # max(lo, reach_lo), min(hi, reach_hi)
+    b = reach_hi if reach_hi < hi else hi
     if a <= b:
         return a, b
     return (hi, hi) if prev > hi else (lo, lo)
@@ -796,20 +852,23 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     and when no s ∈ [0, 1] is feasible the planar speeds minimise the tip-velocity error
     ‖J q̇ − ẋ‖² over the boxes (:func:`box_least_squares`; ``deviated``), then shrink towards
     the boxes' smallest speeds if the pump needs it. ``state.speed`` is updated."""
-    boxes = [speed_box(ctrl, q, 0), speed_box(ctrl, q, 1), speed_box(ctrl, q, 2),
-             speed_box(ctrl, q, 3)]
-    speed_boxes = tuple(boxes)
+    params = ctrl.box_params
+    speed_boxes = (_box(params[0], q[0]), _box(params[1], q[1]), _box(params[2], q[2]),
+                   _box(params[3], q[3]))
     limited = state is not None and ctrl.accel_limited
     reach: list[tuple[int, float, float]] = []  # (joint, reachable lo, hi) this step
     if limited and state is not None:
+        boxes = list(speed_boxes)
         prev = state.speed
         for i, up, down in ctrl.accel_steps:
             r_lo, r_hi = reachable_speeds(prev[i], up, down)
             reach.append((i, r_lo, r_hi))
             boxes[i] = _accel_box(boxes[i][0], boxes[i][1], prev[i], r_lo, r_hi)
-    lo = (boxes[1][0], boxes[2][0], boxes[3][0])
-    hi = (boxes[1][1], boxes[2][1], boxes[3][1])
-    slew_lo, slew_hi = boxes[0]
+        (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = boxes
+    else:
+        (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = speed_boxes
+    lo = (lo0, lo1, lo2)
+    hi = (hi0, hi1, hi2)
     slew_cap, slew_min = 1.0, 0.0
     slew_ok = True
     if couple_slew:
@@ -821,8 +880,13 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             slew_min = max(0.0, slew_hi / slew_rate)
         else:
             slew_ok = slew_lo <= 0.0 <= slew_hi
-    wanted = (p[0] + lambda_pref * n[0], p[1] + lambda_pref * n[1], p[2] + lambda_pref * n[2])
-    slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
+    p0, p1, p2 = p
+    n0, n1, n2 = n
+    wanted = (p0 + lambda_pref * n0, p1 + lambda_pref * n1, p2 + lambda_pref * n2)
+    # min(max(slew_rate, slew_lo), slew_hi) without the calls (the same value, ties included)
+    slew_fixed = slew_lo if slew_lo > slew_rate else slew_rate
+    if slew_hi < slew_fixed:
+        slew_fixed = slew_hi
     planes = None
     pump_limited = False
     deviated = False
@@ -847,17 +911,16 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             scale, lam, ok = line_saturation(p, n, lo, hi, lambda_pref, slew_min, slew_cap,
                                              planes, strict)
             ok = ok and slew_ok
-        else:
-            scale, lam = exact_saturation(p, n, lo, hi, lambda_pref, s_max=slew_cap,
-                                          half_planes=planes, strict=strict)
+        else:  # exact_saturation
+            scale, lam, _ = line_saturation(p, n, lo, hi, lambda_pref, 0.0, slew_cap, planes,
+                                            strict)
             ok = True
         if ok:
-            planar = [scale * p[i] + lam * n[i] for i in range(3)]
-            for i in range(3):  # remove rounding excursions of the order of 1e-16
-                if planar[i] > hi[i]:
-                    planar[i] = hi[i]
-                elif planar[i] < lo[i]:
-                    planar[i] = lo[i]
+            # clipped to the boxes: remove rounding excursions of the order of 1e-16
+            v0, v1, v2 = scale * p0 + lam * n0, scale * p1 + lam * n1, scale * p2 + lam * n2
+            planar = [hi0 if v0 > hi0 else lo0 if v0 < lo0 else v0,
+                      hi1 if v1 > hi1 else lo1 if v1 < lo1 else v1,
+                      hi2 if v2 > hi2 else lo2 if v2 < lo2 else v2]
             if planes is not None and scale < slew_cap - 1e-12:
                 # the pump set the scale if its flow is used up at the solution
                 used = scale * slew_term
@@ -920,11 +983,18 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             along = 0.0
         scale = min(scale, along)
     # Cartesian mode: s·slew_rate is within the slew box but for rounding; clip it there
-    slew = (min(max(scale * slew_rate, slew_lo), slew_hi) if (couple_slew and not deviated)
-            else slew_fixed)
-    speeds = (slew, planar[0], planar[1], planar[2])
-    if not (math.isfinite(slew) and math.isfinite(planar[0]) and math.isfinite(planar[1])
-            and math.isfinite(planar[2]) and math.isfinite(scale)):
+    if couple_slew and not deviated:
+        slew = scale * slew_rate
+        slew = slew_lo if slew_lo > slew else slew  # min(max(·, slew_lo), slew_hi)
+        if slew_hi < slew:
+            slew = slew_hi
+    else:
+        slew = slew_fixed
+    v0, v1, v2 = planar
+    speeds = (slew, v0, v1, v2)
+    # every value finite (a comparison is False for NaN)
+    if not (-_INF < slew < _INF and -_INF < v0 < _INF and -_INF < v1 < _INF
+            and -_INF < v2 < _INF and -_INF < scale < _INF):
         speeds, scale, singular = (0.0, 0.0, 0.0, 0.0), 0.0, True
     saturated = (_at_limit(speeds[0], speed_boxes[0]), _at_limit(speeds[1], speed_boxes[1]),
                  _at_limit(speeds[2], speed_boxes[2]), _at_limit(speeds[3], speed_boxes[3]))
@@ -941,8 +1011,8 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                     accel_hit = True
                     break
         state.speed[:] = speeds
-    return StepResult(speeds, scale, saturated, blocked, singular, d3_sched, pump_limited,
-                      accel_hit, deviated)
+    return _new_result(StepResult, (speeds, scale, saturated, blocked, singular, d3_sched,
+                                    pump_limited, accel_hit, deviated))
 
 
 def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg,
@@ -1070,7 +1140,7 @@ def _braking_speeds(distance: np.ndarray, accel: float, step: float) -> np.ndarr
 
 
 def _tapers(distance: np.ndarray, width: float) -> np.ndarray:
-    """:func:`_taper` element by element."""
+    """The taper of :func:`_box` (no acceleration limit) element by element."""
     if width <= 0.0:
         return np.where(distance <= 0.0, 0.0, 1.0)
     inside = _max(distance / width, CREEP)

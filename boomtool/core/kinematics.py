@@ -34,13 +34,23 @@ def arm_vectors_scalar(geometry: Geometry, theta_boom: float, theta_jib: float,
                        d3: float) -> tuple[float, float, float, float, float, float, float]:
     """(b_r, b_z, w_r, w_z, sin φ2, cos φ2, L) at one configuration [m, 1]: b pivot → jib
     joint, w jib joint → tip, φ2 = θ1 + θ2 the jib's direction, L = d2 + d3 + tool_along."""
+    _, _, s12, c12, br, bz, wr, wz, reach = arm_scalar(geometry, theta_boom, theta_jib, d3)
+    return br, bz, wr, wz, s12, c12, reach
+
+
+def arm_scalar(geometry: Geometry, theta_boom: float, theta_jib: float, d3: float
+               ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """(sin θ1, cos θ1, sin φ2, cos φ2, b_r, b_z, w_r, w_z, L) at one configuration [1, m]:
+    what :func:`arm_vectors_scalar` gives and the boom's trigonometry, for the control step
+    (the tip is (a + b_r + w_r, d0 + b_z + w_z), as :func:`tip_scalar`)."""
     s1, c1 = math.sin(theta_boom), math.cos(theta_boom)
-    s12, c12 = math.sin(theta_boom + theta_jib), math.cos(theta_boom + theta_jib)
+    t12 = theta_boom + theta_jib
+    s12, c12 = math.sin(t12), math.cos(t12)
     d1, e1 = geometry.boom_length, geometry.jib_joint_offset
     reach = geometry.jib_length + d3 + geometry.tool_along
     h = geometry.extension_offset + geometry.tool_normal
-    return (d1 * s1 - e1 * c1, d1 * c1 + e1 * s1, reach * s12 - h * c12, reach * c12 + h * s12,
-            s12, c12, reach)
+    return (s1, c1, s12, c12, d1 * s1 - e1 * c1, d1 * c1 + e1 * s1, reach * s12 - h * c12,
+            reach * c12 + h * s12, reach)
 
 
 def tip_scalar(geometry: Geometry, theta_boom: float, theta_jib: float,

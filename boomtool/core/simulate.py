@@ -16,6 +16,7 @@ Cycles with a slew angle per waypoint move along straight 3-D lines (the Cartesi
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -217,7 +218,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
         seg, t = _run_segment(ctrl, chooser, q, a, b, speed, dt, t, index, three_d, rows, label,
                               motion, approach)
         segments.append(seg)
-    return CycleResult(cycle.name, speed, tuple(segments), np.array(rows, dtype=float))
+    return CycleResult(cycle.name, speed, tuple(segments), _series(rows))
 
 
 def simulate(spec: BoomSpec, cycles: list[Cycle] | None = None, mode: SaturationMode = "exact",
@@ -229,6 +230,16 @@ def simulate(spec: BoomSpec, cycles: list[Cycle] | None = None, mode: Saturation
     schedule = make_schedule(spec.schedule) if spec.schedule is not None else None
     results = tuple(simulate_cycle(spec, c, mode, speed, dt, schedule) for c in cycles)
     return SimResult(spec.name, mode, dt, results)
+
+
+def _series(rows: list[tuple]) -> np.ndarray:
+    """``np.array(rows, dtype=float)`` for rows of equal length (each value's float), about
+    a third faster: one flat pass."""
+    if not rows:
+        return np.array(rows, dtype=float)
+    width = len(rows[0])
+    return np.fromiter(itertools.chain.from_iterable(rows), float,
+                       len(rows) * width).reshape(len(rows), width)
 
 
 def _fmt(point: tuple[float, float]) -> str:
@@ -317,6 +328,14 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     v_along = 0.0
     max_acc, max_jerk = [0.0] * 4, [0.0] * 4
     accel_s = deviated_s = overshoot = 0.0
+    # the schedule law's step called directly (ScheduleStrategy.step without the method call)
+    direct = type(chooser) is ScheduleStrategy
+    step_ctrl = chooser.ctrl if isinstance(chooser, ScheduleStrategy) else ctrl
+    step_state = chooser.state if isinstance(chooser, ScheduleStrategy) else None
+    plant = motion.plant
+    passthrough = plant is None or plant.ideal
+    last_speed, last_accel = motion.speed, motion.accel
+    speed_pos, speed_neg = ctrl.speed_pos, ctrl.speed_neg
     while True:
         r, z = tip_scalar(geo, q[1], q[2], q[3])
         if three_d:
@@ -348,59 +367,66 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         cx, cy, cz = v * ux - k * px, v * uy - k * py, v * uz - k * pz
         if three_d:
             r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, cx, cy, lateral=lateral)
-            res = chooser.step(tuple(q), r_dot, cz, slew_rate, True, along)
+            res = (control_step(step_ctrl, tuple(q), r_dot, cz, slew_rate, True, step_state)
+                   if direct else chooser.step(tuple(q), r_dot, cz, slew_rate, True, along))
             command = (r_dot, cz, slew_rate, 1)
         else:
-            res = chooser.step(tuple(q), cx, cz, 0.0, False, along)
+            res = (control_step(step_ctrl, tuple(q), cx, cz, 0.0, False, step_state)
+                   if direct else chooser.step(tuple(q), cx, cz, 0.0, False, along))
             command = (cx, cz, 0.0, 0)
-        speeds = res.joint_speed
-        acc = [(speeds[i] - motion.speed[i]) / dt for i in range(4)]
+        speeds, scale, saturated, blocked, singular, d3_schedule, pump_limited, \
+            accel_limited, deviated = res
+        acc = [0.0] * 4
         for i in range(4):
-            if abs(acc[i]) > max_acc[i]:
-                max_acc[i] = abs(acc[i])
-            jerk = abs(acc[i] - motion.accel[i]) / dt
+            a_i = (speeds[i] - last_speed[i]) / dt
+            acc[i] = a_i
+            if abs(a_i) > max_acc[i]:
+                max_acc[i] = abs(a_i)
+            jerk = abs(a_i - last_accel[i]) / dt
             if jerk > max_jerk[i]:
                 max_jerk[i] = jerk
-        motion.speed[:] = speeds
-        motion.accel[:] = acc
-        if res.accel_limited:
+        last_speed[:] = speeds
+        last_accel[:] = acc
+        if accel_limited:
             accel_s += dt
-        if res.deviated:
+        if deviated:
             deviated_s += dt
-        rows.append((t, index, q[0], q[1], q[2], q[3], *speeds, res.scale, r, z,
-                     res.d3_schedule, path_error, *res.saturated, res.singular, *command,
-                     *acc, res.accel_limited, res.deviated))
-        if res.scale < min_scale:
-            min_scale = res.scale
-        err = abs(res.d3_schedule - q[3])
+        rows.append((t, index, q[0], q[1], q[2], q[3], *speeds, scale, r, z, d3_schedule,
+                     path_error, *saturated, singular, *command, *acc, accel_limited, deviated))
+        if scale < min_scale:
+            min_scale = scale
+        err = abs(d3_schedule - q[3])
         if err > max_sched:
             max_sched = err
-        if res.singular:
+        if singular:
             singular_s += dt
-        if res.pump_limited:
+        if pump_limited:
             pump_s += dt
-        achieved = motion.plant.step(speeds) if motion.plant is not None else speeds
+        achieved = speeds if plant is None or passthrough else plant.step(speeds)
         for i in range(4):
-            if res.saturated[i]:
+            if saturated[i]:
                 sat_time[i] += dt
-            lim = ctrl.speed_pos[i] if speeds[i] > 0 else ctrl.speed_neg[i]
-            ratio = abs(speeds[i]) / lim
+            v = speeds[i]
+            ratio = abs(v) / (speed_pos[i] if v > 0 else speed_neg[i])
             if ratio > max_ratio:
                 max_ratio = ratio
+            lo_i, hi_i = lower[i], upper[i]
             value = q[i] + dt * achieved[i]
-            if value < lower[i]:
-                value = lower[i]
-            elif value > upper[i]:
-                value = upper[i]
+            if value < lo_i:
+                value = lo_i
+            elif value > hi_i:
+                value = hi_i
             q[i] = value
-            m = min(value - lower[i], upper[i] - value)
+            m = value - lo_i
+            if hi_i - value < m:  # min(value − lower, upper − value)
+                m = hi_i - value
             if m < margin[i]:
                 margin[i] = m
-        stalled = stalled + 1 if res.scale <= 1e-6 and any(res.blocked) else 0
+        stalled = stalled + 1 if scale <= 1e-6 and any(blocked) else 0
         if stalled * dt > 0.5:
-            blocked = [JOINT_NAMES[i] for i in range(4) if res.blocked[i]]
+            names = [JOINT_NAMES[i] for i in range(4) if blocked[i]]
             raise SimulationError(f"{label}: stuck at the position limit of "
-                                  f"{', '.join(blocked)} at t = {t:.2f} s")
+                                  f"{', '.join(names)} at t = {t:.2f} s")
         t += dt
         steps += 1
     seg = SegmentResult(
@@ -543,5 +569,5 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         max_accel=dict(zip(JOINT_NAMES, max_acc, strict=True)),
         max_jerk=dict(zip(JOINT_NAMES, max_jerk, strict=True)),
         accel_limited_s=accel_s, deviated_s=deviated_s)
-    run = CycleResult(f"joystick ({trace.mode})", speed, (seg,), np.array(rows, dtype=float))
+    run = CycleResult(f"joystick ({trace.mode})", speed, (seg,), _series(rows))
     return JoystickResult(run, drift)

@@ -18,6 +18,7 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -344,21 +345,23 @@ def verify_memory(exe: Path, spec: BoomSpec, pkg: CPackage, ctrl: Controller,
     cols = {name: SERIES_COLUMNS.index(name) for name in SERIES_COLUMNS}
     lines, expected, kinds = [], [], []
     cycles_run = 0
+    dt = _fmt(ctrl.dt)
     for run in standard_runs(spec, ctrl) if runs is None else runs:
         cycles_run += 1
         state = StepState()
         lines.append("R")
         kinds.append(cycles_run)
         series = run.series
-        q = series[:, cols["theta_slew_rad"]:cols["d3_m"] + 1].astype(np.float32)
+        # the float32 values as Python floats, the couple flag as int (harness) and bool
+        q = series[:, cols["theta_slew_rad"]:cols["d3_m"] + 1].astype(np.float32).tolist()
         cmd = series[:, cols["cmd_r_dot_m_per_s"]:cols["cmd_couple_slew"] + 1]
-        for i in range(len(series)):
-            qi = tuple(float(v) for v in q[i])
-            c = tuple(float(np.float32(v)) for v in cmd[i, :3])
-            lines.append("M " + " ".join(_fmt(v) for v in (*qi, *c))
-                         + f" {int(cmd[i, 3])} {_fmt(ctrl.dt)}")
+        c32 = cmd[:, :3].astype(np.float32).tolist()
+        couple = cmd[:, 3]
+        tail = [f" {k} {dt}" for k in couple.astype(int).tolist()]
+        for qi, c, flag, end in zip(q, c32, (couple != 0).tolist(), tail, strict=True):
+            lines.append("M " + " ".join(map(_fmt, (*qi, *c))) + end)
             kinds.append(0)
-            res = control_step(ctrl, qi, c[0], c[1], c[2], bool(cmd[i, 3]), state)
+            res = control_step(ctrl, tuple(qi), c[0], c[1], c[2], flag, state)
             expected.append((*res.joint_speed, res.scale))
     _memory_sequences(ctrl, lines, expected, kinds)
     answers = run_harness(exe, lines)
@@ -406,13 +409,16 @@ def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],
     ("R", then "M" per step), the expected Python results and the line kinds."""
     rng = np.random.default_rng(seed)
     lower, upper = np.array(ctrl.lower), np.array(ctrl.upper)
+    bounds = list(zip(ctrl.lower, ctrl.upper, strict=True))
+    dt = ctrl.dt
     for k in range(count):
         state = StepState()
         lines.append("R")
         kinds.append(1)
-        q = lower + rng.uniform(0.1, 0.9, 4) * (upper - lower)
-        rd = zd = slew = 0.0
+        q = (lower + rng.uniform(0.1, 0.9, 4) * (upper - lower)).tolist()
         couple = k % 2
+        c = (0.0, 0.0, 0.0)
+        end = " ".join(map(_fmt, c)) + f" {couple} {_fmt(dt)}"
         for _ in range(length):
             if rng.random() < 0.02:
                 if rng.random() < 0.25:
@@ -421,14 +427,21 @@ def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],
                     heading, mag = rng.uniform(0, 2 * np.pi), rng.uniform(0.0, 2.0)
                     rd, zd = mag * np.cos(heading), mag * np.sin(heading)
                     slew = rng.uniform(-0.6, 0.6)
-            qi = tuple(float(v) for v in q.astype(np.float32))
-            c = tuple(float(np.float32(v)) for v in (rd, zd, slew))
-            lines.append("M " + " ".join(_fmt(v) for v in (*qi, *c))
-                         + f" {couple} {_fmt(ctrl.dt)}")
+                c = (float(np.float32(rd)), float(np.float32(zd)), float(np.float32(slew)))
+                end = " ".join(map(_fmt, c)) + f" {couple} {_fmt(dt)}"
+            qv = array("f", q).tolist()  # q in float32 (a C cast, as numpy's astype)
+            lines.append("M " + " ".join(map(_fmt, qv)) + " " + end)
             kinds.append(0)
-            res = control_step(ctrl, qi, c[0], c[1], c[2], bool(couple), state)
+            res = control_step(ctrl, (qv[0], qv[1], qv[2], qv[3]), c[0], c[1], c[2],
+                               bool(couple), state)
             expected.append((*res.joint_speed, res.scale))
-            q = np.clip(np.array(qi) + ctrl.dt * np.array(res.joint_speed), lower, upper)
+            # np.clip(qv + dt·q̇, lower, upper) element by element, with numpy's rule
+            # (NaN stays, the bound wins a tie)
+            q = []
+            for x, v, (lo, hi) in zip(qv, res.joint_speed, bounds, strict=True):
+                x = x + dt * v
+                x = x if (x > lo or x != x) else lo
+                q.append(x if (x < hi or x != x) else hi)
 
 
 def verify_package(spec: BoomSpec, pkg: CPackage, out_dir: Path,
