@@ -85,7 +85,7 @@ class PumpModel:
         """(D⁺, D⁻) per joint at q [m³/rad, m³/m]."""
         pos, neg = [0.0] * 4, [0.0] * 4
         for i, model in enumerate(self.joints):
-            pos[i], neg[i] = model.displacement(q[i])
+            pos[i], neg[i] = model.displacement_scalar(q[i])
         return pos, neg
 
 
@@ -509,10 +509,12 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
                 s_low = gamma / alpha
             elif alpha == 0.0 and gamma < 0.0:
                 feasible = False
-        elif beta > 0.0:
-            upper.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta), -2))
         else:
-            lower.append((gamma / beta, -alpha / beta, 1.0 + abs(alpha / beta), -1))
+            ratio = alpha / beta  # −ratio is −α/β (up to a NaN's sign: only ever compared)
+            if beta > 0.0:
+                upper.append((gamma / beta, -ratio, 1.0 + abs(ratio), -2))
+            else:
+                lower.append((gamma / beta, -ratio, 1.0 + abs(ratio), -1))
     if strict:
         lam = lambda_pref
         lam0_lo = max((line[0] for line in lower), default=-math.inf)

@@ -57,6 +57,17 @@ class CylinderGeometry:
         # ℓ = 0 only where a = b and sin γ = 0: the lever is 0 there, and dividing by 1 keeps it
         return length, a * b * xp.sin(gamma) / (length + (length == 0.0))
 
+    def displacement_scalar(self, theta: float) -> tuple[float, float]:
+        """:meth:`displacement` at a float θ [rad] with math only (the control step's twin of
+        :meth:`length_lever` and :meth:`displacement`: the same operations) [m³/rad]."""
+        a, b = self.a, self.b
+        gamma = theta + self.gamma0
+        length = math.sqrt(abs(a * a + b * b - 2.0 * a * b * math.cos(gamma)))
+        lever = a * b * math.sin(gamma) / (length + (length == 0.0))
+        mag = abs(lever)
+        big, small = self.piston * mag, self.annulus * mag
+        return (big, small) if lever >= 0.0 else (small, big)
+
     def displacement(self, theta: Any) -> tuple[Any, Any]:
         """(D⁺, D⁻) ≥ 0 [m³/rad] at θ [rad]: piston area × |lever| in the direction that
         extends the cylinder, annulus area × |lever| in the other (float or array, as θ)."""
@@ -78,6 +89,9 @@ class FixedDisplacement:
     neg: float
 
     def displacement(self, theta: Any) -> tuple[float, float]:
+        return self.pos, self.neg
+
+    def displacement_scalar(self, theta: float) -> tuple[float, float]:
         return self.pos, self.neg
 
 
