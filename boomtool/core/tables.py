@@ -454,6 +454,15 @@ def _prelookup_scalar(axis: Axis, inv: float, x: float) -> tuple[int, float]:
     """(i, w) of :func:`prelookup` in float64 for one value (NaN → (0, 0))."""
     if math.isnan(x):
         return 0, 0.0
-    t = min(max((x - axis.start) * inv, 0.0), float(axis.count - 1))
-    i = min(math.floor(t), axis.count - 2)
+    count = axis.count
+    # min(max(t, 0.0), count − 1) and min(floor(t), count − 2) without the calls (the same
+    # values, ties and signed zeros included)
+    t = (x - axis.start) * inv
+    if t < 0.0:
+        t = 0.0
+    if count - 1 < t:
+        t = float(count - 1)
+    i = math.floor(t)
+    if count - 2 < i:
+        i = count - 2
     return i, t - i
