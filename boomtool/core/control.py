@@ -408,7 +408,8 @@ def _planar_law(ctrl: Controller, q: tuple[float, ...], arm: tuple[float, ...], 
     # n = row1 × row2 of J, which simplifies to (L, −(d1 c2 + L), −d1 L s2)
     n1, n2, n3 = reach, -k, -d1 * reach * s2
     norm = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
-    return (p1, p2, p3), (n1 / norm, n2 / norm, n3 / norm), n3 / norm, singular
+    m3 = n3 / norm
+    return (p1, p2, p3), (n1 / norm, n2 / norm, m3), m3, singular
 
 
 def _planar_law_offsets(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: float,
@@ -435,7 +436,8 @@ def _planar_law_offsets(ctrl: Controller, q: tuple[float, ...], r_dot: float, z_
     p2 = ((br + wr - k * f) * r_dot + (bz + wz - k * g) * z_dot) / det
     p3 = f * r_dot + g * z_dot
     norm = math.sqrt(reach * reach + k * k + det * det)
-    return (p1, p2, p3), (reach / norm, -k / norm, det / norm), det / norm, singular
+    m3 = det / norm
+    return (p1, p2, p3), (reach / norm, -k / norm, m3), m3, singular
 
 
 def exact_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float, ...],
@@ -494,7 +496,10 @@ def line_saturation(p: tuple[float, ...], n: tuple[float, ...], lo: tuple[float,
             continue
         b = -pi / ni
         size = 1.0 + abs(b)
-        tag_lo, tag_hi = (-3, -4) if lo_i > hi_i else (i, i)
+        if lo_i > hi_i:
+            tag_lo, tag_hi = -3, -4
+        else:
+            tag_lo = tag_hi = i
         if ni > 0.0:
             lower.append((lo_i / ni, b, size, tag_lo))
             upper.append((hi_i / ni, b, size, tag_hi))
@@ -828,18 +833,6 @@ def reachable_speeds(prev: float, up: float, down: float) -> tuple[float, float]
     return prev - up, hi
 
 
-def _accel_box(lo: float, hi: float, prev: float, reach_lo: float, reach_hi: float
-               ) -> tuple[float, float]:
-    """The speed box intersected with the reachable speeds [reach_lo, reach_hi]
-    (:func:`reachable_speeds`); if the speed box has moved further than a step allows (only by
-    rounding with the braking speed), its nearest side wins."""
-    a = reach_lo if reach_lo > lo else lo  # max(lo, reach_lo), min(hi, reach_hi)
-    b = reach_hi if reach_hi < hi else hi
-    if a <= b:
-        return a, b
-    return (hi, hi) if prev > hi else (lo, lo)
-
-
 def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, float],
              n: tuple[float, float, float], lambda_pref: float, r_dot: float, z_dot: float,
              slew_rate: float, couple_slew: bool, singular: bool,
@@ -863,9 +856,16 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
         boxes = list(speed_boxes)
         prev = state.speed
         for i, up, down in ctrl.accel_steps:
-            r_lo, r_hi = reachable_speeds(prev[i], up, down)
+            before = prev[i]
+            r_lo, r_hi = reachable_speeds(before, up, down)
             reach.append((i, r_lo, r_hi))
-            boxes[i] = _accel_box(boxes[i][0], boxes[i][1], prev[i], r_lo, r_hi)
+            # the speed box within reach; if it has moved further than a step allows (only by
+            # rounding with the braking speed), its nearest side wins
+            b_lo, b_hi = boxes[i]
+            a = r_lo if r_lo > b_lo else b_lo  # max(b_lo, r_lo), min(b_hi, r_hi)
+            b = r_hi if r_hi < b_hi else b_hi
+            boxes[i] = ((a, b) if a <= b
+                        else (b_hi, b_hi) if before > b_hi else (b_lo, b_lo))
         (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = boxes
     else:
         (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = speed_boxes

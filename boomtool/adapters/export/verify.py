@@ -674,7 +674,7 @@ def _beyond_reach(ctrl: Controller, q_raw, prev, prev_ref, speeds, ref_raw,
     speeds one step can reach from its previous output by more than 2 LSB, by more than the
     Python step's own change did (ref_raw, prev_ref: its speeds in LSB), and is not its speed
     box's side (within the bound of the Python's: where the box moved further than a step
-    reaches, its side wins, as in control._accel_box). Sequences of 4 (lists or arrays)."""
+    reaches, its side wins, as in control.saturate). Sequences of 4 (lists or arrays)."""
     from boomtool.adapters.export.fixed_step import LSB, STEP_BOUND
 
     q: tuple[float, ...] | None = None
