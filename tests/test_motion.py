@@ -108,6 +108,22 @@ def test_zero_command_gives_exactly_zero_speeds(ctrls, boom, mode, u, couple, fr
     assert res.joint_speed == (0.0, 0.0, 0.0, 0.0)
 
 
+@pytest.mark.parametrize("boom", ["accel", "truck"])
+@pytest.mark.parametrize("where", range(7))  # q[0..3], then ṙ, ż, θ̇0
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_a_nan_or_infinite_input_stops_the_crane(ctrls, boom, where, bad):
+    """A sensor fault or a broken command (NaN, ±inf in any joint position or command) stops
+    every joint and forgets the remembered speeds, as the C's invalid-input path does; with
+    acceleration limits this used to raise (math.floor of NaN in braking_speed)."""
+    ctrl = ctrls[(boom, "exact")]
+    values = [0.1, math.radians(60), math.radians(40), 0.5, 0.3, -0.2, 0.05]
+    values[where] = bad
+    state = StepState(speed=[0.05, 0.1, -0.1, 0.05])
+    res = control_step(ctrl, tuple(values[:4]), *values[4:], True, state)
+    assert res.joint_speed == (0.0, 0.0, 0.0, 0.0) and res.scale == 0.0
+    assert state.speed == [0.0, 0.0, 0.0, 0.0]
+
+
 def test_zero_command_far_off_schedule_does_not_move(ctrls):
     """The issue's case: d3 far from its schedule near a stretched jib; nothing moves."""
     ctrl = ctrls[("paper", "exact")]

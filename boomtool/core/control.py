@@ -742,7 +742,10 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
     """
     d3 = q[3]
     reach = ctrl.jib_length + d3
-    if not reach >= MIN_REACH:  # sensor fault (or NaN): stop, as the C's invalid-input path
+    if not (reach >= MIN_REACH
+            and math.isfinite(q[0] + q[1] + q[2] + d3 + r_dot + z_dot + slew_rate)):
+        # a sensor fault (the tip at the jib joint, a NaN or an infinite input; a sum beyond
+        # the double range is infinite in float32 too): stop, as the C's invalid-input path
         if state is not None:
             state.speed[:] = (0.0, 0.0, 0.0, 0.0)
         return StepResult((0.0, 0.0, 0.0, 0.0), 0.0, (False,) * 4, (False,) * 4, True, 0.0)
@@ -1157,8 +1160,7 @@ def _batch_rows(ctrl: Controller, q: np.ndarray, rd: np.ndarray, zd: np.ndarray,
     geo = ctrl.geometry
     t1, t2, d3 = q[:, 1], q[:, 2], q[:, 3]
     fallback = ~(ctrl.jib_length + d3 >= MIN_REACH)
-    fallback |= ~(np.isfinite(q).all(axis=1) & np.isfinite(rd) & np.isfinite(zd)
-                  & np.isfinite(sr))
+    fallback |= ~np.isfinite(q[:, 0] + q[:, 1] + t2 + d3 + rd + zd + sr)  # control_step's test
     s1, c1 = _math(math.sin, t1), _math(math.cos, t1)
     t12 = t1 + t2
     s12, c12 = _math(math.sin, t12), _math(math.cos, t12)
