@@ -165,10 +165,10 @@ def test_st_refuses_int16(spec, tmp_path):
         export_target(spec, tmp_path, target="st", storage="int16", max_bytes=256)
 
 
-@pytest.mark.parametrize("name", [HOSTILE_NAMES[1], *(
-    pytest.param(n, marks=pytest.mark.slow) for n in HOSTILE_NAMES if n != HOSTILE_NAMES[1])])
+@pytest.mark.slow  # blark parses the first name's text itself (~3.5 s); fast: the C's names
+@pytest.mark.parametrize("name", HOSTILE_NAMES)
 def test_st_hostile_names_give_valid_files(small_st, name):
-    """The fast lane's name parsed by blark itself; the others through the lookup's skeleton
+    """The first name parsed by blark itself; the others through the lookup's skeleton
     (st_eval.parse_text: the comments found by blark's own scanner in the text itself, each
     replaced; one parse for all of them and the lookup tests')."""
     from boomtool.adapters.export.st_eval import parse_text

@@ -212,6 +212,7 @@ def decel_harness(tmp_path_factory):
     return spec, res.package, exe
 
 
+@pytest.mark.slow  # its own int16 export and harness (~3 s); the Python decel: test_motion
 def test_decel_other_than_accel_back_to_back(decel_harness):
     """decel != accel: the braking speed at decel, the reachable speeds (control.
     reachable_speeds: accel away from zero, decel towards it) and the proportional brake,
@@ -225,6 +226,7 @@ def test_decel_other_than_accel_back_to_back(decel_harness):
     assert 0.0 < checks[0].worst <= STEP_BOUND
 
 
+@pytest.mark.slow  # the harness of test_decel_other_than_accel_back_to_back
 def test_decel_reachable_speeds_exact(decel_harness):
     """With memory, each joint's speed change stays within what control.reachable_speeds
     allows from the previous output (integers, 2 LSB), past zero too: speeds alternate

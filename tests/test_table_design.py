@@ -141,7 +141,8 @@ def fitted_paper():
     return dataclasses.replace(spec, schedule=fit_circles(spec, cmap, design_speed=1.0))
 
 
-@pytest.mark.parametrize("storage", ["float32", pytest.param("int16", marks=pytest.mark.slow)])
+@pytest.mark.slow  # a fit at 1 m/s and two exports with the LP (~4.3 s per storage)
+@pytest.mark.parametrize("storage", ["float32", "int16"])
 def test_fitted_paper_boom_meets_the_ecu_target_at_default_options(fitted_paper, storage):
     """Issue 5's target: tables <= 8 KiB with <= 5 mm error, at the default grid (tolerance
     5 mm, cap 64 KiB) of the schedule fitted at a 1 m/s design speed."""

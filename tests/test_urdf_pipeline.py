@@ -152,6 +152,7 @@ def vehicle_spec(folder: Path, mirrored: bool) -> Path:
     return folder / "v.yaml"
 
 
+@pytest.mark.slow  # a whole vehicle chain read and simulated (~3 s); URDF reading: test_urdf
 def test_mirrored_vehicle_chain_validates_and_simulates(tmp_path):
     """The stand-in for a real machine's URDF (none with a licence was found, tests/data/
     README.md): a vehicle tree whose crane's axes all turn the other way, with offsets and a
