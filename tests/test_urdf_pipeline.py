@@ -56,14 +56,20 @@ def run(*args: str) -> str:
     return result.output
 
 
-def test_continuous_slew_validates_and_simulates(tmp_path):
+@pytest.fixture(scope="module")
+def truck_simulation() -> dict:
+    """`boomtool simulate booms/truck-loader.yaml --json`: the reference of the URDF variants."""
+    return json.loads(run("simulate", str(BOOMS / "truck-loader.yaml"), "--json"))
+
+
+def test_continuous_slew_validates_and_simulates(tmp_path, truck_simulation):
     spec_path = truck_variant(tmp_path, CONTINUOUS)
     assert is_unlimited(load_spec(spec_path).joints["slew"])
     summary = json.loads(run("validate", str(spec_path), "--json"))["files"][0]["summary"]
     assert "continuous slew 'slew': unlimited, represented by the limits ±1800 deg" \
         in summary["urdf"]
     result = json.loads(run("simulate", str(spec_path), "--json"))
-    reference = json.loads(run("simulate", str(BOOMS / "truck-loader.yaml"), "--json"))
+    reference = truck_simulation
     assert result == reference  # the ±200 deg slew never bound on this cycle: same results
 
 
@@ -96,7 +102,7 @@ def test_offset_urdf_simulates_and_exports(tmp_path):
 MIRRORED = ("slew", "boom_joint", "jib_joint", "extension_joint")
 
 
-def test_mirrored_axes_give_the_same_spec_with_sign_minus_one(tmp_path):
+def test_mirrored_axes_give_the_same_spec_with_sign_minus_one(tmp_path, truck_simulation):
     spec_path = truck_variant(tmp_path, {}, MIRRORED)
     spec, reference = load_spec(spec_path), load_spec(BOOMS / "truck-loader.yaml")
     assert spec.geometry == reference.geometry
@@ -107,7 +113,7 @@ def test_mirrored_axes_give_the_same_spec_with_sign_minus_one(tmp_path):
     assert "reading sign -1 (the URDF axis turns the other way from boomtool's convention): " \
            "slew, boom_joint, jib_joint, extension_joint" in summary["urdf"]
     result = json.loads(run("simulate", str(spec_path), "--json"))
-    reference_result = json.loads(run("simulate", str(BOOMS / "truck-loader.yaml"), "--json"))
+    reference_result = truck_simulation
     assert result == reference_result  # the signs live at the sensor interface only
 
 
