@@ -147,6 +147,7 @@ class _Runner:
             def look_all(name: str, derived: dict = derived, look: Callable = look) -> float:
                 return derived[name] if name in derived else look(name)
 
+            row: dict[str, Any]
             if key in self.reuse:
                 row = dict(self.reuse[key], variant=v.index, _timing={}, _cache_hits={})
                 self.reused += 1
