@@ -34,6 +34,7 @@ import timeit
 from pathlib import Path
 
 import numpy as np
+from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
 
 from boomtool.adapters.io.loader import load_spec
 from boomtool.core.control import Controller, StepState, control_step
@@ -247,11 +248,7 @@ def step_outputs(out: str) -> None:
 def identical_to(rev: str) -> None:
     """Print, per boom and mode, whether this tree's step gives REV's outputs bit for bit."""
     with tempfile.TemporaryDirectory() as tmp:
-        old = Path(tmp) / "old"
-        old.mkdir()
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
-                                 capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
+        old = extract(rev, Path(tmp) / "old")
         files = {}
         for label, tree in (("this tree", ROOT), (rev, old)):
             files[label] = Path(tmp) / f"{len(files)}.npz"

@@ -15,13 +15,13 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import math
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
 
 import boomtool.core.control as new_control
 import boomtool.core.simulate as new_simulate
@@ -97,10 +97,7 @@ def main() -> None:
     opts = parser.parse_args()
     rev, boom, repeats = opts.rev, opts.boom, opts.repeats
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
-                                 capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        old = _cases(*_old_modules(Path(tmp)), boom)
+        old = _cases(*_old_modules(extract(rev, Path(tmp))), boom)
     new = _cases(new_control, new_simulate, boom)
     best = {(side, name): math.inf for side in ("old", "new") for name in new}
     for _ in range(repeats):

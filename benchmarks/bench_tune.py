@@ -15,9 +15,10 @@ import json
 import os
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
+
+from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNE_TARGET_S, REPORT_TARGET_S = 20.0, 5.0
@@ -79,16 +80,6 @@ def probe(root: Path) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def archive(rev: str, into: Path) -> Path:
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
-                          capture_output=True).stdout
-    path = into / "tree.tar"
-    path.write_bytes(data)
-    with tarfile.open(path) as tar:
-        tar.extractall(into / "src", filter="data")
-    return into / "src"
-
-
 def show(label: str, r: dict) -> None:
     c = r["tune_counts"]
     print(f"{label}")
@@ -109,7 +100,7 @@ def main() -> None:
     print(f"boomtool tune booms/paper-forwarder.yaml (200 x 200 map), {os.cpu_count()} cores")
     if not args.skip_old:
         with tempfile.TemporaryDirectory() as tmp:
-            show(f"old ({args.old})", probe(archive(args.old, Path(tmp))))
+            show(f"old ({args.old})", probe(extract(args.old, Path(tmp) / "src")))
     show("new (this tree)", probe(ROOT))
 
 

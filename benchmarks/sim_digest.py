@@ -28,6 +28,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
+
 ROOT = Path(__file__).resolve().parent.parent
 #: acceleration and deceleration limits for the booms without any [rad/s², m/s²]
 EXTRA_ACCEL = ((0.8, 1.5, 2.0, 1.0), (1.6, 3.0, 1.0, 2.0))
@@ -134,11 +136,7 @@ def against(rev: str) -> None:
     """Print this tree's digests and whether REV's are the same."""
     new = digests()
     with tempfile.TemporaryDirectory() as tmp:
-        old = Path(tmp) / "old"
-        old.mkdir()
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True,
-                                 capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
+        old = extract(rev, Path(tmp) / "old")
         code = (f"import sys; sys.path.insert(0, {str(old)!r}); "
                 f"sys.path.insert(1, {str(ROOT / 'benchmarks')!r}); "
                 f"import sim_digest; print(repr(sim_digest.digests()))")
