@@ -522,23 +522,39 @@ def _no_stage_left(parent: Path) -> bool:
     return not [p for p in parent.iterdir() if ".stage-" in p.name]
 
 
+def _ctrl_c_as_at_a_terminal() -> None:
+    """In the child before it starts: SIGINT's default action, as in a terminal's foreground
+    job. A parent started in the background of a script (``pytest ... &``) passes SIGINT on
+    ignored, and Python then never turns it into KeyboardInterrupt: the export would go on."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_killed_export_leaves_nothing(tmp_path, sig):
     """Kill ``export --verify`` while it compiles: no output folder, no staging folder, no
-    harness binaries in the temp folder."""
+    harness binaries in the temp folder. The compiler found first on PATH is a stand-in that
+    says it started and then waits, so the signal always arrives during the compile (with the
+    real compiler, a fast machine could finish the export before the signal)."""
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     out = tmp_path / "c"
+    started = tmp_path / "compiler-started"
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    stand_in = bin_dir / "cc"
+    stand_in.write_text(f"#!/bin/sh\ntouch '{started}'\nexec sleep 120\n")
+    stand_in.chmod(0o755)
+    env = {**ENV, "TMPDIR": str(tmp), "PATH": f"{bin_dir}{os.pathsep}{ENV.get('PATH', '')}"}
     proc = subprocess.Popen([console_script("boomtool"), "export", str(PAPER), "-o", str(out),
                              "--verify", "--node-values", "sampled"], cwd=tmp_path,
-                            env={**ENV, "TMPDIR": str(tmp)}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_ctrl_c_as_at_a_terminal)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(tmp.glob("boomtool-run-*/boomtool-verify-*")):
+    while time.monotonic() < deadline and not started.exists() and proc.poll() is None:
         time.sleep(0.05)
-    assert list(tmp.glob("boomtool-run-*/boomtool-verify-*")), "the verification never started"
-    time.sleep(0.5)
+    assert started.exists(), "the verification never started its compiler"
+    assert list(tmp.glob("boomtool-run-*/boomtool-verify-*")), "no verification folder"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
