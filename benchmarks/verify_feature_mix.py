@@ -1,0 +1,83 @@
+"""The C export's step-with-memory check on the truck loaders with a tip ramp, per-direction
+acceleration limits (decel != accel), or both: the worst speed difference from the Python step
+(share of the joint's speed limit; tolerance verify.STEP_TOL) and where it is.
+
+Run: python benchmarks/verify_feature_mix.py
+
+Found in session 8: the offset truck loader with both a tip ramp and decel limits fails the
+check at one step (0.00311 of the extension's limit against 0.002): the C (and the ST, the same
+figure) make a 1.4 mm/s change of the extension speed one step after the Python step does. At
+that step the tip is 0.5 µm from a node line of the tables (t_r = (r - r0)/h = 20.999997): the
+float64 tip of the Python step is in cell 20, the float32 tip of the C in cell 21, and the
+law's gradient (the tables' bilinear surface) changes across a cell edge. So a cell-edge
+rounding, not a wrong formula; each feature alone, and both on the truck loader without
+offsets, pass. The check has no allowance for such edges yet.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from boomtool.adapters.export import verify
+from boomtool.adapters.export.package import export_c
+from boomtool.adapters.io.loader import load_spec
+from boomtool.core.control import Controller
+from boomtool.core.spec import JOINT_NAMES
+from boomtool.core.tables import TableTwinSchedule
+
+ROOT = Path(__file__).resolve().parent.parent
+#: accel, decel per joint [SI] (tests/test_export_st_offsets.py's DECEL_LIMITS)
+DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
+                "extension": (0.8, 1.6)}
+
+
+def ramped(spec):
+    return dataclasses.replace(spec, control=dataclasses.replace(
+        spec.control, tip_accel=1.0, tip_jerk=8.0))
+
+
+def with_decel(spec):
+    return dataclasses.replace(spec, joints={
+        n: dataclasses.replace(j, accel_max=DECEL_LIMITS[n][0], decel_max=DECEL_LIMITS[n][1])
+        for n, j in spec.joints.items()})
+
+
+def worst_memory_row(spec) -> tuple[float, int, str]:
+    """(worst share of the limit, row, joint) of the random command sequences with memory."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out_dir = Path(tmp)
+        pkg = export_c(spec, out_dir, verify=False, node_values="sampled").package
+        exe = verify.compile_harness(out_dir, pkg, out_dir, verify.STRICT_FLAGS, "harness")
+        ctrl = Controller.from_spec(spec, TableTwinSchedule(pkg.tables), "exact")
+        lines: list[str] = []
+        expected: list[tuple] = []
+        kinds: list[int] = []
+        verify._memory_sequences(ctrl, lines, expected, kinds)
+        answers = verify.run_harness(exe, lines)
+    got = np.array([[float(v) for v in row[:4]]
+                    for row, kind in zip(answers, kinds, strict=True) if not kind])
+    limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
+                       for n in JOINT_NAMES])
+    err = np.abs(got - np.array(expected)[:, :4]) / limits
+    row = int(np.argmax(err.max(axis=1)))
+    return float(err.max()), row, JOINT_NAMES[int(np.argmax(err[row]))]
+
+
+def main() -> None:
+    print(f"step with memory, 6 random sequences: worst share of the limit "
+          f"(tolerance {verify.STEP_TOL:g})")
+    for boom in ("truck-loader", "truck-loader-offset"):
+        base = load_spec(ROOT / "booms" / f"{boom}.yaml")
+        for label, spec in (("tip ramp", ramped(base)), ("decel", with_decel(base)),
+                            ("tip ramp + decel", with_decel(ramped(base)))):
+            worst, row, joint = worst_memory_row(spec)
+            flag = "ok" if worst <= verify.STEP_TOL else "OVER"
+            print(f"  {boom:20s} {label:17s} {worst:9.3g}  {flag:4s} (row {row}, {joint})")
+
+
+if __name__ == "__main__":
+    main()
