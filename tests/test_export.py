@@ -106,6 +106,23 @@ def test_verify_passes_on_every_boom_with_a_schedule(path, storage, tmp_path):
         assert any("control step" in n for n in names)
 
 
+@pytest.mark.slow  # two C builds, one of them with ASan and UBSan
+def test_an_out_of_bounds_read_is_caught_by_the_sanitizer_build(paper_mapping, tmp_path):
+    """The lookup's cell index may reach n - 1 (one past the last cell) in a corrupted C: at the
+    top edge the interpolation then reads past the end of a table. The sanitizer build's
+    harness stops on it (ASan), and the verification says so."""
+    spec = small_spec(paper_mapping)
+    res = export_c(spec, tmp_path, **SMALL)
+    code = tmp_path / f"{res.package.prefix}.c"
+    text = code.read_text()
+    clamp = "if (i > (uint16_t)(n - 2U)) {\n        i = (uint16_t)(n - 2U);"
+    assert text.count(clamp) == 1
+    code.write_text(text.replace(clamp, clamp.replace("2U", "1U")))
+    overflow = r"(?s)harness_san failed.*AddressSanitizer: global-buffer-overflow"
+    with pytest.raises(ExportError, match=overflow):
+        verify_package(spec, res.package, tmp_path)
+
+
 def test_a_boom_without_a_schedule_gets_a_clear_error(tmp_path):
     spec = load_spec(Path(__file__).parent.parent / "booms" / "truck-loader.urdf")
     assert spec.schedule is None
