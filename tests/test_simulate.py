@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from boomtool.core.errors import SimulationError
+from boomtool.core.gates import DEFAULT_THRESHOLDS, end_stop_speeds
 from boomtool.core.kinematics import reachable_mask
 from boomtool.core.simulate import SERIES_COLUMNS, simulate, simulate_cycle
 from boomtool.core.spec import Cycle
@@ -108,6 +109,11 @@ def test_random_segments_exact_mode_respects_limits(paper_spec, r0, z0, r1, z1, 
         return  # a straight line can need joint travel beyond a limit; that is reported
     seg = run.segments[0]
     assert seg.max_speed_ratio <= 1.0 + 1e-9
+    if max(end_stop_speeds(spec, run).values()) > DEFAULT_THRESHOLDS["end_stop_speed"]:
+        # a joint ran into its end stop at speed, which check's end_stop_speed gate fails:
+        # the step that crosses the stop is cut there while the other joints keep their speed,
+        # so the tip jumps (test_running_into_an_end_stop_is_reported)
+        return
     # the segment ends within 1 mm of its end point: at most 1 mm / speed + one step early;
     # zero-order-hold integration moves the tip along chords, which can run ahead of the
     # commanded speed by a few parts in 10^4 (there is no along-track time reference), and by
@@ -115,3 +121,18 @@ def test_random_segments_exact_mode_respects_limits(paper_spec, r0, z0, r1, z1, 
     # (7, 0) -> (7, -1) m at 1 m/s, jib at 4 deg: 0.995 s for 1.000 s, before issue 11 too)
     assert seg.time_s >= seg.ideal_time_s * (1 - 1e-2) - 1e-3 / speed - 1e-3
     assert seg.max_path_error_m < 5e-3
+
+
+def test_running_into_an_end_stop_is_reported(paper_spec):
+    """Found by hypothesis (session 8): from (7, -1.5) to (7, -1.75) m at 0.5 m/s the boom and
+    the jib turn against each other next to a stretched jib, the jib at its speed limit, until
+    the jib reaches its 2 deg stop at its full speed (the paper boom has no braking zone and no
+    acceleration limits). That step is cut at the stop while the boom keeps its speed: the tip
+    jumps 5 mm and the segment ends 2 % early (0.49 s for 0.50 s). The run reports it: the jib
+    arrives at its stop at 100 % of its speed limit, which check's end_stop_speed gate (25 %)
+    fails."""
+    run = simulate_cycle(paper_spec, Cycle("random", ((7.0, -1.5), (7.0, -1.75)), 0.5))
+    stops = end_stop_speeds(paper_spec, run)
+    assert stops["jib"] == pytest.approx(1.0)
+    assert stops["jib"] > DEFAULT_THRESHOLDS["end_stop_speed"]
+    assert run.segments[0].time_s < 0.99 * run.segments[0].ideal_time_s
