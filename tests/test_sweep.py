@@ -430,27 +430,17 @@ def pool_table(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_table_equals_the_process_pool_table(tmp_path, pool_table):
-    from boomtool.adapters.sweep.engines import DaskEngine
-
-    engine = DaskEngine("local:2")
-    try:
-        assert len(engine.client.scheduler_info()["workers"]) == 2
-        _run(engine, tmp_path / "dask")
-    finally:
-        engine.close()
-    for name in ("table.csv", "table.parquet", "front.csv"):
-        assert (tmp_path / "dask" / name).read_bytes() == (pool_table / name).read_bytes()
-
-
-@pytest.mark.slow
-def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path, pool_table):
-    """After the first result, the worker process that has tasks in hand is killed (SIGKILL);
-    its tasks run again elsewhere and the table is the same as without the kill."""
+def test_a_dask_cluster_gives_the_process_pool_table_even_with_a_worker_killed(tmp_path,
+                                                                              pool_table):
+    """A two-worker Dask LocalCluster: after the first result, the worker process that has
+    tasks in hand is killed (SIGKILL); its tasks run again elsewhere, and the table, its
+    parquet copy and the front are byte for byte the process pool's. (One cluster for both
+    properties: a table equal to the pool's after a kill is equal without one.)"""
     from boomtool.adapters.sweep import engines
     from boomtool.adapters.sweep.engines import DaskEngine
 
     engine = DaskEngine("local:2")
+    assert len(engine.client.scheduler_info()["workers"]) == 2
     killed = {}
     original = engine.map
 
@@ -475,8 +465,8 @@ def test_killing_a_dask_worker_mid_sweep_still_gives_the_complete_table(tmp_path
     assert killed["tasks"] >= 1
     assert [r["variant"] for r in result.rows] == list(range(6))
     assert all(r["status"] == "ok" for r in result.rows)
-    assert (tmp_path / "dask" / "table.csv").read_bytes() == (pool_table / "table.csv"
-                                                              ).read_bytes()
+    for name in ("table.csv", "table.parquet", "front.csv"):
+        assert (tmp_path / "dask" / name).read_bytes() == (pool_table / name).read_bytes()
 
 
 def test_sweep_core_is_pure():
