@@ -1,13 +1,15 @@
 """Wall and CPU time of the test lanes (issue 15: fast lane <= 90 s, full suite <= 6 min, 2 cores).
 
-Run: python benchmarks/bench_suite.py [fast|slow|full ...] (default: fast)
+Run: python benchmarks/bench_suite.py [fast|slow|full ...] [--log FILE] (default: fast)
 
 Each lane runs as ``python -m pytest -q -n auto --dist loadfile -p no:randomly --cpu-durations 0``
 (plus ``-m "not slow"`` / ``-m slow``). Printed per lane: the wall time, the CPU time of pytest and
 its workers (user + system of the reaped process tree, so it includes the compilers, Chromium and
 cppcheck the tests start), the CPU time the tests themselves used (the plugin's total), the
-result line, and the ten files that used the most CPU. On a shared machine the wall time swings
-with the load; compare the CPU figures, or wall times taken in the same conditions.
+result line, and the ten files that used the most CPU. ``--log FILE``: pytest's whole output
+(every test's CPU time) goes to FILE too, one lane after the other. On a shared machine the
+wall time swings with the load; compare the CPU figures, or wall times taken in the same
+conditions.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 LANES = {"fast": ["-m", "not slow"], "slow": ["-m", "slow"], "full": []}
 
 
-def run_lane(name: str) -> None:
+def run_lane(name: str, log: Path | None = None) -> None:
     cmd = [sys.executable, "-m", "pytest", "-q", "-n", "auto", "--dist", "loadfile",
            "-p", "no:randomly", "--cpu-durations", "0", *LANES[name]]
     before = os.times()
@@ -34,6 +36,9 @@ def run_lane(name: str) -> None:
     cpu = (after.children_user - before.children_user
            + after.children_system - before.children_system)
     out = proc.stdout
+    if log is not None:
+        with log.open("a", encoding="utf-8") as f:
+            f.write(f"lane {name}\n{out}\n")
     total = re.search(r"CPU time per test \(total ([\d.]+) s\)", out)
     result = [line for line in out.splitlines() if re.search(r"\d+ (passed|failed)", line)]
     print(f"lane {name}: {' '.join(cmd[1:])}")
@@ -51,10 +56,18 @@ def run_lane(name: str) -> None:
 
 
 def main() -> None:
-    for name in sys.argv[1:] or ["fast"]:
+    args = sys.argv[1:]
+    log = None
+    if "--log" in args:
+        at = args.index("--log")
+        if at + 1 >= len(args):
+            raise SystemExit("--log needs a file name")
+        log = Path(args[at + 1])
+        del args[at:at + 2]
+    for name in args or ["fast"]:
         if name not in LANES:
             raise SystemExit(f"unknown lane {name!r}: one of {', '.join(LANES)}")
-        run_lane(name)
+        run_lane(name, log)
 
 
 if __name__ == "__main__":
