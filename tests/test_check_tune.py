@@ -81,6 +81,7 @@ def test_invalid_spec_fails_valid(tmp_path):
     assert "boom_length_m: -3.7: must be greater than zero" in g.message
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_capacity_gates_name_value_and_threshold(tmp_path):
     # a heavy extension kept fully out everywhere: capacity lost wherever it need not be out
     path = variant(tmp_path, "always-out", lambda t: t.replace(

@@ -99,6 +99,7 @@ def _coarse(lo: float, hi: float, small: float = 1e-6):
     return st.floats(lo, hi).map(lambda x: 0.0 if abs(x) < small else x)
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 @settings(max_examples=400, deadline=None)
 @given(
     p=st.lists(_coarse(-5, 5), min_size=3, max_size=3),

@@ -241,6 +241,7 @@ def test_extension_behind_the_jib_joint_stops_without_dividing(paper_spec, tmp_p
         assert list(state.speed) == [0.0, 0.0, 0.0, 0.0]
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_cartesian_slew_never_exceeds_its_limit_in_the_c(paper_spec, tmp_path):
     """The Cartesian-mode slew speed s·slew_rate is clipped to the slew's box in the C, so
     rounding cannot push it over the float32 speed limit (issue 17: 2.4k of 10^6 steps were

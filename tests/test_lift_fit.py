@@ -138,6 +138,7 @@ def test_capacity_map_shapes_and_optimum(coarse_map):
     assert np.all(chosen[ok] >= best[ok] * (1 - cm.flat_tolerance) - 1e-9)
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_synthetic_two_circle_optimum_is_recovered_to_1_cm(paper_spec):
     # band start C = 6.3 m; both inner radii >= C/2 (the fit's continuity constraint)
     true = CircleSchedule(z_c=0.4, upper=CircleZone(3.0, 3.3, 4.8),
@@ -187,12 +188,14 @@ def test_fit_is_deterministic(paper_spec):
     assert a.capacity_ratio == b.capacity_ratio
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_fit_design_speed_bounds_the_gradient(paper_spec):
     res = fit(paper_spec, "circles", design_speed=1.0, grid=60, nd3=21)
     assert res.max_gradient * 1.0 <= 0.42 + 1e-6
     assert res.extension_speed_needed == pytest.approx(res.max_gradient)
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_fit_cli_json_and_output(tmp_path):
     out = tmp_path / "tuned.yaml"
     result = CliRunner().invoke(cli, ["fit", str(PAPER), "--grid", "50", "--json", "-o",

@@ -477,6 +477,7 @@ def test_paper_cycle_with_acceleration_limits(specs, accel_cycle):
     assert run.time_s > simulate(specs["paper"]).cycles[0].time_s
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_paper_cycle_with_a_steeper_ramp_down(specs, accel_cycle):
     """decel = 2 x accel on every joint (valve ramp-down shorter than ramp-up): the cycle is
     no slower, no joint exceeds max(accel, decel), and the acceleration-aware lower bound

@@ -296,6 +296,7 @@ def test_crane_terms(paper_data):
     assert 3 <= len(heights) <= 5 and heights == sorted(heights)
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_pump_utilisation_on_the_truck_loader():
     from boomtool.adapters.io.loader import load_spec
 

@@ -307,6 +307,7 @@ def test_sweep_is_deterministic_across_engines_and_runs(tmp_path, pool_sweep):
         assert (out / name).read_bytes() == data, name
 
 
+@pytest.mark.slow  # fast lane: among its most CPU-heavy tests
 def test_constraints_exclude_variants(tmp_path):
     sweep_file = tmp_path / "s.yaml"
     sweep_file.write_text(yaml.safe_dump({
