@@ -11,7 +11,9 @@ that step the tip is 0.5 µm from a node line of the tables (t_r = (r - r0)/h = 
 float64 tip of the Python step is in cell 20, the float32 tip of the C in cell 21, and the
 law's gradient (the tables' bilinear surface) changes across a cell edge. So a cell-edge
 rounding, not a wrong formula; each feature alone, and both on the truck loader without
-offsets, pass. The check has no allowance for such edges yet.
+offsets, pass. The raw figure is printed first; the check itself (verify.verify_memory) now
+compares such a row with the Python step in the neighbouring cell (verify.EDGE_CELLS) and
+names how many rows needed it: its worst is printed last.
 """
 
 from __future__ import annotations
@@ -46,8 +48,10 @@ def with_decel(spec):
         for n, j in spec.joints.items()})
 
 
-def worst_memory_row(spec) -> tuple[float, int, str]:
-    """(worst share of the limit, row, joint) of the random command sequences with memory."""
+def worst_memory_row(spec) -> tuple[float, int, str, verify.Check]:
+    """(worst share of the limit, row, joint) of the random command sequences with memory,
+    without the cell-edge comparison, and the verification's own check of the step with
+    memory (cycles and the same sequences)."""
     with tempfile.TemporaryDirectory() as tmp:
         out_dir = Path(tmp)
         pkg = export_c(spec, out_dir, verify=False, node_values="sampled").package
@@ -58,13 +62,14 @@ def worst_memory_row(spec) -> tuple[float, int, str]:
         kinds: list[int] = []
         verify._memory_sequences(ctrl, lines, expected, kinds)
         answers = verify.run_harness(exe, lines)
+        check = verify.verify_memory(exe, spec, pkg, ctrl)[0]
     got = np.array([[float(v) for v in row[:4]]
                     for row, kind in zip(answers, kinds, strict=True) if not kind])
     limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
                        for n in JOINT_NAMES])
     err = np.abs(got - np.array(expected)[:, :4]) / limits
     row = int(np.argmax(err.max(axis=1)))
-    return float(err.max()), row, JOINT_NAMES[int(np.argmax(err[row]))]
+    return float(err.max()), row, JOINT_NAMES[int(np.argmax(err[row]))], check
 
 
 def main() -> None:
@@ -74,9 +79,11 @@ def main() -> None:
         base = load_spec(ROOT / "booms" / f"{boom}.yaml")
         for label, spec in (("tip ramp", ramped(base)), ("decel", with_decel(base)),
                             ("tip ramp + decel", with_decel(ramped(base)))):
-            worst, row, joint = worst_memory_row(spec)
+            worst, row, joint, check = worst_memory_row(spec)
             flag = "ok" if worst <= verify.STEP_TOL else "OVER"
-            print(f"  {boom:20s} {label:17s} {worst:9.3g}  {flag:4s} (row {row}, {joint})")
+            edge = check.name.split("Python", 1)[1].strip() or "(no cell edge)"
+            print(f"  {boom:20s} {label:17s} {worst:9.3g}  {flag:4s} (row {row}, {joint});"
+                  f" check {check.worst:.3g} {'ok' if check.passed else 'FAIL'} {edge}")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 from pathlib import Path
 
@@ -121,6 +122,82 @@ def test_an_out_of_bounds_read_is_caught_by_the_sanitizer_build(paper_mapping, t
     overflow = r"(?s)harness_san failed.*AddressSanitizer: global-buffer-overflow"
     with pytest.raises(ExportError, match=overflow):
         verify_package(spec, res.package, tmp_path)
+
+
+def test_a_tip_near_a_node_line_is_mirrored_into_the_neighbouring_cell():
+    """The verification's alternative lookup (verify._NeighbourCell): a tip within EDGE_CELLS
+    of an inner node line goes to the same distance on its other side (exactly on the line:
+    just below, since the lookup takes the upper cell there); farther tips, the grid's outer
+    edges (clamps, not cell edges) and NaN stay where they are."""
+    from boomtool.adapters.export.verify import EDGE_CELLS, _mirrored
+    from boomtool.core.tables import Axis
+
+    axis = Axis(-0.5, 0.164, 56)
+    node = -0.5 + 21 * 0.164
+    assert _mirrored(axis, node - 5e-7) == pytest.approx(node + 5e-7, abs=1e-12)
+    assert _mirrored(axis, node + 5e-7) == pytest.approx(node - 5e-7, abs=1e-12)
+    assert node - 1e-9 < _mirrored(axis, node) < node
+    far = node + 2 * EDGE_CELLS * 0.164
+    assert _mirrored(axis, far) == far
+    for edge in (-0.5 + 1e-7, -0.5 + 55 * 0.164 - 1e-7):
+        assert _mirrored(axis, edge) == edge
+    assert math.isnan(_mirrored(axis, math.nan))
+
+
+@pytest.mark.slow  # a C build and the step with memory along 6 sequences
+def test_a_step_at_a_cell_edge_passes_in_the_neighbouring_cell_and_only_there(tmp_path):
+    """The offset truck loader with decel limits and a tip ramp (every feature of the step):
+    along the verification's random sequences one step has its tip 0.5 um from a table node
+    line, the float32 C in the cell beyond it, the float64 Python step before it; the C's
+    speeds there differ from Python's by 0.0031 of a limit (tolerance 0.002) and equal the
+    Python step's in the neighbouring cell. verify_memory passes, naming the row; a wrong
+    answer at that row is not taken for the neighbouring cell's."""
+    from boomtool.adapters.export import verify
+    from boomtool.core.control import Controller
+    from boomtool.core.spec import JOINT_NAMES
+    from boomtool.core.tables import TableTwinSchedule
+
+    spec = _offset_truck_with_every_step_feature()
+    res = export_c(spec, tmp_path, node_values="sampled")
+    exe = compile_harness(tmp_path, res.package, tmp_path, STRICT_FLAGS, "harness")
+    ctrl = Controller.from_spec(spec, TableTwinSchedule(res.package.tables), "exact")
+    checks = verify.verify_memory(exe, spec, res.package, ctrl)
+    assert all(c.passed for c in checks), [c.line() for c in checks]
+    assert "(1 at a table cell edge, compared in the neighbouring cell)" in checks[0].name
+    lines: list[str] = []
+    expected: list[tuple] = []
+    kinds: list[int] = []
+    inputs: list = []
+    verify._memory_sequences(ctrl, lines, expected, kinds, inputs=inputs)
+    got = np.array([[float(v) for v in row[:5]] for row, kind in zip(
+        verify.run_harness(exe, lines), kinds, strict=True) if not kind])
+    limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
+                       for n in JOINT_NAMES])
+    err = np.abs(got[:, :4] - np.array(expected)[:, :4]) / limits
+    over = np.flatnonzero(err.max(axis=1) > verify.STEP_TOL)
+    assert len(over) == 1
+    (i,) = over.tolist()
+    row, memory = inputs[i]
+    there = verify._at_a_cell_edge(ctrl, row, got[i], limits, memory)
+    assert there is not None and there.max() < 1e-4
+    wrong = got[i].copy()
+    wrong[3] += 0.01 * limits[3]
+    assert verify._at_a_cell_edge(ctrl, row, wrong, limits, memory) is None
+    far = inputs[i - 200]  # a row away from every cell edge: no other cell to compare with
+    assert verify._at_a_cell_edge(ctrl, far[0], got[i - 200] + 0.01, limits, far[1]) is None
+
+
+def _offset_truck_with_every_step_feature():
+    """The offset truck loader (pump, offsets) with accel and decel limits on every joint and a
+    tip ramp."""
+    import dataclasses
+
+    spec = load_spec(BOOMS / "truck-loader-offset.yaml")
+    decel = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9), "extension": (0.8, 1.6)}
+    joints = {n: dataclasses.replace(j, accel_max=decel[n][0], decel_max=decel[n][1])
+              for n, j in spec.joints.items()}
+    return dataclasses.replace(spec, joints=joints, control=dataclasses.replace(
+        spec.control, tip_accel=1.0, tip_jerk=8.0))
 
 
 def test_a_boom_without_a_schedule_gets_a_clear_error(tmp_path):

@@ -20,6 +20,8 @@ from boomtool.adapters.export.package import export_st
 from boomtool.adapters.export.st import ST_CALIBRATABLES, build_st_package, parameter_list, st_real
 from boomtool.adapters.io.loader import load_spec
 from boomtool.adapters.io.mapping import spec_from_mapping
+from boomtool.core.control import Controller, StepState, control_step
+from boomtool.core.tables import TableTwinSchedule
 
 from .conftest import BOOMS
 
@@ -177,29 +179,42 @@ def test_parameter_list_is_written_next_to_the_st(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("boom", ["truck-loader-offset"])
-def test_decel_and_offsets_in_the_st_verify_back_to_back(boom, tmp_path):
+def test_every_feature_of_the_st_step_verifies_back_to_back(tmp_path):
     """The offset truck loader with accel and decel limits on every joint (decel above accel
-    on some, below on others), the pump and every geometry offset: ``export --target st
-    --verify`` (the written ST parsed with blark and run against the Python step along the
-    standard cycles, 2,000 random states and 6 random command sequences with memory) passes;
-    the figures are printed (pytest -s). The decel rule is the same ST with or without
-    offsets; the truck loader without offsets verifies in test_export_st_verify_every_boom
-    (its decel in the C: test_export.py's test_decel_limits_in_the_c_match_python)."""
-    spec = _with_decel(load_spec(BOOMS / f"{boom}.yaml"))
-    assert spec.geometry.has_offsets == (boom == "truck-loader-offset")
+    on some, below on others), a tip ramp (accel and jerk), the shared pump and every geometry
+    offset: ``export --target st --verify`` (the written ST parsed with blark and run against
+    the Python step along the standard cycles, 2,000 random states, and with memory along the
+    cycles and 6 random command sequences of 1,500 steps) passes; the figures are printed
+    (pytest -s). One step of the sequences has its tip at a table cell edge and is compared in
+    the neighbouring cell, as in the C (test_export.py's
+    test_a_step_at_a_cell_edge_passes_in_the_neighbouring_cell_and_only_there). Every feature
+    of the ST step in one text, so one blark parse: the booms without offsets verify in
+    test_export_st_step.py's test_export_st_verify_every_boom."""
+    spec = _with_decel(_ramped(load_spec(BOOMS / "truck-loader-offset.yaml")))
+    assert spec.geometry.has_offsets and spec.hydraulics is not None
     res = export_st(spec, tmp_path, verify=True, node_values="sampled")
     assert res.verification is not None
     print(res.text())
     assert res.verification.passed, res.text()
     names = [c.name for c in res.verification.checks]
     assert any("cycles: speeds ST vs Python" in n for n in names), names
-    assert any("step with memory" in n for n in names), names
+    assert any("random states: speeds ST vs Python" in n for n in names), names
+    memory = [c for c in res.verification.checks if "step with memory" in c.name]
+    assert memory and memory[0].count > 9000, names
+    assert "(1 at a table cell edge, compared in the neighbouring cell)" in memory[0].name
     accel = [c for c in res.verification.checks if "ST acceleration over its limit" in c.name]
     assert accel and accel[0].count > 20000
-    decel = [float(v) for v in step_inputs(
-        (tmp_path / f"{res.package.prefix}.st").read_text(), res.package.step_name)["decel"]]
-    np.testing.assert_allclose(decel, [DECEL_LIMITS[n][1] for n in DECEL_LIMITS], rtol=1e-7)
+    text = (tmp_path / f"{res.package.prefix}.st").read_text()
+    assert "mem_tip" in text and "tip_jerk" in text and "pump_flow" in text
+    inputs = step_inputs(text, res.package.step_name)
+    np.testing.assert_allclose([float(v) for v in inputs["decel"]],
+                               [DECEL_LIMITS[n][1] for n in DECEL_LIMITS], rtol=1e-7)
+    np.testing.assert_allclose([float(inputs["tip_accel"][0]), float(inputs["tip_jerk"][0])],
+                               [1.0, 8.0], rtol=1e-7)
+    # the ramp really acts: the first step from rest is below the command
+    ctrl = Controller.from_spec(spec, TableTwinSchedule(res.package.tables), "exact")
+    first = control_step(ctrl, (0.1, 0.5, 1.0, 0.5), 1.0, 0.0, 0.0, False, StepState())
+    assert first.scale > 0.0 and abs(first.joint_speed[1]) < 0.01
 
 
 # ---------------------------------------------------------------- the in-process parse memo

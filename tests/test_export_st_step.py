@@ -28,7 +28,7 @@ from boomtool.adapters.export.verify import (
 )
 from boomtool.adapters.io.loader import load_spec
 from boomtool.app.cli import cli
-from boomtool.core.control import Controller, StepState, control_step
+from boomtool.core.control import Controller, control_step
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import JOINT_NAMES
 from boomtool.core.tables import TableTwinSchedule
@@ -409,12 +409,19 @@ def test_fast_code_gives_the_plain_translations_bits_on_the_verify_cases(accel_s
 # ---------------------------------------------------------------- whole exports (slow)
 
 
+#: the booms whose ST has no offsets: the offset truck loader's ST verifies with every feature
+#: of the step at once (decel, tip ramp, pump, offsets: one blark parse) in
+#: test_export_st_offsets.py's test_every_feature_of_the_st_step_verifies_back_to_back
+NO_OFFSET_BOOMS = [p for p in BOOMS if p.stem != "truck-loader-offset"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("boom", BOOMS, ids=[p.stem for p in BOOMS])
+@pytest.mark.parametrize("boom", NO_OFFSET_BOOMS, ids=[p.stem for p in NO_OFFSET_BOOMS])
 def test_export_st_verify_every_boom(boom, tmp_path):
     """`boomtool export --target st --verify`: the written ST, run back to back with the C
     export's checks (10,000 lookups; the standard cycles and 2,000 random states; with
-    acceleration limits the step with memory too), passes on every boom. Default table size
+    acceleration limits the step with memory too), passes on every boom (the offset truck
+    loader: see NO_OFFSET_BOOMS). Default table size
     (sampled nodes, to skip the LP): with 4 x 5 tables the harvester's cycles miss the step
     tolerance by rounding at cell edges, in the C exactly as in the ST (0.00288 of the limit)."""
     done = CliRunner().invoke(cli, ["export", str(boom), "-o", str(tmp_path / "st"),
@@ -433,27 +440,3 @@ def test_export_st_verify_every_boom(boom, tmp_path):
     if load_spec(boom).joints["boom"].accel_max is not None:
         assert any("step with memory" in n for n in names), names
     assert (tmp_path / "st" / f"{summary['boom']}.st").is_file()
-
-
-@pytest.mark.slow
-def test_tip_ramp_and_pump_in_the_st_match_python():
-    """The truck loader (shared pump, acceleration limit on the slew) with a tip ramp (accel
-    and jerk): the ST step with memory equals the Python step along random command
-    sequences."""
-    spec = load_spec(ROOT / "booms" / "truck-loader.yaml")
-    ramped = dataclasses.replace(spec, control=dataclasses.replace(
-        spec.control, tip_accel=1.0, tip_jerk=8.0))
-    pkg = build_st_package(ramped, SMALL)
-    (text,) = pkg.files.values()
-    assert "mem_tip" in text and "tip_jerk" in text and "pump_flow" in text
-    program = load_st(text)
-    ctrl = Controller.from_spec(ramped, TableTwinSchedule(pkg.tables), "exact")
-    lines: list[str] = []
-    expected: list[tuple] = []
-    _memory_sequences(ctrl, lines, expected, [], count=2, length=600)
-    out = _run(program, pkg.prefix, lines)
-    err = np.abs(out[:, :4] - np.array(expected)[:, :4]) / _limits(ramped)
-    assert err.max() <= STEP_TOL
-    state = StepState()  # the ramp really acts: the first step from rest is below the command
-    first = control_step(ctrl, (0.1, 0.5, 1.0, 0.5), 1.0, 0.0, 0.0, False, state)
-    assert first.scale > 0.0 and abs(first.joint_speed[1]) < 0.01

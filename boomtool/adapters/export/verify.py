@@ -12,8 +12,10 @@ simulated cycles, and compares against two references:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
+import math
 import shutil
 import subprocess
 import tempfile
@@ -44,6 +46,7 @@ from boomtool.core.tables import (
     FLAG_CLIPPED,
     FLAG_NAN,
     TABLE_NAMES,
+    Axis,
     TableTwinSchedule,
     bilinear_lookup,
     fixed_lookup,
@@ -268,6 +271,88 @@ def verify_lookup(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
     return checks
 
 
+#: How near a node line of the tables (in cells) a tip may lie for the C's or ST's float32 tip
+#: (its own kinematics) to fall in the neighbouring cell of the Python reference's float64 tip.
+#: The law's gradient is the bilinear surface's, one per cell, so the two then differ by the
+#: gradient's jump across the edge, not by rounding.
+EDGE_CELLS = 1e-4
+#: The axes to mirror a tip across: r, z, both.
+_EDGE_AXES = ((True, False), (False, True), (True, True))
+
+
+class _NeighbourCell:
+    """A table twin (its ``evaluate_scalar``, what the control step reads) that mirrors a tip
+    lying within :data:`EDGE_CELLS` of an inner node line of the chosen axes across that line,
+    so the lookup takes the cell on the other side; elsewhere the twin itself."""
+
+    def __init__(self, twin: TableTwinSchedule, axes: tuple[bool, bool]):
+        self.twin, self.axes = twin, axes
+
+    def evaluate_scalar(self, r: float, z: float) -> tuple[float, float, float]:
+        tables = self.twin.tables
+        if self.axes[0]:
+            r = _mirrored(tables.r, r)
+        if self.axes[1]:
+            z = _mirrored(tables.z, z)
+        return self.twin.evaluate_scalar(r, z)
+
+
+def _mirrored(axis: Axis, x: float) -> float:
+    """``x`` [m] mirrored across the inner node of ``axis`` it lies within EDGE_CELLS of
+    (exactly on the node: just below it, as the twin takes the upper cell there); else ``x``."""
+    t = (x - axis.start) / axis.step
+    if not math.isfinite(t):
+        return x
+    node = round(t)
+    if not 0 < node < axis.count - 1 or abs(t - node) > EDGE_CELLS:
+        return x
+    mirrored = 2.0 * node - t if t != node else node - 1e-9
+    return axis.start + mirrored * axis.step
+
+
+def _at_a_cell_edge(ctrl: Controller, row: tuple, got: np.ndarray, limits: np.ndarray,
+                    state: StepState | None) -> np.ndarray | None:
+    """The errors (4 speeds as shares of ``limits``, then the scale) of the harness's answer
+    ``got`` (5,) against the Python step in the neighbouring table cell, if the tip of ``row``
+    (q0..q3, r_dot, z_dot, slew_rate, couple) lies at a cell edge and that answer is within
+    STEP_TOL there; else None. state: the Python step's memory before the row (copied)."""
+    twin = ctrl.schedule
+    if not isinstance(twin, TableTwinSchedule):
+        return None
+    for axes in _EDGE_AXES:
+        other = dataclasses.replace(ctrl, schedule=cast("Schedule", _NeighbourCell(twin, axes)))
+        memory = None if state is None else StepState(list(state.speed), list(state.tip),
+                                                      list(state.tip_rate))
+        res = control_step(other, tuple(row[:4]), row[4], row[5], row[6], bool(row[7]), memory)
+        errors = np.append(np.abs(got[:4] - np.array(res.joint_speed)) / limits,
+                           abs(got[4] - res.scale))
+        if errors.max() <= STEP_TOL:
+            return errors
+    return None
+
+
+def _edge_rows(ctrl: Controller, rows: list[tuple], got: np.ndarray, err: np.ndarray,
+               scale_err: np.ndarray, limits: np.ndarray,
+               states: list[StepState] | None = None) -> np.ndarray:
+    """Rows over STEP_TOL whose tip lies at a table cell edge and whose answer is the Python
+    step's in the neighbouring cell: their errors (``err`` (N, 4), ``scale_err`` (N,), in
+    place) become those against that cell; their indices."""
+    over = np.flatnonzero((err.max(axis=1) > STEP_TOL) | (scale_err > STEP_TOL))
+    found = []
+    for i in over.tolist():
+        errors = _at_a_cell_edge(ctrl, rows[i], got[i], limits,
+                                 None if states is None else states[i])
+        if errors is not None:
+            err[i], scale_err[i] = errors[:4], errors[4]
+            found.append(i)
+    return np.array(found, dtype=int)
+
+
+def _edge_note(count: int) -> str:
+    return (f" ({count} at a table cell edge, compared in the neighbouring cell)" if count
+            else "")
+
+
 def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
     """Run the standard cycles in Python on the exported tables; feed every step's state and
     command to the C control step and compare."""
@@ -308,16 +393,20 @@ def verify_cycles(exe: Path, spec: BoomSpec, pkg: CPackage) -> list[Check]:
                        for n in JOINT_NAMES])
     err = np.abs(out[:, :4] - exp[:, :4]) / limits
     scale_err = np.abs(out[:, 4] - exp[:, 4])
+    edges = _edge_rows(ctrl, states, out, err, scale_err, limits)
+    at_edge = int(np.sum(edges < n_cycle_steps))
     cyc, rnd = slice(0, n_cycle_steps), slice(n_cycle_steps, None)
     checks = []
     if n_cycle_steps:
-        checks += [Check(f"control step, {cycles_run} cycles: speeds C vs Python",
+        checks += [Check(f"control step, {cycles_run} cycles: speeds C vs Python"
+                         f"{_edge_note(at_edge)}",
                          float(err[cyc].max()), STEP_TOL, "of limit", n_cycle_steps),
                    Check(f"control step, {cycles_run} cycles: scale C vs Python",
                          float(scale_err[cyc].max()), STEP_TOL, "", n_cycle_steps)]
     else:
         checks.append(Check("control step on cycles", 1.0, 0.0, "no cycle ran", 0))
-    checks.append(Check("control step, 2000 random states: speeds C vs Python",
+    checks.append(Check("control step, 2000 random states: speeds C vs Python"
+                        f"{_edge_note(len(edges) - at_edge)}",
                         float(err[rnd].max()), STEP_TOL, "of limit", len(lines) - n_cycle_steps))
     checks.append(Check("control step, 2000 random states: scale C vs Python",
                         float(scale_err[rnd].max()), STEP_TOL, "", len(lines) - n_cycle_steps))
@@ -347,6 +436,7 @@ def verify_memory(exe: Path, spec: BoomSpec, pkg: CPackage, ctrl: Controller,
     :func:`standard_runs` of ``ctrl`` if already made."""
     cols = {name: SERIES_COLUMNS.index(name) for name in SERIES_COLUMNS}
     lines, expected, kinds = [], [], []
+    inputs: list[tuple[tuple, StepState]] = []  # per step line: its row, the memory before it
     cycles_run = 0
     dt = _fmt(ctrl.dt)
     for run in standard_runs(spec, ctrl) if runs is None else runs:
@@ -364,9 +454,10 @@ def verify_memory(exe: Path, spec: BoomSpec, pkg: CPackage, ctrl: Controller,
         for qi, c, flag, end in zip(q, c32, (couple != 0).tolist(), tail, strict=True):
             lines.append("M " + " ".join(map(_fmt, (*qi, *c))) + end)
             kinds.append(0)
+            inputs.append(((*qi, *c, flag), _copied(state)))
             res = control_step(ctrl, tuple(qi), c[0], c[1], c[2], flag, state)
             expected.append((*res.joint_speed, res.scale))
-    _memory_sequences(ctrl, lines, expected, kinds)
+    _memory_sequences(ctrl, lines, expected, kinds, inputs=inputs)
     answers = run_harness(exe, lines)
     rows, prev = [], np.zeros(4)
     excess = 0.0
@@ -384,9 +475,13 @@ def verify_memory(exe: Path, spec: BoomSpec, pkg: CPackage, ctrl: Controller,
     limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
                        for n in JOINT_NAMES])
     err = np.abs(out[:, :4] - exp[:, :4]) / limits
+    scale_err = np.zeros(len(out))  # with memory the speeds are compared (and the scale at
+    # an edge row: _at_a_cell_edge)
+    edges = _edge_rows(ctrl, [row for row, _ in inputs], out, err, scale_err, limits,
+                       [memory for _, memory in inputs])
     n = len(out)
     return [Check(f"step with memory, {cycles_run} cycles + 6 random sequences: speeds C vs "
-                  "Python",
+                  f"Python{_edge_note(len(edges))}",
                   float(err.max()), STEP_TOL, "of limit", n),
             Check("step with memory: C acceleration over its limit",
                   max(excess, 0.0), 1e-4, "rel", n)]
@@ -404,12 +499,18 @@ def _accel_excess(ctrl: Controller, prev: np.ndarray, speeds: np.ndarray) -> flo
     return worst
 
 
+def _copied(state: StepState) -> StepState:
+    return StepState(list(state.speed), list(state.tip), list(state.tip_rate))
+
+
 def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],
                       kinds: list[int], count: int = 6, length: int = 1500,
-                      seed: int = 2) -> None:
+                      seed: int = 2, inputs: list | None = None) -> None:
     """Random joystick-like sequences (a new command every ~50 steps, a quarter of them a
     release, both joystick modes) integrated by the Python step; appends harness lines
-    ("R", then "M" per step), the expected Python results and the line kinds."""
+    ("R", then "M" per step), the expected Python results and the line kinds; and to
+    ``inputs``, if given, each step's (q0..q3, r_dot, z_dot, slew_rate, couple) and a copy of
+    the Python step's memory before it."""
     rng = np.random.default_rng(seed)
     lower, upper = np.array(ctrl.lower), np.array(ctrl.upper)
     bounds = list(zip(ctrl.lower, ctrl.upper, strict=True))
@@ -435,6 +536,8 @@ def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],
             qv = array("f", q).tolist()  # q in float32 (a C cast, as numpy's astype)
             lines.append("M " + " ".join(map(_fmt, qv)) + " " + end)
             kinds.append(0)
+            if inputs is not None:
+                inputs.append(((*qv, *c, bool(couple)), _copied(state)))
             res = control_step(ctrl, (qv[0], qv[1], qv[2], qv[3]), c[0], c[1], c[2],
                                bool(couple), state)
             expected.append((*res.joint_speed, res.scale))
