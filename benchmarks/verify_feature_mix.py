@@ -18,7 +18,7 @@ names how many rows needed it: its worst is printed last.
 
 from __future__ import annotations
 
-import dataclasses
+import sys
 import tempfile
 from pathlib import Path
 
@@ -32,20 +32,8 @@ from boomtool.core.spec import JOINT_NAMES
 from boomtool.core.tables import TableTwinSchedule
 
 ROOT = Path(__file__).resolve().parent.parent
-#: accel, decel per joint [SI] (tests/test_export_st_offsets.py's DECEL_LIMITS)
-DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
-                "extension": (0.8, 1.6)}
-
-
-def ramped(spec):
-    return dataclasses.replace(spec, control=dataclasses.replace(
-        spec.control, tip_accel=1.0, tip_jerk=8.0))
-
-
-def with_decel(spec):
-    return dataclasses.replace(spec, joints={
-        n: dataclasses.replace(j, accel_max=DECEL_LIMITS[n][0], decel_max=DECEL_LIMITS[n][1])
-        for n, j in spec.joints.items()})
+sys.path.insert(0, str(ROOT))
+from tests.conftest import with_decel, with_tip_ramp  # noqa: E402  (the tests' feature mixes)
 
 
 def worst_memory_row(spec) -> tuple[float, int, str, verify.Check]:
@@ -77,8 +65,8 @@ def main() -> None:
           f"(tolerance {verify.STEP_TOL:g})")
     for boom in ("truck-loader", "truck-loader-offset"):
         base = load_spec(ROOT / "booms" / f"{boom}.yaml")
-        for label, spec in (("tip ramp", ramped(base)), ("decel", with_decel(base)),
-                            ("tip ramp + decel", with_decel(ramped(base)))):
+        for label, spec in (("tip ramp", with_tip_ramp(base)), ("decel", with_decel(base)),
+                            ("tip ramp + decel", with_decel(with_tip_ramp(base)))):
             worst, row, joint, check = worst_memory_row(spec)
             flag = "ok" if worst <= verify.STEP_TOL else "OVER"
             edge = check.name.split("Python", 1)[1].strip() or "(no cell edge)"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,23 @@ ROOT = Path(__file__).resolve().parent.parent
 BOOMS = ROOT / "booms"
 PAPER = BOOMS / "paper-forwarder.yaml"
 BOOM_FILES = sorted(p for p in BOOMS.iterdir() if p.suffix in (".yaml", ".yml", ".urdf"))
+#: accel, decel per joint [SI]: decel above accel on some joints, below on others
+DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
+                "extension": (0.8, 1.6)}
+
+
+def with_tip_ramp(spec):
+    """``spec`` with a tip ramp: 1 m/s² and 8 m/s³."""
+    return dataclasses.replace(spec, control=dataclasses.replace(
+        spec.control, tip_accel=1.0, tip_jerk=8.0))
+
+
+def with_decel(spec):
+    """``spec`` with the accel and decel limits of :data:`DECEL_LIMITS` on every joint."""
+    joints = {name: dataclasses.replace(j, accel_max=DECEL_LIMITS[name][0],
+                                        decel_max=DECEL_LIMITS[name][1])
+              for name, j in spec.joints.items()}
+    return dataclasses.replace(spec, joints=joints)
 
 
 @pytest.fixture(scope="session")

@@ -28,7 +28,7 @@ from boomtool.app.cli import cli
 from boomtool.core.errors import ExportError
 from boomtool.core.tables import fixed_lookup, grid_in_mm, q_format_for
 
-from .conftest import BOOM_FILES, BOOMS, PAPER
+from .conftest import BOOM_FILES, BOOMS, PAPER, with_decel, with_tip_ramp
 
 GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"tolerance": 0.005, "max_bytes": 1000}
@@ -190,14 +190,7 @@ def test_a_step_at_a_cell_edge_passes_in_the_neighbouring_cell_and_only_there(tm
 def _offset_truck_with_every_step_feature():
     """The offset truck loader (pump, offsets) with accel and decel limits on every joint and a
     tip ramp."""
-    import dataclasses
-
-    spec = load_spec(BOOMS / "truck-loader-offset.yaml")
-    decel = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9), "extension": (0.8, 1.6)}
-    joints = {n: dataclasses.replace(j, accel_max=decel[n][0], decel_max=decel[n][1])
-              for n, j in spec.joints.items()}
-    return dataclasses.replace(spec, joints=joints, control=dataclasses.replace(
-        spec.control, tip_accel=1.0, tip_jerk=8.0))
+    return with_decel(with_tip_ramp(load_spec(BOOMS / "truck-loader-offset.yaml")))
 
 
 def test_a_boom_without_a_schedule_gets_a_clear_error(tmp_path):

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import csv
-import dataclasses
 import os
 import re
 from pathlib import Path
@@ -23,14 +22,11 @@ from boomtool.adapters.io.mapping import spec_from_mapping
 from boomtool.core.control import Controller, StepState, control_step
 from boomtool.core.tables import TableTwinSchedule
 
-from .conftest import BOOMS
+from .conftest import BOOMS, DECEL_LIMITS, with_decel, with_tip_ramp
 
 GOLDEN = Path(__file__).parent / "golden" / "st"
 BOOM_SPECS = sorted(BOOMS.glob("*.yaml"))
 SMALL = ExportOptions(max_bytes=256, node_values="sampled")  # 4 x 5 tables: quick to build
-#: accel, decel per joint [SI]: decel above accel on some joints, below on others
-DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
-                "extension": (0.8, 1.6)}
 #: VAR_INPUTs of the step that are run-time inputs, not calibratables
 RUN_TIME_INPUTS = {"q", "r_dot", "z_dot", "slew_rate", "couple_slew", "dt", "use_memory",
                    "reset"}
@@ -40,18 +36,6 @@ pytestmark = pytest.mark.usefixtures("st_parse_cache")
 
 def _st_text(pkg) -> str:
     return pkg.files[f"{pkg.prefix}.st"]
-
-
-def _ramped(spec):
-    return dataclasses.replace(spec, control=dataclasses.replace(
-        spec.control, tip_accel=1.0, tip_jerk=8.0))
-
-
-def _with_decel(spec):
-    joints = {name: dataclasses.replace(j, accel_max=DECEL_LIMITS[name][0],
-                                        decel_max=DECEL_LIMITS[name][1])
-              for name, j in spec.joints.items()}
-    return dataclasses.replace(spec, joints=joints)
 
 
 def step_inputs(text: str, step_name: str) -> dict[str, list[str]]:
@@ -138,7 +122,7 @@ def test_parameter_list_is_the_var_input_list(boom, variant):
     the ST holds them), a range that holds the default, and nothing that is not a VAR_INPUT."""
     spec = load_spec(boom)
     if variant != "plain":
-        spec = _with_decel(_ramped(spec))
+        spec = with_decel(with_tip_ramp(spec))
     pkg = build_st_package(spec, SMALL)
     inputs = step_inputs(_st_text(pkg), pkg.step_name)
     calibratable = {k: v for k, v in inputs.items() if k not in RUN_TIME_INPUTS}
@@ -190,7 +174,7 @@ def test_every_feature_of_the_st_step_verifies_back_to_back(tmp_path):
     test_a_step_at_a_cell_edge_passes_in_the_neighbouring_cell_and_only_there). Every feature
     of the ST step in one text, so one blark parse: the booms without offsets verify in
     test_export_st_step.py's test_export_st_verify_every_boom."""
-    spec = _with_decel(_ramped(load_spec(BOOMS / "truck-loader-offset.yaml")))
+    spec = with_decel(with_tip_ramp(load_spec(BOOMS / "truck-loader-offset.yaml")))
     assert spec.geometry.has_offsets and spec.hydraulics is not None
     res = export_st(spec, tmp_path, verify=True, node_values="sampled")
     assert res.verification is not None

@@ -56,8 +56,8 @@ from boomtool.core.tables import (
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wpedantic", "-Werror", "-O2"]
 #: The sanitizer build runs only the 10,000-point lookup check, so it is not optimised: -O0
-#: keeps every load and store instrumented and costs a third of -O1's compile time (truck
-#: loader: 0.49 s against 1.57 s of CPU); -g and the frame pointer give file:line in a report.
+#: keeps every load and store instrumented and costs about a third of -O1's gcc CPU
+#: (`python benchmarks/bench_sanitizer_build.py`); -g and the frame pointer give file:line.
 SANITIZE_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-O0", "-g", "-fno-omit-frame-pointer",
                   "-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
 #: float C against the float32 numpy twin, relative to 1 + |value|.
