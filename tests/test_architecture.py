@@ -6,6 +6,7 @@ import functools
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -127,6 +128,25 @@ def test_module_entry_point_runs():
     out = subprocess.run([sys.executable, "-m", "boomtool.app.cli", "--help"], capture_output=True,
                          text=True, check=True)
     assert "validate" in out.stdout
+
+
+#: scipy's submodules (each about 0.5 s to import) and the report and URDF libraries: a
+#: command that does not use them must not pay for them (benchmarks/bench_cli_start.py).
+HEAVY_ON_DEMAND = ["scipy.interpolate", "scipy.optimize", "scipy.ndimage", "scipy.sparse",
+                   "matplotlib", "jinja2", "yourdfpy"]
+
+
+def test_simulating_a_circle_schedule_boom_imports_no_heavy_module(tmp_path):
+    spec = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
+    code = (
+        "import sys, json\n"
+        "from boomtool.app.cli import main\n"
+        f"sys.argv = ['boomtool', 'simulate', {str(spec)!r}, '-o', {str(tmp_path / 'sim')!r}]\n"
+        "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+        f"print(json.dumps([m for m in {HEAVY_ON_DEMAND!r} if m in sys.modules]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout.splitlines()[-1]) == []
 
 
 def test_import_scanner_sees_deferred_and_relative_imports(tmp_path):

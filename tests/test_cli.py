@@ -122,6 +122,8 @@ def test_simulate_unknown_cycle_and_failed_segment(runner, tmp_path):
     result = runner.invoke(cli, ["simulate", str(PAPER), "--cycle", "nope"])
     assert result.exit_code == 1
     assert "no cycle named 'nope'" in result.output
+    # the paper boom's own cycle has a built-in one's name: each name is listed once
+    assert "known: paper-abc, forwarder-near, forwarder-far, truck-load" in result.output
     spec = tmp_path / "far.yaml"
     spec.write_text(PAPER.read_text().replace("[5.5, -3.0]", "[7.9, 1.5]"))
     result = runner.invoke(cli, ["simulate", str(spec), "--speed", "2"])

@@ -70,7 +70,7 @@ def resolve_cycle(spec: BoomSpec, name: str) -> Cycle:
             return cycle
     if name in BUILTIN_NAMES:
         return builtin_cycle(spec, name)
-    known = [c.name for c in spec.cycles] + list(BUILTIN_NAMES)
+    known = dict.fromkeys([c.name for c in spec.cycles] + list(BUILTIN_NAMES))  # once each
     raise SimulationError(f"{spec.name}: no cycle named {name!r}; known: {', '.join(known)}")
 
 

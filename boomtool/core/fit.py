@@ -23,7 +23,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy import ndimage, optimize
 
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.kinematics import inverse_planar, workspace_envelope
@@ -120,6 +119,8 @@ def optimum_from_capacity(r_axis: np.ndarray, z_axis: np.ndarray, d3_values: np.
 
 def _smooth_nan(values: np.ndarray, sigma: float) -> np.ndarray:
     """Gaussian smoothing that ignores NaN cells (normalised convolution)."""
+    from scipy import ndimage  # scipy's submodules cost ~0.5 s to import: only where used
+
     mask = np.isfinite(values)
     num = ndimage.gaussian_filter(np.where(mask, values, 0.0), sigma, mode="nearest")
     den = ndimage.gaussian_filter(mask.astype(float), sigma, mode="nearest")
@@ -285,6 +286,8 @@ def fit_circles(spec: BoomSpec, cmap: CapacityMap, design_speed: float | None = 
                 circles_from_params(to_params(x))))))
         return f
 
+    from scipy import optimize
+
     coarse = RatioEvaluator(cmap, stride=3)
     result = optimize.differential_evolution(objective(coarse), bounds, seed=seed, popsize=12,
                                              maxiter=80, tol=1e-7, polish=False, init="sobol")
@@ -314,6 +317,9 @@ def fit_table(spec: BoomSpec, cmap: CapacityMap, nr: int = 25, nz: int = 25,
     ext = spec.joints["extension"]
     target = cmap.optimal_d3
     reach = np.isfinite(target)
+    from scipy import ndimage
+    from scipy.interpolate import RegularGridInterpolator
+
     # fill unreachable cells from the nearest reachable one so interpolation stays sane
     _, (ii, jj) = ndimage.distance_transform_edt(~reach, return_indices=True)
     filled = target[ii, jj]
@@ -321,8 +327,6 @@ def fit_table(spec: BoomSpec, cmap: CapacityMap, nr: int = 25, nz: int = 25,
     smooth = ndimage.gaussian_filter(filled, sigma_m / h_map, mode="nearest")
     r_axis = np.linspace(cmap.r_axis[0], cmap.r_axis[-1], nr)
     z_axis = np.linspace(cmap.z_axis[0], cmap.z_axis[-1], nz)
-    from scipy.interpolate import RegularGridInterpolator
-
     interp = RegularGridInterpolator((cmap.r_axis, cmap.z_axis), smooth)
     rr, zz = np.meshgrid(r_axis, z_axis, indexing="ij")
     values = interp(np.stack([rr, zz], axis=-1))

@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import RectBivariateSpline
 
 from boomtool.core.spec import CircleSchedule, CircleZone, ScheduleSpec, TableSchedule
 
@@ -100,6 +99,8 @@ class TableLookupSchedule:
         self.r_axis = np.asarray(spec.r_axis, dtype=float)
         self.z_axis = np.asarray(spec.z_axis, dtype=float)
         values = np.asarray(spec.values, dtype=float)
+        from scipy.interpolate import RectBivariateSpline  # 0.45 s to import: only when used
+
         self._spline = RectBivariateSpline(self.r_axis, self.z_axis, values, kx=3, ky=3, s=0)
 
     def value_range(self) -> None:
