@@ -59,6 +59,12 @@ def validator(schema):
 
 
 def load(path: Path) -> dict:
+    """The file's mapping, a fresh copy each time (callers edit it; parsed once per path)."""
+    return copy.deepcopy(_parsed(path))
+
+
+@functools.cache
+def _parsed(path: Path) -> dict:
     return yaml.safe_load(path.read_text(encoding="utf-8"))
 
 
