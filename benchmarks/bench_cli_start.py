@@ -19,29 +19,24 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from revision import extract
-
 ROOT = Path(__file__).resolve().parent.parent
-HEAVY = ["scipy.interpolate", "scipy.optimize", "scipy.ndimage", "scipy.sparse", "matplotlib",
-         "jinja2", "yourdfpy"]
+sys.path[:0] = [str(ROOT / "benchmarks"), str(ROOT)]
+from revision import extract  # noqa: E402
+
+from tests.test_architecture import heavy_import_probe  # noqa: E402  (the test's probe)
+
 COMMANDS = {
     "validate": ["validate", "booms/paper-forwarder.yaml"],
     "simulate, cycle paper-abc": ["simulate", "booms/paper-forwarder.yaml", "--cycle",
                                   "paper-abc"],
 }
-PROBE = ("import sys, json\nfrom boomtool.app.cli import main\nsys.argv = ['boomtool'] + {args!r}\n"
-         "code = 0\ntry:\n    main()\nexcept SystemExit as exc:\n    code = exc.code\n"
-         "print(json.dumps([code, [m for m in {heavy!r} if m in sys.modules]]), file=sys.stderr)\n")
-
-
 def run_once(tree: Path, args: list[str]) -> tuple[float, list[str]]:
     """(wall seconds, heavy modules imported) of ``boomtool args`` run in ``tree``."""
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", PROBE.format(args=args, heavy=HEAVY)],
-                          cwd=tree, capture_output=True, text=True, env={"PYTHONPATH": str(tree)})
+    done = subprocess.run([sys.executable, "-c", heavy_import_probe(args)], cwd=tree,
+                          capture_output=True, text=True, env={"PYTHONPATH": str(tree)})
     wall = time.perf_counter() - t0
-    code, heavy = json.loads(done.stderr.strip().splitlines()[-1])
+    code, heavy = json.loads(done.stdout.strip().splitlines()[-1])
     if code:
         raise SystemExit(f"boomtool {' '.join(args)} failed in {tree}:\n{done.stderr}")
     return wall, heavy

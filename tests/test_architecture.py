@@ -130,23 +130,27 @@ def test_module_entry_point_runs():
     assert "validate" in out.stdout
 
 
-#: scipy's submodules (each about 0.5 s to import) and the report and URDF libraries: a
-#: command that does not use them must not pay for them (benchmarks/bench_cli_start.py).
+#: scipy's submodules and the report and URDF libraries: a command that does not use them must
+#: not pay for importing them (benchmarks/bench_cli_start.py times it).
 HEAVY_ON_DEMAND = ["scipy.interpolate", "scipy.optimize", "scipy.ndimage", "scipy.sparse",
                    "matplotlib", "jinja2", "yourdfpy"]
 
 
+def heavy_import_probe(args: list[str]) -> str:
+    """Python source that runs ``boomtool args`` and prints, as its last stdout line, JSON
+    [exit code, the HEAVY_ON_DEMAND modules it imported]."""
+    return ("import sys, json\nfrom boomtool.app.cli import main\n"
+            f"sys.argv = ['boomtool'] + {args!r}\ncode = 0\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    code = exc.code\n"
+            f"print(json.dumps([code, [m for m in {HEAVY_ON_DEMAND!r} if m in sys.modules]]))\n")
+
+
 def test_simulating_a_circle_schedule_boom_imports_no_heavy_module(tmp_path):
     spec = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
-    code = (
-        "import sys, json\n"
-        "from boomtool.app.cli import main\n"
-        f"sys.argv = ['boomtool', 'simulate', {str(spec)!r}, '-o', {str(tmp_path / 'sim')!r}]\n"
-        "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
-        f"print(json.dumps([m for m in {HEAVY_ON_DEMAND!r} if m in sys.modules]))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert json.loads(out.stdout.splitlines()[-1]) == []
+    probe = heavy_import_probe(["simulate", str(spec), "-o", str(tmp_path / "sim")])
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True)
+    assert json.loads(out.stdout.splitlines()[-1]) == [0, []]
 
 
 def test_import_scanner_sees_deferred_and_relative_imports(tmp_path):

@@ -119,7 +119,7 @@ def optimum_from_capacity(r_axis: np.ndarray, z_axis: np.ndarray, d3_values: np.
 
 def _smooth_nan(values: np.ndarray, sigma: float) -> np.ndarray:
     """Gaussian smoothing that ignores NaN cells (normalised convolution)."""
-    from scipy import ndimage  # scipy's submodules cost ~0.5 s to import: only where used
+    from scipy import ndimage  # imported where used: benchmarks/bench_cli_start.py
 
     mask = np.isfinite(values)
     num = ndimage.gaussian_filter(np.where(mask, values, 0.0), sigma, mode="nearest")
@@ -314,12 +314,12 @@ def _round_schedule(s: CircleSchedule) -> CircleSchedule:
 def fit_table(spec: BoomSpec, cmap: CapacityMap, nr: int = 25, nz: int = 25,
               design_speed: float | None = None, sigma_m: float = 0.3) -> TableSchedule:
     """A regular-grid d3 table from the map's d3* (see the module doc)."""
-    ext = spec.joints["extension"]
-    target = cmap.optimal_d3
-    reach = np.isfinite(target)
     from scipy import ndimage
     from scipy.interpolate import RegularGridInterpolator
 
+    ext = spec.joints["extension"]
+    target = cmap.optimal_d3
+    reach = np.isfinite(target)
     # fill unreachable cells from the nearest reachable one so interpolation stays sane
     _, (ii, jj) = ndimage.distance_transform_edt(~reach, return_indices=True)
     filled = target[ii, jj]

@@ -99,7 +99,7 @@ class TableLookupSchedule:
         self.r_axis = np.asarray(spec.r_axis, dtype=float)
         self.z_axis = np.asarray(spec.z_axis, dtype=float)
         values = np.asarray(spec.values, dtype=float)
-        from scipy.interpolate import RectBivariateSpline  # 0.45 s to import: only when used
+        from scipy.interpolate import RectBivariateSpline  # where used: bench_cli_start.py
 
         self._spline = RectBivariateSpline(self.r_axis, self.z_axis, values, kx=3, ky=3, s=0)
 
