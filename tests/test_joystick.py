@@ -14,7 +14,8 @@ from boomtool.adapters.io.joystick import read_joystick
 from boomtool.adapters.io.loader import load_spec
 from boomtool.app.cli import cli
 from boomtool.core.errors import SpecError
-from boomtool.core.simulate import SERIES_COLUMNS, Plant, replay_joystick, simulate
+from boomtool.core.plant import Plant
+from boomtool.core.simulate import SERIES_COLUMNS, replay_joystick, simulate
 
 from .conftest import BOOMS, PAPER
 

@@ -5,8 +5,9 @@ Fixed step ``dt`` [s] with zero-order hold, as an ECU runs it: each step reads t
 kinematics, commands the tip along the segment at the cycle speed plus a proportional correction
 of the cross-track error (position feedback, so numerical drift cannot build up), calls
 :func:`boomtool.core.control.control_step` (with one :class:`boomtool.core.control.StepState` per
-run), passes the commanded joint speeds through the actuators (:class:`Plant`: delay, dead band, lag
-from the spec's ``valve_*``; ideal without them) and integrates q += dt·q̇_achieved, clamping
+run), passes the commanded joint speeds through the actuators
+(:class:`boomtool.core.plant.Plant`: delay, dead band, lag from the spec's ``valve_*``; ideal
+without them) and integrates q += dt·q̇_achieved, clamping
 positions to their limits. A segment ends when the tip is within ``END_TOLERANCE`` of its end.
 
 Planar cycles move in the slewing plane at a fixed slew angle (the joystick's cylindrical mode).
@@ -39,6 +40,7 @@ from boomtool.core.kinematics import (
     tip_scalar,
     world_scalar,
 )
+from boomtool.core.plant import Plant
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle, Geometry
 
@@ -254,40 +256,6 @@ def _point(geometry: Geometry, rz: tuple[float, float], slew: float,
     if three_d:
         return (*world_scalar(geometry, slew, r), z)
     return (r, 0.0, z)
-
-
-class Plant:
-    """The actuators between the commanded and the achieved joint speeds (per joint, from the
-    spec's ``valve_*``): a transport delay of round(delay/dt) steps, a dead band (commands below
-    dead_band × the speed limit in their direction give 0), then a first-order lag with time
-    constant τ (exact for a step held over dt: v += (1 − e^(−dt/τ)) (v_cmd − v)). Ideal joints
-    pass the command through unchanged."""
-
-    def __init__(self, spec: BoomSpec, dt: float):
-        joints = [spec.joints[n] for n in JOINT_NAMES]
-        self.ideal = all(j.valve_lag == 0.0 and j.valve_dead_band == 0.0 and j.valve_delay == 0.0
-                         for j in joints)
-        self.delay = [max(round(j.valve_delay / dt), 0) for j in joints]
-        self.queue: list[list[float]] = [[0.0] * d for d in self.delay]
-        self.band = [(j.valve_dead_band * j.speed_neg, j.valve_dead_band * j.speed_pos)
-                     for j in joints]
-        self.gain = [1.0 - math.exp(-dt / j.valve_lag) if j.valve_lag > 0.0 else 1.0
-                     for j in joints]
-        self.speed = [0.0] * 4
-
-    def step(self, command: tuple[float, ...]) -> tuple[float, ...]:
-        """Achieved joint speeds for this step's commanded ones."""
-        if self.ideal:
-            return command
-        for i in range(4):
-            v = command[i]
-            if self.delay[i]:
-                self.queue[i].append(v)
-                v = self.queue[i].pop(0)
-            if -self.band[i][0] < v < self.band[i][1]:
-                v = 0.0
-            self.speed[i] += self.gain[i] * (v - self.speed[i])
-        return tuple(self.speed)
 
 
 @dataclass
