@@ -40,7 +40,7 @@ from boomtool.core.kinematics import (
     tip_scalar,
     world_scalar,
 )
-from boomtool.core.plant import Plant
+from boomtool.core.plant import Plant, ValveDynamics
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle, Geometry
 
@@ -65,7 +65,17 @@ SERIES_COLUMNS: tuple[str, ...] = (
     "cmd_r_dot_m_per_s", "cmd_z_dot_m_per_s", "cmd_slew_rate_rad_per_s", "cmd_couple_slew",
     "accel_slew_rad_per_s2", "accel_boom_rad_per_s2", "accel_jib_rad_per_s2",
     "accel_extension_m_per_s2", "accel_limited", "deviated",
+    "cmd_speed_slew_rad_per_s", "cmd_speed_boom_rad_per_s", "cmd_speed_jib_rad_per_s",
+    "cmd_speed_extension_m_per_s",
+    "cmd_accel_slew_rad_per_s2", "cmd_accel_boom_rad_per_s2", "cmd_accel_jib_rad_per_s2",
+    "cmd_accel_extension_m_per_s2",
 )
+#: Column slices of the achieved joint speeds and accelerations (the plant's output) and of the
+#: controller's commanded ones, in joint order.
+SPEED_COLUMNS = slice(6, 10)
+ACCEL_COLUMNS = slice(24, 28)
+CMD_SPEED_COLUMNS = slice(30, 34)
+CMD_ACCEL_COLUMNS = slice(34, 38)
 #: Columns holding flags (0/1) or indices, written as integers.
 FLAG_COLUMNS: frozenset[str] = frozenset(
     {"segment", "singular", "cmd_couple_slew", "accel_limited", "deviated"}
@@ -210,7 +220,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
-    motion = _Motion(plant=Plant(spec, dt))
+    motion = _Motion(Plant(spec, dt), ctrl, dt)
     for index in range(len(cycle.waypoints) - 1):
         a = _point(spec.geometry, cycle.waypoints[index], slews[index], three_d)
         b = _point(spec.geometry, cycle.waypoints[index + 1], slews[index + 1], three_d)
@@ -258,14 +268,86 @@ def _point(geometry: Geometry, rz: tuple[float, float], slew: float,
     return (r, 0.0, z)
 
 
-@dataclass
 class _Motion:
-    """Joint speeds and accelerations of the last step and the plant, carried across
-    segments."""
+    """The joints' motion through a run: the plant (valves), the commanded and the achieved
+    joint speeds and accelerations of the last step, and the figures of the current segment
+    (largest achieved |acceleration| and |jerk|, smallest distance to a position limit, largest
+    speed / speed limit, commanded or achieved). Carried across segments (``new_segment``
+    resets the figures)."""
 
-    speed: list[float] = field(default_factory=lambda: [0.0] * 4)
-    accel: list[float] = field(default_factory=lambda: [0.0] * 4)
-    plant: Plant | None = None
+    def __init__(self, plant: Plant, ctrl: Controller, dt: float):
+        self.plant = plant
+        self.lower, self.upper = ctrl.lower, ctrl.upper
+        self.speed_pos, self.speed_neg = ctrl.speed_pos, ctrl.speed_neg
+        self.dt = dt
+        self.speed = [0.0] * 4
+        self.accel = [0.0] * 4
+        self.cmd_speed = [0.0] * 4
+        self.cmd_accel = [0.0] * 4
+        self.stopped = [False] * 4
+        self.new_segment()
+
+    def new_segment(self) -> None:
+        self.max_accel = [0.0] * 4
+        self.max_jerk = [0.0] * 4
+        self.margin = [math.inf] * 4
+        self.max_ratio = 0.0
+
+    def advance(self, q: list[float], command: tuple[float, ...]) -> tuple:
+        """One step: the command through the plant, q integrated in place (clamped at the
+        limits). Returns the achieved speeds and accelerations and the commanded accelerations
+        (tuples, joint order). Accelerations and jerks into or out of an end stop (the joint
+        halted by its limit this step or the last) are left out of the figures: the arrival is
+        judged by its speed."""
+        dt = self.dt
+        delivered = self.plant.step(command)
+        lower, upper = self.lower, self.upper
+        speed, accel, cmd_speed, cmd_accel = self.speed, self.accel, self.cmd_speed, self.cmd_accel
+        achieved = [0.0] * 4
+        acc = [0.0] * 4
+        cacc = [0.0] * 4
+        ratio = self.max_ratio
+        for i in range(4):
+            v = delivered[i]
+            x = q[i]
+            lo, hi = lower[i], upper[i]
+            stopped = (v < 0.0 and x <= lo) or (v > 0.0 and x >= hi)
+            x += dt * v
+            if x < lo:
+                x = lo
+            elif x > hi:
+                x = hi
+            q[i] = x
+            m = x - lo
+            if hi - x < m:
+                m = hi - x
+            if m < self.margin[i]:
+                self.margin[i] = m
+            if stopped:
+                v = 0.0
+            achieved[i] = v
+            a = (v - speed[i]) / dt
+            acc[i] = a
+            c = command[i]
+            ca = (c - cmd_speed[i]) / dt
+            cacc[i] = ca
+            if not (stopped or self.stopped[i]):
+                if abs(a) > self.max_accel[i]:
+                    self.max_accel[i] = abs(a)
+                jerk = abs(a - accel[i]) / dt
+                if jerk > self.max_jerk[i]:
+                    self.max_jerk[i] = jerk
+            self.stopped[i] = stopped
+            for w in (c, v):
+                r = (w / self.speed_pos[i]) if w > 0.0 else (-w / self.speed_neg[i])
+                if r > ratio:
+                    ratio = r
+            speed[i] = v
+            accel[i] = a
+            cmd_speed[i] = c
+            cmd_accel[i] = ca
+        self.max_ratio = ratio
+        return tuple(achieved), tuple(acc), tuple(cacc)
 
 
 def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, b: tuple,
@@ -280,30 +362,25 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     (``a_tip``) the spec's tip_accel or ``APPROACH_ACCEL``; past the end it turns back."""
     geo = ctrl.geometry
     lateral = geo.lateral_offset
-    lower, upper = ctrl.lower, ctrl.upper
     ux, uy, uz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     length = math.sqrt(ux * ux + uy * uy + uz * uz)
     ux, uy, uz = ux / length, uy / length, uz / length
     ideal = length / speed
     max_steps = int((TIMEOUT_FACTOR * ideal + 5.0) / dt)
     sat_time = [0.0, 0.0, 0.0, 0.0]
-    margin = [math.inf] * 4
-    min_scale, max_path, max_sched, singular_s, max_ratio = 1.0, 0.0, 0.0, 0.0, 0.0
+    min_scale, max_path, max_sched, singular_s = 1.0, 0.0, 0.0, 0.0
     pump_s = 0.0
     steps = 0
     stalled = 0
     profiled = ctrl.accel_limited
     v_along = 0.0
-    max_acc, max_jerk = [0.0] * 4, [0.0] * 4
+    motion.new_segment()
+    advance = motion.advance
     accel_s = deviated_s = overshoot = 0.0
     # the schedule law's step called directly (ScheduleStrategy.step without the method call)
     direct = type(chooser) is ScheduleStrategy
     step_ctrl = chooser.ctrl if isinstance(chooser, ScheduleStrategy) else ctrl
     step_state = chooser.state if isinstance(chooser, ScheduleStrategy) else None
-    plant = motion.plant
-    passthrough = plant is None or plant.ideal
-    last_speed, last_accel = motion.speed, motion.accel
-    speed_pos, speed_neg = ctrl.speed_pos, ctrl.speed_neg
     while True:
         r, z = tip_scalar(geo, q[1], q[2], q[3])
         if three_d:
@@ -344,52 +421,27 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
             command = (cx, cz, 0.0, 0)
         speeds, scale, saturated, blocked, singular, d3_schedule, pump_limited, \
             accel_limited, deviated = res
-        acc = [0.0] * 4
-        for i in range(4):
-            a_i = (speeds[i] - last_speed[i]) / dt
-            acc[i] = a_i
-            if abs(a_i) > max_acc[i]:
-                max_acc[i] = abs(a_i)
-            jerk = abs(a_i - last_accel[i]) / dt
-            if jerk > max_jerk[i]:
-                max_jerk[i] = jerk
-        last_speed[:] = speeds
-        last_accel[:] = acc
+        q0, q1, q2, q3 = q
+        achieved, acc, cmd_acc = advance(q, speeds)
         if accel_limited:
             accel_s += dt
         if deviated:
             deviated_s += dt
-        rows.append((t, index, q[0], q[1], q[2], q[3], *speeds, scale, r, z, d3_schedule,
-                     path_error, *saturated, singular, *command, *acc, accel_limited, deviated))
+        rows.append((t, index, q0, q1, q2, q3, *achieved, scale, r, z, d3_schedule,
+                     path_error, *saturated, singular, *command, *acc, accel_limited, deviated,
+                     *speeds, *cmd_acc))
         if scale < min_scale:
             min_scale = scale
-        err = abs(d3_schedule - q[3])
+        err = abs(d3_schedule - q3)
         if err > max_sched:
             max_sched = err
         if singular:
             singular_s += dt
         if pump_limited:
             pump_s += dt
-        achieved = speeds if plant is None or passthrough else plant.step(speeds)
         for i in range(4):
             if saturated[i]:
                 sat_time[i] += dt
-            v = speeds[i]
-            ratio = abs(v) / (speed_pos[i] if v > 0 else speed_neg[i])
-            if ratio > max_ratio:
-                max_ratio = ratio
-            lo_i, hi_i = lower[i], upper[i]
-            value = q[i] + dt * achieved[i]
-            if value < lo_i:
-                value = lo_i
-            elif value > hi_i:
-                value = hi_i
-            q[i] = value
-            m = value - lo_i
-            if hi_i - value < m:  # min(value − lower, upper − value)
-                m = hi_i - value
-            if m < margin[i]:
-                margin[i] = m
         stalled = stalled + 1 if scale <= 1e-6 and any(blocked) else 0
         if stalled * dt > 0.5:
             names = [JOINT_NAMES[i] for i in range(4) if blocked[i]]
@@ -407,12 +459,12 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         min_scale=min_scale,
         max_path_error_m=max_path,
         max_schedule_error_m=max_sched,
-        limit_margin=dict(zip(JOINT_NAMES, margin, strict=True)),
+        limit_margin=dict(zip(JOINT_NAMES, motion.margin, strict=True)),
         singular_s=singular_s,
-        max_speed_ratio=max_ratio,
+        max_speed_ratio=motion.max_ratio,
         pump_limited_s=pump_s,
-        max_accel=dict(zip(JOINT_NAMES, max_acc, strict=True)),
-        max_jerk=dict(zip(JOINT_NAMES, max_jerk, strict=True)),
+        max_accel=dict(zip(JOINT_NAMES, motion.max_accel, strict=True)),
+        max_jerk=dict(zip(JOINT_NAMES, motion.max_jerk, strict=True)),
         accel_limited_s=accel_s,
         deviated_s=deviated_s,
         overshoot_m=overshoot,
@@ -442,100 +494,158 @@ class JoystickTrace:
 @dataclass(frozen=True)
 class JoystickResult:
     """A replayed trace: the run as one segment (start/end tip points, duration, figures) and
-    its series (``SERIES_COLUMNS``); release_drift_m: the largest distance the tip moved from
+    its series (``SERIES_COLUMNS``; path_error_m against the commanded tip path,
+    :mod:`boomtool.core.tip_path`); release_drift_m: the largest distance the tip moved from
     where it was when the joystick was released (every shaped deflection 0) [m]."""
 
     run: CycleResult
     release_drift_m: float
 
 
+@dataclass(frozen=True)
+class TaskTiming:
+    """When the control task runs, for a late or uneven ECU: each period is the nominal one
+    × (1 + U(−jitter, +jitter)), and a period that contains a time of ``stalls`` [s] lasts
+    that stall's length more [s]; the plant runs in ``substeps`` ticks per nominal period and
+    the step is told the period it actually had. Seeded: the same timing gives the same run."""
+
+    jitter: float = 0.0
+    stalls: tuple[tuple[float, float], ...] = ()
+    seed: int = 0
+    substeps: int = 10
+
+
 def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, float],
                     speed: float, mode: SaturationMode = "exact", dt: float = 1e-3,
-                    slew: float = 0.0) -> JoystickResult:
+                    slew: float = 0.0, *, dynamics: ValveDynamics | None = None,
+                    timing: TaskTiming | None = None, schedule: Schedule | None = None,
+                    until_settled: bool = False) -> JoystickResult:
     """Drive the boom with recorded joystick deflections from tip position ``start`` = (r, z)
     [m] at slew angle ``slew`` [rad]. Each deflection goes through the spec's dead band and curve
     (:func:`boomtool.core.control.shape_deflection`); full deflection commands ``speed`` [m/s] along
     r/z/x/y and the slew's speed limit about the slew axis (cylindrical mode). Cartesian mode:
-    (x, y) in the base frame, converted by eqs. 6-7, slewing coupled to the tip."""
+    (x, y) in the base frame, converted by eqs. 6-7, slewing coupled to the tip.
+
+    dynamics: the valves (default the spec's own); timing: a late or uneven control task
+    (default: the step runs every dt); until_settled: end early once the joystick has been
+    released for good (no later deflection), the step commands zero and the valves are empty."""
     from boomtool.core.control import shape_deflection
 
-    if spec.schedule is None:
-        raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
+    if schedule is None:
+        if spec.schedule is None:
+            raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
+        schedule = make_schedule(spec.schedule)
     if trace.mode not in JOYSTICK_MODES:
         raise SimulationError(f"unknown joystick mode {trace.mode!r}")
-    schedule = make_schedule(spec.schedule)
     ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
+    substeps = timing.substeps if timing is not None else 1
+    tick = dt / substeps
+    motion = _Motion(Plant(spec if dynamics is None else dynamics, tick), ctrl, tick)
+    periods = _task_periods(timing, dt, float(trace.t[-1])) if timing is not None else None
+    period_ctrl: dict[int, Controller] = {substeps: ctrl}
     state = StepState()
-    plant = Plant(spec, dt)
     q = list(initial_state(spec, schedule, start[0], start[1], slew))
     geo = ctrl.geometry
     cfg = spec.control
-    steps = round(float(trace.t[-1]) / dt) + 1
+    steps = round(float(trace.t[-1]) / tick) + 1
+    active = np.flatnonzero(np.any(np.abs(trace.deflection) > cfg.dead_band, axis=1))
+    last_active = float(trace.t[active[-1] + 1]) if active.size and active[-1] + 1 < len(
+        trace.t) else (math.inf if active.size else 0.0)
     rows: list[tuple] = []
-    prev, prev_acc = [0.0] * 4, [0.0] * 4
-    max_acc, max_jerk, sat_time, margin = [0.0] * 4, [0.0] * 4, [0.0] * 4, [math.inf] * 4
-    accel_s = deviated_s = pump_s = singular_s = max_ratio = drift = 0.0
+    sat_time = [0.0] * 4
+    accel_s = deviated_s = pump_s = singular_s = drift = 0.0
     min_scale = 1.0
     released_at: tuple[float, float, float] | None = None
     k_sample = 0
     slew_max = max(spec.joints["slew"].speed_pos, spec.joints["slew"].speed_neg)
-    first = last = (0.0, 0.0)
+    command: tuple = (0.0, 0.0, 0.0, 0)
+    res: StepResult | None = None
+    next_task = tasks = 0
+    tip_points: list[tuple[float, float, float]] = []
+    velocity: list[tuple[float, float, float]] = []
     for step in range(steps):
-        t = step * dt
-        while k_sample + 1 < len(trace.t) and trace.t[k_sample + 1] <= t + 1e-12:
-            k_sample += 1
-        a, b, c = (shape_deflection(float(v), cfg.dead_band, cfg.expo)
-                   for v in trace.deflection[k_sample])
+        t = step * tick
         r, z = tip_scalar(geo, q[1], q[2], q[3])
         x, y = world_scalar(geo, q[0], r)
-        if step == 0:
-            first = (r, z)
-        last = (r, z)
-        if a == 0.0 and b == 0.0 and c == 0.0:
+        if res is None or step >= next_task:
+            while k_sample + 1 < len(trace.t) and trace.t[k_sample + 1] <= t + 1e-12:
+                k_sample += 1
+            a, b, c = (shape_deflection(float(v), cfg.dead_band, cfg.expo)
+                       for v in trace.deflection[k_sample])
+            if trace.mode == "cylindrical":
+                command = (a * speed, b * speed, c * slew_max, 0)
+                wanted = (a * speed, b * speed, 0.0)
+            else:
+                r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, a * speed, b * speed,
+                                                            lateral=geo.lateral_offset)
+                command = (r_dot, c * speed, slew_rate, 1)
+                wanted = (a * speed, b * speed, c * speed)
+            n_ticks = substeps if periods is None else periods[min(tasks, len(periods) - 1)]
+            tasks += 1
+            step_ctrl = period_ctrl.get(n_ticks)
+            if step_ctrl is None:
+                step_ctrl = period_ctrl[n_ticks] = dataclasses.replace(ctrl, dt=n_ticks * tick)
+            res = control_step(step_ctrl, tuple(q), command[0], command[1], command[2],
+                               bool(command[3]), state)
+            next_task = step + n_ticks
+        if command[0] == 0.0 and command[1] == 0.0 and command[2] == 0.0:
             if released_at is None:
                 released_at = (x, y, z)
             drift = max(drift, math.dist(released_at, (x, y, z)))
+            if (until_settled and t >= last_active and not any(res.joint_speed)
+                    and motion.plant.settled):
+                break
         else:
             released_at = None
-        if trace.mode == "cylindrical":
-            command = (a * speed, b * speed, c * slew_max, 0)
-        else:
-            r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, a * speed, b * speed,
-                                                        lateral=geo.lateral_offset)
-            command = (r_dot, c * speed, slew_rate, 1)
-        res = control_step(ctrl, tuple(q), command[0], command[1], command[2],
-                           bool(command[3]), state)
         speeds = res.joint_speed
-        acc = [(speeds[i] - prev[i]) / dt for i in range(4)]
+        q0, q1, q2, q3 = q
+        achieved, acc, cmd_acc = motion.advance(q, speeds)
         for i in range(4):
-            max_acc[i] = max(max_acc[i], abs(acc[i]))
-            max_jerk[i] = max(max_jerk[i], abs(acc[i] - prev_acc[i]) / dt)
             if res.saturated[i]:
-                sat_time[i] += dt
-            lim = ctrl.speed_pos[i] if speeds[i] > 0 else ctrl.speed_neg[i]
-            max_ratio = max(max_ratio, abs(speeds[i]) / lim)
-        prev, prev_acc = list(speeds), acc
-        accel_s += dt * res.accel_limited
-        deviated_s += dt * res.deviated
-        pump_s += dt * res.pump_limited
-        singular_s += dt * res.singular
+                sat_time[i] += tick
+        accel_s += tick * res.accel_limited
+        deviated_s += tick * res.deviated
+        pump_s += tick * res.pump_limited
+        singular_s += tick * res.singular
         min_scale = min(min_scale, res.scale)
-        rows.append((t, 0, q[0], q[1], q[2], q[3], *speeds, res.scale, r, z, res.d3_schedule,
+        tip_points.append((r, 0.0, z) if trace.mode == "cylindrical" else (x, y, z))
+        velocity.append(wanted)
+        rows.append((t, 0, q0, q1, q2, q3, *achieved, res.scale, r, z, res.d3_schedule,
                      0.0, *res.saturated, res.singular, *command, *acc, res.accel_limited,
-                     res.deviated))
-        achieved = plant.step(speeds)
-        for i in range(4):
-            q[i] = min(max(q[i] + dt * achieved[i], ctrl.lower[i]), ctrl.upper[i])
-            margin[i] = min(margin[i], q[i] - ctrl.lower[i], ctrl.upper[i] - q[i])
-    duration = steps * dt
+                     res.deviated, *speeds, *cmd_acc))
+    series = _series(rows)
+    if len(rows):
+        from boomtool.core.tip_path import commanded_path, path_error
+
+        tips = np.array(tip_points)
+        times = series[:, 0]
+        path = commanded_path(times, np.array(velocity), tips[0])
+        series[:, SERIES_COLUMNS.index("path_error_m")] = path_error(times, tips, path)
+    duration = len(rows) * tick
+    first = (float(series[0, 11]), float(series[0, 12])) if len(rows) else tuple(start)
+    last = (float(series[-1, 11]), float(series[-1, 12])) if len(rows) else tuple(start)
     seg = SegmentResult(
         index=0, start=first, end=last, time_s=duration, ideal_time_s=duration,
         saturated_s=dict(zip(JOINT_NAMES, sat_time, strict=True)), min_scale=min_scale,
-        max_path_error_m=0.0, max_schedule_error_m=0.0,
-        limit_margin=dict(zip(JOINT_NAMES, margin, strict=True)), singular_s=singular_s,
-        max_speed_ratio=max_ratio, pump_limited_s=pump_s,
-        max_accel=dict(zip(JOINT_NAMES, max_acc, strict=True)),
-        max_jerk=dict(zip(JOINT_NAMES, max_jerk, strict=True)),
+        max_path_error_m=float(np.max(series[:, 14])) if len(rows) else 0.0,
+        max_schedule_error_m=0.0,
+        limit_margin=dict(zip(JOINT_NAMES, motion.margin, strict=True)), singular_s=singular_s,
+        max_speed_ratio=motion.max_ratio, pump_limited_s=pump_s,
+        max_accel=dict(zip(JOINT_NAMES, motion.max_accel, strict=True)),
+        max_jerk=dict(zip(JOINT_NAMES, motion.max_jerk, strict=True)),
         accel_limited_s=accel_s, deviated_s=deviated_s)
-    run = CycleResult(f"joystick ({trace.mode})", speed, (seg,), _series(rows))
+    run = CycleResult(f"joystick ({trace.mode})", speed, (seg,), series)
     return JoystickResult(run, drift)
+
+
+def _task_periods(timing: TaskTiming, dt: float, duration: float) -> list[int]:
+    """The control task's periods in plant ticks (dt / substeps each), one per nominal period
+    of the run: jittered, and stretched by the stalls."""
+    rng = np.random.default_rng(timing.seed)
+    n = int(duration / dt) + 2
+    ticks = np.rint(timing.substeps * (1.0 + rng.uniform(-timing.jitter, timing.jitter, n)))
+    ticks = np.maximum(ticks, 1).astype(int)
+    for at, length in timing.stalls:
+        k = min(int(at / dt), n - 1)
+        ticks[k] += round(length / dt * timing.substeps)
+    return [int(v) for v in ticks]
