@@ -24,6 +24,8 @@ from boomtool.core.spec import JOINT_NAMES, BoomSpec
 #: 10-50 ms; crane-motion.md), no dead band. boomtool's default, from no standard.
 DEFAULT_VALVE_LAG = 0.06
 DEFAULT_VALVE_DELAY = 0.02
+#: A valve counts as closed once its delivered speed is this small [rad/s | m/s]: 1 µm/s.
+SETTLED_SPEED = 1e-6
 
 
 @dataclass(frozen=True)
@@ -112,8 +114,10 @@ class Plant:
 
     @property
     def settled(self) -> bool:
-        """True when nothing is left in the valves: no delivered speed, nothing in a delay."""
-        return not any(self.speed) and not any(any(q) for q in self.queue)
+        """True when nothing is left in the valves: nothing in a delay, and every delivered
+        speed within ``SETTLED_SPEED`` of 0 (a lag's tail decays without end)."""
+        return (all(-SETTLED_SPEED <= v <= SETTLED_SPEED for v in self.speed)
+                and not any(any(q) for q in self.queue))
 
 
 def integrate(q: list[float], delivered: tuple[float, ...], lower: tuple[float, ...],

@@ -190,11 +190,13 @@ class ScheduleStrategy:
 def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
                    speed: float | None = None, dt: float = 1e-3,
                    schedule: Schedule | None = None,
-                   strategy: Callable[[Controller], Strategy] | None = None) -> CycleResult:
+                   strategy: Callable[[Controller], Strategy] | None = None,
+                   dynamics: ValveDynamics | None = None) -> CycleResult:
     """Run one cycle from its first waypoint; raises SimulationError naming a failed segment.
 
     strategy: a factory taking the Controller (limits, pump, schedule) and returning the
-    :class:`Strategy` to run; default the schedule law."""
+    :class:`Strategy` to run; default the schedule law. dynamics: the valves (default the
+    spec's own, :class:`boomtool.core.plant.ValveDynamics`)."""
     if not (dt > 0 and math.isfinite(dt)):
         raise SimulationError(f"time step dt must be a positive number of seconds, not {dt!r}")
     speed = cycle.speed if speed is None else speed
@@ -220,7 +222,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
-    motion = _Motion(Plant(spec, dt), ctrl, dt)
+    motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt)
     for index in range(len(cycle.waypoints) - 1):
         a = _point(spec.geometry, cycle.waypoints[index], slews[index], three_d)
         b = _point(spec.geometry, cycle.waypoints[index + 1], slews[index + 1], three_d)
@@ -560,7 +562,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     slew_max = max(spec.joints["slew"].speed_pos, spec.joints["slew"].speed_neg)
     command: tuple = (0.0, 0.0, 0.0, 0)
     res: StepResult | None = None
-    next_task = tasks = 0
+    next_task = tasks = last_task = 0
     tip_points: list[tuple[float, float, float]] = []
     velocity: list[tuple[float, float, float]] = []
     for step in range(steps):
@@ -580,21 +582,21 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
                                                             lateral=geo.lateral_offset)
                 command = (r_dot, c * speed, slew_rate, 1)
                 wanted = (a * speed, b * speed, c * speed)
-            n_ticks = substeps if periods is None else periods[min(tasks, len(periods) - 1)]
-            tasks += 1
-            step_ctrl = period_ctrl.get(n_ticks)
+            # the step is told the time since its last run, as an ECU measures it
+            elapsed = step - last_task if tasks else substeps
+            step_ctrl = period_ctrl.get(elapsed)
             if step_ctrl is None:
-                step_ctrl = period_ctrl[n_ticks] = dataclasses.replace(ctrl, dt=n_ticks * tick)
+                step_ctrl = period_ctrl[elapsed] = dataclasses.replace(ctrl, dt=elapsed * tick)
             res = control_step(step_ctrl, tuple(q), command[0], command[1], command[2],
                                bool(command[3]), state)
-            next_task = step + n_ticks
+            last_task = step
+            next_task = step + (substeps if periods is None else
+                                periods[min(tasks, len(periods) - 1)])
+            tasks += 1
         if command[0] == 0.0 and command[1] == 0.0 and command[2] == 0.0:
             if released_at is None:
                 released_at = (x, y, z)
             drift = max(drift, math.dist(released_at, (x, y, z)))
-            if (until_settled and t >= last_active and not any(res.joint_speed)
-                    and motion.plant.settled):
-                break
         else:
             released_at = None
         speeds = res.joint_speed
@@ -613,6 +615,9 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         rows.append((t, 0, q0, q1, q2, q3, *achieved, res.scale, r, z, res.d3_schedule,
                      0.0, *res.saturated, res.singular, *command, *acc, res.accel_limited,
                      res.deviated, *speeds, *cmd_acc))
+        if (until_settled and released_at is not None and t >= last_active
+                and not any(speeds) and motion.plant.settled):
+            break
     series = _series(rows)
     if len(rows):
         from boomtool.core.tip_path import commanded_path, path_error
