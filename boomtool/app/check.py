@@ -26,6 +26,7 @@ from boomtool.core.gates import (
     VariantResult,
     apply_enabled,
     evaluate_spec,
+    scenario_rows,
 )
 from boomtool.core.spec import BoomSpec
 
@@ -146,7 +147,10 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
     thresholds, enabled = criteria.for_variant(name)
     evaluation = evaluate_spec(spec, thresholds, export=run_export)
     results = [GateResult("valid", True, None, None), *evaluation.gates]
-    return VariantResult(name, str(path), apply_enabled(results, enabled), evaluation.warnings)
+    rows = (scenario_rows(evaluation.battery, thresholds) if evaluation.battery is not None
+            else ())
+    return VariantResult(name, str(path), apply_enabled(results, enabled), evaluation.warnings,
+                         rows)
 
 
 def invalid_variant(path: str, message: str, problems: float | None = None,
@@ -244,5 +248,5 @@ def flag_duplicate_names(results: list[VariantResult]) -> list[VariantResult]:
                    f"give each variant its own metadata.name")
         gates = [GateResult("valid", False, g.value, None, "; ".join(
             m for m in (g.message, message) if m)) if g.gate == "valid" else g for g in r.gates]
-        out.append(VariantResult(r.variant, r.path, tuple(gates)))
+        out.append(VariantResult(r.variant, r.path, tuple(gates), r.warnings, r.scenarios))
     return out

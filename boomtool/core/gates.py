@@ -12,8 +12,19 @@ Gates, each with a measured value and a threshold:
 ``slowdown``          each segment's time / ideal time − 1 <= threshold
 ``d3_lag``            the largest |d3 − d3_schedule| along the cycles [m] <= threshold
 ``joint_limits``      no joint speed above its limit, no position outside its limits, at any step
-``end_stop_speed``    the speed at which any joint reaches a position limit, as a share of its
-                      speed limit, <= threshold
+``end_stop_speed``    the achieved speed at which any joint reaches a position limit, as a
+                      share of its speed limit, over the cycles and the scenarios, <= threshold
+``scenarios``         every scenario of the battery runs on every plant (core/scenarios.py)
+``release_distance``  tip travel after a release <= threshold × what the joints' deceleration
+                      limits and the valves allow (+ ``RELEASE_FLOOR_M``)
+``off_line``          the tip's largest distance from its commanded line (scenarios) or path
+                      (cycles) [m] <= threshold
+``accel_limits``      every joint has acceleration limits and its achieved acceleration stays
+                      within them (relative excess <= threshold)
+``chatter``           acceleration sign changes per second while a joint sits on a limit
+                      <= threshold
+``robust``            end_stop_speed, release_distance, off_line, accel_limits and chatter also
+                      hold on the ideal plant and at x0.5 and x1.5 valve lag and delay
 ``singularity``       the smallest |sin θ2| reached on the cycles >= threshold (the threshold
                       must lie inside the jib's range, else the gate cannot trip: a warning)
 ``pump_limited``      the share of each cycle's time the shared pump sets the speed <= threshold
@@ -40,6 +51,14 @@ from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError
 from boomtool.core.fit import CapacityMap
 from boomtool.core.kinematics import elbow_angle
+from boomtool.core.plant import ValveDynamics
+from boomtool.core.scenarios import (
+    BatteryResult,
+    Extreme,
+    ScenarioMeasures,
+    motion_figures,
+    run_battery,
+)
 from boomtool.core.simulate import CycleResult, simulate_cycle
 from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle
 
@@ -47,8 +66,15 @@ from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle
 Exporter = Callable[[BoomSpec, Mapping[str, float]], Mapping | str]
 
 GATES: tuple[str, ...] = ("valid", "capacity_mean", "capacity_p5", "capacity_path", "cycles",
-                          "slowdown", "d3_lag", "joint_limits", "end_stop_speed", "singularity",
-                          "pump_limited", "export", "export_tolerance", "table_error")
+                          "slowdown", "d3_lag", "joint_limits", "end_stop_speed", "scenarios",
+                          "release_distance", "off_line", "accel_limits", "chatter", "robust",
+                          "singularity", "pump_limited", "export", "export_tolerance",
+                          "table_error")
+#: The gates judged on achieved motion, per plant (``robust`` repeats them on the others).
+MOTION_GATES: tuple[str, ...] = ("end_stop_speed", "release_distance", "off_line",
+                                 "accel_limits", "chatter")
+#: Tip travel after a release within this much is never judged against its reference [m].
+RELEASE_FLOOR_M = 0.01
 DEFAULT_THRESHOLDS: dict[str, float] = {
     "capacity_mean": 0.85,       # mean capacity ratio, at least
     "capacity_p5": 0.50,         # 5th percentile of the capacity ratio, at least
@@ -56,7 +82,11 @@ DEFAULT_THRESHOLDS: dict[str, float] = {
     "slowdown": 0.25,            # segment time / ideal − 1, at most
     "d3_lag_m": 0.5,             # largest |d3 − d3_schedule| on the cycles [m], at most
     "joint_limits": 1e-6,        # relative excess of a speed or position limit, at most
-    "end_stop_speed": 0.25,      # joint speed reaching a position limit / speed limit, at most
+    "end_stop_speed": 0.10,      # achieved speed reaching a position limit / its limit, at most
+    "release_distance": 1.25,    # tip travel after a release / what decelerations allow, at most
+    "off_line_m": 0.025,         # tip's distance from its commanded line or path [m], at most
+    "accel_limits": 0.02,        # achieved acceleration's relative excess of its limit, at most
+    "chatter_per_s": 2.0,        # acceleration sign changes per second on a limit, at most
     "singularity_sin": 0.15,     # smallest |sin θ2| on the cycles, at least (8.6 deg)
     "pump_limited": 0.30,        # share of a cycle's time the pump sets the speed, at most
     "export_tolerance_mm": 5.0,  # d3 tolerance of the export's tables [mm] (their bound within)
@@ -73,8 +103,18 @@ GATE_MEANING: dict[str, str] = {
     "slowdown": "largest segment time / ideal time − 1, at most",
     "d3_lag": "largest |d3 − d3 of the schedule| along the cycles, at most",
     "joint_limits": "largest excess of a speed or position limit (relative), at most",
-    "end_stop_speed": "speed at which a joint reaches a position limit / its speed limit, "
-                      "at most",
+    "end_stop_speed": "achieved speed at which a joint reaches a position limit / its speed "
+                      "limit, cycles and scenarios, at most",
+    "scenarios": "every scenario runs on every plant (number that failed)",
+    "release_distance": "tip travel after a release / what the joints' deceleration and the "
+                        "valves allow, at most",
+    "off_line": "tip's largest distance from its commanded line (scenarios) or path "
+                "(cycles), at most",
+    "accel_limits": "every joint has acceleration limits; achieved acceleration's excess of "
+                    "them (relative), at most",
+    "chatter": "acceleration sign changes per second while a joint sits on a limit, at most",
+    "robust": "the motion gates on the ideal plant and at x0.5 / x1.5 valve lag and delay "
+              "(number of failures)",
     "singularity": "smallest |sin θ2| on the cycles (0: jib stretched or folded), at least",
     "pump_limited": "share of a cycle's time the shared pump sets the speed, at most",
     "export": "generated C against the model, back to back (worst / tolerance), at most",
@@ -107,13 +147,15 @@ class GateResult:
 
 @dataclass(frozen=True)
 class VariantResult:
-    """The gates of one variant (a spec file): its name, path, gates and the warnings about
-    the gates themselves; passed unless a gate failed (turned-off gates do not count)."""
+    """The gates of one variant (a spec file): its name, path, gates, the warnings about
+    the gates themselves and the scenario battery's rows (:func:`scenario_rows`); passed
+    unless a gate failed (turned-off gates do not count)."""
 
     variant: str
     path: str
     gates: tuple[GateResult, ...]
     warnings: tuple[str, ...] = ()
+    scenarios: tuple[dict, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -150,6 +192,7 @@ class Evaluation:
     spec: BoomSpec
     gates: tuple[GateResult, ...]
     warnings: tuple[str, ...]
+    battery: BatteryResult | None = None
 
     def gate(self, name: str) -> GateResult:
         return next(g for g in self.gates if g.gate == name)
@@ -158,13 +201,16 @@ class Evaluation:
 def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None, *,
                   cmap: CapacityMap | None = None, runs: list[CycleRun] | None = None,
                   export_summary: Mapping | str | None = None,
-                  export: Exporter | None = None) -> Evaluation:
+                  export: Exporter | None = None,
+                  battery: BatteryResult | None = None) -> Evaluation:
     """Every gate of a loaded spec as data: value, threshold, pass/fail, message.
 
     thresholds: overrides of :data:`DEFAULT_THRESHOLDS`. cmap, runs: a capacity map and the
     standard cycles' simulations already made (else computed: a ``MAP_GRID`` map, exact
     saturation). export_summary: an export's ``summary()`` to judge; without one, ``export``
-    makes it (an :data:`Exporter`), and without either the export gates are not run."""
+    makes it (an :data:`Exporter`), and without either the export gates are not run.
+    battery: the scenario battery already run (else run: :func:`boomtool.core.scenarios.
+    run_battery`); the cycles are also run on its other plants for ``robust``."""
     limits = {**DEFAULT_THRESHOLDS, **(thresholds or {})}
     spec, fit_note, fitted_map = _with_schedule(spec)
     cmap = cmap if cmap is not None else fitted_map
@@ -177,22 +223,37 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     gates = _capacity_gates(spec, cmap, limits, fit_note)
     gates.insert(2, _capacity_path_gate(spec, runs, limits, fit_note))
     gates += _cycle_gates(spec, runs, limits)
+    notes: list[str] = []
+    if spec.schedule is not None:
+        if battery is None:
+            battery = run_battery(spec)
+        plant_runs = {"spec": runs}
+        for variant in battery.plants:
+            if variant.name != "spec":
+                plant_runs[variant.name] = simulate_runs(spec, variant.dynamics)
+        gates += motion_gates(spec, battery, plant_runs, limits, notes)
+    else:
+        gates += [GateResult(g, False, None, limits.get(_THRESHOLD_KEY.get(g, g)),
+                             "no schedule to simulate")
+                  for g in ("end_stop_speed", "scenarios", *MOTION_GATES[1:], "robust")]
     if export_summary is None and export is not None and spec.schedule is not None:
         export_summary = export(spec, limits)
     gates += export_gates(spec, export_summary, limits)
     order = {g: i for i, g in enumerate(GATES)}
     gates.sort(key=lambda g: order[g.gate])
-    return Evaluation(spec, tuple(gates), tuple(gate_warnings(spec, limits)))
+    return Evaluation(spec, tuple(gates), tuple(gate_warnings(spec, limits)) + tuple(notes),
+                      battery)
 
 
-def simulate_runs(spec: BoomSpec) -> list[CycleRun]:
-    """The standard cycles simulated (exact saturation); failures kept as errors."""
+def simulate_runs(spec: BoomSpec, dynamics: ValveDynamics | None = None) -> list[CycleRun]:
+    """The standard cycles simulated (exact saturation; on ``dynamics``, default the spec's
+    valves); failures kept as errors."""
     if spec.schedule is None:
         return []
     runs = []
     for cycle in standard_cycles(spec):
         try:
-            runs.append(CycleRun(cycle, simulate_cycle(spec, cycle)))
+            runs.append(CycleRun(cycle, simulate_cycle(spec, cycle, dynamics=dynamics)))
         except BoomtoolError as exc:
             runs.append(CycleRun(cycle, None, str(exc)))
     return runs
@@ -290,14 +351,13 @@ def end_stop_speeds(spec: BoomSpec, run: CycleResult) -> dict[str, float]:
 
 def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
                  thresholds: Mapping[str, float]) -> list[GateResult]:
-    names = ("cycles", "slowdown", "d3_lag", "joint_limits", "end_stop_speed", "singularity",
-             "pump_limited")
+    names = ("cycles", "slowdown", "d3_lag", "joint_limits", "singularity", "pump_limited")
     keys = {"d3_lag": "d3_lag_m", "singularity": "singularity_sin"}
     if spec.schedule is None:
         return [GateResult(g, False, None, thresholds.get(keys.get(g, g)),
                            "no schedule to simulate") for g in names]
     failures = [r.error for r in runs if r.result is None]
-    slow, excess, lag, stop = (-math.inf, ""), (0.0, ""), (0.0, ""), (0.0, "")
+    slow, excess, lag = (-math.inf, ""), (0.0, ""), (0.0, "")
     sin_min, pump = (math.inf, ""), (0.0, "")
     for item in runs:
         run, cname = item.result, item.cycle.name
@@ -319,9 +379,6 @@ def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
             over = max(float(np.max(q[:, i]) - joint.upper), float(joint.lower - np.min(q[:, i])))
             if over / span > excess[0]:
                 excess = (over / span, f"{cname}: {name} position")
-        for name, value in end_stop_speeds(spec, run).items():
-            if value > stop[0]:
-                stop = (value, f"{cname}: {name}")
         sines = np.abs(np.sin(elbow_angle(spec.geometry, run.column("theta_jib_rad"),
                                           run.column("d3_m"))))
         if sines.min() < sin_min[0]:
@@ -347,9 +404,6 @@ def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
     out.append(_gate("joint_limits", excess[0] <= t["joint_limits"], excess[0],
                      t["joint_limits"], f"{excess[1]}: limit exceeded by "
                      f"{excess[0]:.3g} (threshold {t['joint_limits']:.3g})"))
-    out.append(_gate("end_stop_speed", stop[0] <= t["end_stop_speed"], stop[0],
-                     t["end_stop_speed"], f"{stop[1]} reaches its position limit at "
-                     f"{stop[0]:.0%} of its speed limit (threshold {t['end_stop_speed']:.0%})"))
     if sin_min[1]:
         out.append(_gate("singularity", sin_min[0] >= t["singularity_sin"], sin_min[0],
                          t["singularity_sin"], f"{sin_min[1]}: |sin θ2| = {sin_min[0]:.3f} is "
@@ -361,6 +415,176 @@ def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
     out.append(_gate("pump_limited", pump[0] <= t["pump_limited"], pump[0], t["pump_limited"],
                      f"{pump[1]}: the pump limits the speed for {pump[0]:.0%} of the cycle's "
                      f"time (threshold {t['pump_limited']:.0%})"))
+    return out
+
+
+#: Threshold key of each motion gate.
+_THRESHOLD_KEY = {"end_stop_speed": "end_stop_speed", "release_distance": "release_distance",
+                  "off_line": "off_line_m", "accel_limits": "accel_limits",
+                  "chatter": "chatter_per_s"}
+
+
+@dataclass
+class _Worst:
+    """The worst case of one motion gate on one plant: value and where it happened."""
+
+    value: float = 0.0
+    where: str = ""
+
+    def see(self, value: float, where: str) -> None:
+        if value > self.value or not self.where:
+            self.value, self.where = value, where
+
+
+def _where(source: str, extreme: Extreme) -> str:
+    joint = f"{extreme.joint} " if extreme.joint else "tip "
+    return f"{source}: {joint}at t = {extreme.t:.2f} s"
+
+
+def _plant_worst(spec: BoomSpec, battery: BatteryResult, plant: str, runs: list[CycleRun],
+                 ctrl) -> dict[str, _Worst]:
+    """Per motion gate the worst value on one plant, over its scenarios and cycles; the
+    measure of each gate as its threshold reads it (release: (travel − floor) / reference,
+    accel: achieved / limit − 1)."""
+    worst = {g: _Worst() for g in MOTION_GATES}
+    for m in battery.on(plant):
+        for gate, (value, where) in _measure_values(m).items():
+            worst[gate].see(value, where)
+    for item in runs:
+        if item.result is None:
+            continue
+        fig = motion_figures(item.result.series, ctrl)
+        source = f"cycle {item.cycle.name} ({plant} plant)"
+        worst["end_stop_speed"].see(fig.end_stop.value, _where(source, fig.end_stop))
+        worst["accel_limits"].see(fig.accel.value - 1.0, _where(source, fig.accel))
+        worst["chatter"].see(fig.chatter.value, _where(source, fig.chatter))
+        for seg in item.result.segments:
+            worst["off_line"].see(seg.max_path_error_m,
+                                  f"{source}: tip on segment {seg.index + 1}")
+    return worst
+
+
+def _measure_values(m: ScenarioMeasures) -> dict[str, tuple[float, str]]:
+    """Per motion gate the value of one scenario run as its threshold reads it, and where
+    (empty for a run that failed)."""
+    if m.error:
+        return {}
+    source = f"scenario {m.scenario} ({m.plant} plant)"
+    out = {"end_stop_speed": (m.end_stop.value, _where(source, m.end_stop)),
+           "off_line": (m.off_line_m.value, _where(source, m.off_line_m)),
+           "accel_limits": (m.accel.value - 1.0, _where(source, m.accel)),
+           "chatter": (m.chatter_per_s.value, _where(source, m.chatter_per_s))}
+    if m.stop_distance_m is not None and m.release_reference_m is not None:
+        excess = max(m.stop_distance_m - RELEASE_FLOOR_M, 0.0)
+        ratio = (excess / m.release_reference_m if m.release_reference_m > 0
+                 else (math.inf if excess > 0 else 0.0))
+        out["release_distance"] = (
+            ratio, f"{source}: the tip travels {m.stop_distance_m * 1e3:.0f} mm after the "
+                   f"release, the joints' deceleration allows {m.release_reference_m * 1e3:.0f}"
+                   f" mm")
+    return out
+
+
+def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
+                  ) -> tuple[dict, ...]:
+    """One plain row per scenario run (JSON-ready: SI figures, None where not measured): its
+    measures, the motion gates it fails (``failed``) and ``passed``."""
+    limits = {**DEFAULT_THRESHOLDS, **thresholds}
+    rows = []
+    for m in battery.measures:
+        values = _measure_values(m)
+        failed = [g for g, (v, _) in values.items() if v > limits[_THRESHOLD_KEY[g]]]
+        rows.append({
+            "scenario": m.scenario, "kind": m.kind, "plant": m.plant,
+            "passed": not failed and not m.error, "failed": failed, "error": m.error or None,
+            "duration_s": m.duration_s,
+            "end_stop_share": m.end_stop.value, "end_stop_joint": m.end_stop.joint or None,
+            "end_stop_t_s": m.end_stop.t, "end_stop_reached": m.end_stop_reached,
+            "stop_distance_m": m.stop_distance_m, "stop_time_s": m.stop_time_s,
+            "release_reference_m": m.release_reference_m,
+            "off_line_m": m.off_line_m.value, "off_line_t_s": m.off_line_m.t,
+            "overshoot_m": m.overshoot_m, "over_speed_m_per_s": m.over_speed,
+            "accel_ratio": m.accel.value, "accel_joint": m.accel.joint or None,
+            "accel_t_s": m.accel.t, "max_accel": dict(m.max_accel),
+            "max_jerk": dict(m.max_jerk), "chatter_per_s": m.chatter_per_s.value,
+            "chatter_joint": m.chatter_per_s.joint or None, "stuck_s": m.stuck_s,
+            "min_radius_m": m.min_radius_m})
+    return tuple(rows)
+
+
+def _motion_message(gate: str, worst: _Worst, limit: float) -> str:
+    value = worst.value
+    if gate == "end_stop_speed":
+        return (f"{worst.where} reaches its position limit at {value:.0%} of its speed limit "
+                f"(threshold {limit:.0%})")
+    if gate == "release_distance":
+        return (f"{worst.where}: {value:.2f} x what the deceleration allows (threshold "
+                f"{limit:g} x, {RELEASE_FLOOR_M * 1e3:g} mm free)")
+    if gate == "off_line":
+        return (f"{worst.where}: {value * 1e3:.1f} mm from the commanded line (threshold "
+                f"{limit * 1e3:g} mm)")
+    if gate == "accel_limits":
+        return (f"{worst.where}: achieved acceleration {value + 1.0:.2f} x its limit "
+                f"(threshold {1.0 + limit:.2f} x)")
+    return (f"{worst.where}: {value:.1f} acceleration sign changes per second on a limit "
+            f"(threshold {limit:g} /s)")
+
+
+def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str, list],
+                 thresholds: Mapping[str, float], notes: list[str]) -> list[GateResult]:
+    """The gates judged on achieved motion (:data:`MOTION_GATES` on the spec's plant, over
+    the scenario battery and the cycles), ``scenarios`` (every run ran) and ``robust`` (the
+    motion gates on every other plant of the battery). Appends to ``notes`` what the battery
+    could not exercise (an end stop no push reached)."""
+    from boomtool.core.control import Controller
+    from boomtool.core.schedule import make_schedule
+
+    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule))
+    failed = [m for m in battery.measures if m.error]
+    out = []
+    per_plant = {p.name: _plant_worst(spec, battery, p.name, list(plant_runs.get(p.name, [])),
+                                      ctrl) for p in battery.plants}
+    missing = [n for n, a in zip(JOINT_NAMES, ctrl.accel, strict=True) if not math.isfinite(a)]
+    for gate in MOTION_GATES:
+        limit = thresholds[_THRESHOLD_KEY[gate]]
+        worst = per_plant["spec"][gate]
+        if gate == "accel_limits" and missing:
+            out.append(GateResult(gate, False, math.inf, limit,
+                                  f"{', '.join(missing)}: no acceleration limit (a crane ECU "
+                                  f"must ramp every joint: give accel_* and decel_* in the "
+                                  f"spec)"))
+            continue
+        out.append(_gate(gate, worst.value <= limit, worst.value, limit,
+                         _motion_message(gate, worst, limit)))
+    out.insert(1, _gate("scenarios", not failed, float(len(failed)), 0.0,
+                        f"{len(failed)} of {len(battery.measures)} scenario run(s) failed: "
+                        + "; ".join(f"{m.scenario} ({m.plant} plant): {m.error}"
+                                    for m in failed[:3])))
+    problems = []
+    for variant in battery.plants:
+        if variant.name == "spec":
+            continue
+        for gate in MOTION_GATES:
+            limit = thresholds[_THRESHOLD_KEY[gate]]
+            worst = per_plant[variant.name][gate]
+            if gate == "accel_limits" and missing:
+                continue  # failed on the spec's plant already
+            if worst.value > limit:
+                problems.append(f"{gate}: " + _motion_message(gate, worst, limit))
+        for item in plant_runs.get(variant.name, []):
+            if item.result is None:
+                problems.append(f"cycles: {item.cycle.name} fails on the {variant.name} "
+                                f"plant: {item.error}")
+    plants = ", ".join(f"{v.name} ({v.note})" for v in battery.plants if v.name != "spec")
+    out.append(_gate("robust", not problems, float(len(problems)), 0.0,
+                     f"{len(problems)} failure(s) on the other plants [{plants}]: "
+                     + "; ".join(problems[:4]) + ("; ..." if len(problems) > 4 else "")))
+    for m in battery.on("spec"):
+        if m.end_stop_reached is False:
+            sc = next(s for s in battery.scenarios if s.name == m.scenario)
+            notes.append(f"scenario {m.scenario}: the {sc.joint} did not reach its {sc.side} "
+                         f"stop (the push found no line that drives it there first); that "
+                         f"stop's arrival speed is not measured")
     return out
 
 

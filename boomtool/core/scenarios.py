@@ -443,7 +443,7 @@ def run_scenario(spec: BoomSpec, sc: Scenario, variant: PlantVariant, schedule: 
     try:
         res = replay_joystick(spec, sc.trace, sc.start, sc.speed, dt=dt, slew=sc.slew,
                               dynamics=variant.dynamics, timing=sc.timing, schedule=schedule,
-                              until_settled=True)
+                              until_settled=True, path_error=False)
     except BoomtoolError as exc:
         return ScenarioMeasures(sc.name, sc.kind, variant.name, error=str(exc))
     return measure(spec, ctrl, sc, variant, res.run.series)

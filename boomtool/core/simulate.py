@@ -521,7 +521,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
                     speed: float, mode: SaturationMode = "exact", dt: float = 1e-3,
                     slew: float = 0.0, *, dynamics: ValveDynamics | None = None,
                     timing: TaskTiming | None = None, schedule: Schedule | None = None,
-                    until_settled: bool = False) -> JoystickResult:
+                    until_settled: bool = False, path_error: bool = True) -> JoystickResult:
     """Drive the boom with recorded joystick deflections from tip position ``start`` = (r, z)
     [m] at slew angle ``slew`` [rad]. Each deflection goes through the spec's dead band and curve
     (:func:`boomtool.core.control.shape_deflection`); full deflection commands ``speed`` [m/s] along
@@ -530,7 +530,9 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
 
     dynamics: the valves (default the spec's own); timing: a late or uneven control task
     (default: the step runs every dt); until_settled: end early once the joystick has been
-    released for good (no later deflection), the step commands zero and the valves are empty."""
+    released for good (no later deflection), the step commands zero and the valves are empty;
+    path_error: measure the path error against the integrated command (else 0; it costs
+    about a fifth of the run)."""
     from boomtool.core.control import shape_deflection
 
     if schedule is None:
@@ -563,6 +565,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     command: tuple = (0.0, 0.0, 0.0, 0)
     res: StepResult | None = None
     next_task = tasks = last_task = 0
+    shaped: tuple[float, ...] | None = None
     tip_points: list[tuple[float, float, float]] = []
     velocity: list[tuple[float, float, float]] = []
     for step in range(steps):
@@ -570,10 +573,13 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         r, z = tip_scalar(geo, q[1], q[2], q[3])
         x, y = world_scalar(geo, q[0], r)
         if res is None or step >= next_task:
+            sample = k_sample
             while k_sample + 1 < len(trace.t) and trace.t[k_sample + 1] <= t + 1e-12:
                 k_sample += 1
-            a, b, c = (shape_deflection(float(v), cfg.dead_band, cfg.expo)
-                       for v in trace.deflection[k_sample])
+            if shaped is None or sample != k_sample:
+                shaped = tuple(shape_deflection(float(v), cfg.dead_band, cfg.expo)
+                               for v in trace.deflection[k_sample])
+            a, b, c = shaped
             if trace.mode == "cylindrical":
                 command = (a * speed, b * speed, c * slew_max, 0)
                 wanted = (a * speed, b * speed, 0.0)
@@ -619,13 +625,14 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
                 and not any(speeds) and motion.plant.settled):
             break
     series = _series(rows)
-    if len(rows):
-        from boomtool.core.tip_path import commanded_path, path_error
+    if len(rows) and path_error:
+        from boomtool.core.tip_path import commanded_path
+        from boomtool.core.tip_path import path_error as distance
 
         tips = np.array(tip_points)
         times = series[:, 0]
         path = commanded_path(times, np.array(velocity), tips[0])
-        series[:, SERIES_COLUMNS.index("path_error_m")] = path_error(times, tips, path)
+        series[:, SERIES_COLUMNS.index("path_error_m")] = distance(times, tips, path)
     duration = len(rows) * tick
     first = (float(series[0, 11]), float(series[0, 12])) if len(rows) else tuple(start)
     last = (float(series[-1, 11]), float(series[-1, 12])) if len(rows) else tuple(start)

@@ -30,7 +30,30 @@ def format_table(results: list[VariantResult]) -> str:
     for variant, g in failures:
         lines.append(f"  {variant}: {g.gate}: {g.message}")
     lines += [f"  {r.variant}: warning: {w}" for r in results for w in r.warnings]
+    lines += [line for r in results for line in scenario_summary(r)]
     return "\n".join(lines)
+
+
+def scenario_summary(r: VariantResult, shown: int = 6) -> list[str]:
+    """The scenario battery's result of a variant in a few lines: runs, plants, and the
+    scenarios that fail on each plant with the gates they fail."""
+    if not r.scenarios:
+        return []
+    plants = list(dict.fromkeys(row["plant"] for row in r.scenarios))
+    names = dict.fromkeys(row["scenario"] for row in r.scenarios)
+    bad = [row for row in r.scenarios if not row["passed"]]
+    lines = [f"  {r.variant}: scenarios: {len(names)} on {len(plants)} plant(s) "
+             f"({', '.join(plants)}): {len(r.scenarios) - len(bad)} of {len(r.scenarios)} "
+             f"runs pass"]
+    for plant in plants:
+        rows = [row for row in bad if row["plant"] == plant]
+        if not rows:
+            continue
+        text = "; ".join(f"{row['scenario']} ({', '.join(row['failed']) or 'error'})"
+                         for row in rows[:shown])
+        more = f"; and {len(rows) - shown} more" if len(rows) > shown else ""
+        lines.append(f"    {plant} plant fails: {text}{more}")
+    return lines
 
 
 def to_json(results: list[VariantResult]) -> dict:
@@ -42,7 +65,8 @@ def to_json(results: list[VariantResult]) -> dict:
     return {"passed": all(r.passed for r in results), "variants": [
         {"variant": r.variant, "path": r.path, "passed": r.passed,
          "gates": [{k: clean(v) for k, v in asdict(g).items()} for g in r.gates],
-         "warnings": list(r.warnings)}
+         "warnings": list(r.warnings),
+         "scenarios": [{k: clean(v) for k, v in row.items()} for row in r.scenarios]}
         for r in results]}
 
 
@@ -76,5 +100,27 @@ def to_junit(results: list[VariantResult]) -> str:
                 failure.text = junit_failure_text(g)
             elif g.passed is None:
                 ET.SubElement(case, "skipped", message="gate turned off by the criteria file")
+        if r.scenarios:
+            _scenario_suite(root, r)
     ET.indent(root)
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def _scenario_suite(root: ET.Element, r: VariantResult) -> None:
+    """A variant's scenario runs as one testsuite, a testcase per scenario and plant."""
+    rows = r.scenarios
+    suite = ET.SubElement(root, "testsuite", name=printable(f"{r.variant} scenarios"),
+                          tests=str(len(rows)), failures=str(sum(not x["passed"] for x in rows)),
+                          skipped="0")
+    ET.SubElement(suite, "properties")
+    for row in rows:
+        case = ET.SubElement(suite, "testcase", name=f"{row['scenario']} [{row['plant']}]",
+                             classname=printable(f"{r.variant}.scenarios"))
+        if not row["passed"]:
+            text = row["error"] or ("fails " + ", ".join(row["failed"]))
+            failure = ET.SubElement(case, "failure", message=printable(text, 4000),
+                                    type="scenario")
+            failure.text = printable(f"{text}: end stop {row['end_stop_share']:.3f}, off line "
+                                     f"{row['off_line_m'] * 1e3:.1f} mm, accel "
+                                     f"{row['accel_ratio']:.3f} x limit, chatter "
+                                     f"{row['chatter_per_s']:.2f} /s", 4000)
