@@ -170,8 +170,15 @@ def test_end_stop_speed_gate(tmp_path):
   lower: {r_centre_m: 3.5, rho_min_m: 3.5, rho_max_m: 4.9}
 """, FAST_CIRCLES))
     g = gate(gates_without_export(path), "end_stop_speed")
-    assert g.passed is False and 0.4 < g.value < 0.7 and g.threshold == 0.25
-    assert "paper-abc: boom reaches its position limit at" in g.message
+    # the worst arrival over the cycles and the scenario battery, on achieved speed
+    assert g.passed is False and g.value >= 0.4 and g.threshold == 0.10
+    assert "reaches its position limit at" in g.message
+    from boomtool.adapters.io.loader import load_spec
+
+    spec = load_spec(path)
+    cycle = next(c for c in spec.cycles if c.name == "paper-abc")
+    run = core_gates.simulate_cycle(spec, cycle)
+    assert 0.4 < core_gates.end_stop_speeds(spec, run)["boom"] < 0.7  # the cycle's own
 
 
 @pytest.mark.slow

@@ -184,8 +184,9 @@ def test_spec_without_lift_or_schedule_still_reports():
     assert any("neither a d3 schedule nor lift data" in n for n in d.notes)
     assert "No segment was simulated." in render_html(d)
     plan = page_plan(d)
-    # the verdict, two text pages and the workspace
-    assert len(plan) == 4 and plan[-1].key == "workspace"
+    # the verdict (two pages: the motion gates made the list longer), two text pages and
+    # the workspace
+    assert len(plan) == 5 and plan[-1].key == "workspace"
     assert d.verdict is False and {g.gate for g in d.gates if g.passed is False} >= {
         "capacity_mean", "cycles", "export"}
 
@@ -264,7 +265,9 @@ def test_verdict_is_the_data_of_check(paper_data):
     assert rows["singularity"][1:4] == ("PASS", "0.264 (15.3 deg)", "≥ 0.150 (8.6 deg)")
     assert rows["d3_lag"][1:4] == ("PASS", "0.348 m", "≤ 0.500 m")
     assert rows["export"][1] == "not run" and rows["export"][5] == "not run: no export made"
-    assert paper_data.verdict is True
+    # the paper's boom has no acceleration limits: a crane ECU must ramp, so it fails
+    assert rows["accel_limits"][1] == "FAIL"
+    assert paper_data.verdict is False
     headline = dict(paper_data.headline)
     assert headline["largest reach"] == "8.34 m"
     assert headline["cycle paper-abc at 1 m/s"] == ("13.655 s (ideal 13.657 s, lower bound "

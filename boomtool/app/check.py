@@ -33,8 +33,12 @@ from boomtool.core.spec import BoomSpec
 
 @dataclass(frozen=True)
 class Criteria:
+    """Thresholds (``defaults``, and per variant name), and how much of the scenario battery
+    runs (:data:`boomtool.core.scenarios.LEVELS`; ``full`` unless ``check --scenarios``)."""
+
     defaults: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_THRESHOLDS))
     variants: dict[str, dict] = field(default_factory=dict)
+    scenarios: str = "full"
 
     def for_variant(self, name: str) -> tuple[dict[str, float], dict[str, bool]]:
         thresholds = dict(self.defaults)
@@ -145,7 +149,8 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
         return invalid_variant(path, str(exc))
     name = spec.name
     thresholds, enabled = criteria.for_variant(name)
-    evaluation = evaluate_spec(spec, thresholds, export=run_export)
+    evaluation = evaluate_spec(spec, thresholds, export=run_export,
+                               scenarios=criteria.scenarios)
     results = [GateResult("valid", True, None, None), *evaluation.gates]
     rows = (scenario_rows(evaluation.battery, thresholds) if evaluation.battery is not None
             else ())

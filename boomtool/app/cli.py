@@ -131,6 +131,14 @@ def cli() -> None:
     """Design and tuning of boom-tip control for redundant hydraulic knuckle booms."""
 
 
+#: How much of the scenario battery check and report run (core/scenarios.py LEVELS).
+scenarios_option = click.option(
+    "--scenarios", "scenario_level", type=click.Choice(["full", "quick", "none"]),
+    default="full", show_default=True,
+    help="The scenario battery (docs/scenarios.md): every scenario on every plant, one per "
+         "kind on two plants, or none (the motion gates then judge the cycles only).")
+
+
 @cli.command()
 @chain_options
 @click.argument("specs", nargs=-1, required=True, type=click.Path(path_type=Path))
@@ -407,8 +415,10 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
               help="Velocity saturation: exact (largest feasible scale) or the paper's rule.")
 @click.option("--compare", is_flag=True, help="Add the strategies compared against the lower "
                                               "bound (slower: five simulations per cycle).")
+@scenarios_option
 def report(specs: tuple[Path, ...], output: Path, fmt: ReportFormat | None,
-           cycle_names: tuple[str, ...], mode: SaturationMode, compare: bool) -> None:
+           cycle_names: tuple[str, ...], mode: SaturationMode, compare: bool,
+           scenario_level: str) -> None:
     """Write a tuning report (HTML or PDF): the verdict first, then the paper's figures; fits
     SPEC first if it has no schedule. With two specs (A B), a comparison of variant B against
     A: headline figures and gates side by side with the differences, figures overlaid."""
@@ -423,7 +433,8 @@ def report(specs: tuple[Path, ...], output: Path, fmt: ReportFormat | None,
                                  f"--format", param_hint="-o/--output")
     for spec in specs:
         _check_cycle_names(spec, cycle_names)
-    options = ReportOptions(cycles=cycle_names, mode=mode, compare=compare)
+    options = ReportOptions(cycles=cycle_names, mode=mode, compare=compare,
+                            scenarios=scenario_level)
     made: tuple[ReportData, ...]
     if len(specs) == 2:
         made = write_comparison(specs[0], specs[1], output, fmt, options)
@@ -482,12 +493,16 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Check the variants on a Dask cluster (tcp://host:8786) or a LocalCluster "
                    "(local:N) instead of --jobs processes.")
+@scenarios_option
 def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, jobs: int,
-          as_json: bool, scheduler: str | None) -> None:
+          as_json: bool, scheduler: str | None, scenario_level: str) -> None:
     """Gate boom variants for CI: valid spec, capacity (workspace and along the cycles),
-    cycles, slowdown, d3 lag, limits, end-stop speed, singularity, pump, export and its
-    tolerance. A directory means every spec in it. Exit 0 if all pass, 1 if not, 2 for usage
-    errors (a criteria file included)."""
+    cycles, slowdown, d3 lag, limits, the motion the crane makes in the scenario battery and
+    on the cycles (end-stop speed, release distance, off-line, accelerations, chatter, on
+    every plant), singularity, pump, export and its tolerance. A directory means every spec
+    in it. Exit 0 if all pass, 1 if not, 2 for usage errors (a criteria file included)."""
+    import dataclasses
+
     from boomtool.adapters.io import check_results
     from boomtool.adapters.io.files import write_atomic
     from boomtool.adapters.io.yaml_spec import read_yaml
@@ -503,6 +518,7 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
             gating.check_variant_names(rules, gating.variant_names(paths), str(criteria))
         except gating.CriteriaError as exc:  # a criteria file is part of the command: usage
             raise click.BadParameter(str(exc), param_hint="--criteria") from None
+    rules = dataclasses.replace(rules, scenarios=scenario_level)
     if scheduler is None:
         results = gating.run_checks(paths, rules, jobs)
     else:

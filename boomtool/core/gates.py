@@ -202,7 +202,8 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
                   cmap: CapacityMap | None = None, runs: list[CycleRun] | None = None,
                   export_summary: Mapping | str | None = None,
                   export: Exporter | None = None,
-                  battery: BatteryResult | None = None) -> Evaluation:
+                  battery: BatteryResult | None = None,
+                  scenarios: str = "full") -> Evaluation:
     """Every gate of a loaded spec as data: value, threshold, pass/fail, message.
 
     thresholds: overrides of :data:`DEFAULT_THRESHOLDS`. cmap, runs: a capacity map and the
@@ -210,7 +211,8 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     saturation). export_summary: an export's ``summary()`` to judge; without one, ``export``
     makes it (an :data:`Exporter`), and without either the export gates are not run.
     battery: the scenario battery already run (else run: :func:`boomtool.core.scenarios.
-    run_battery`); the cycles are also run on its other plants for ``robust``."""
+    run_battery`, at ``scenarios``: one of :data:`boomtool.core.scenarios.LEVELS`); the
+    cycles are also run on its other plants for ``robust``."""
     limits = {**DEFAULT_THRESHOLDS, **(thresholds or {})}
     spec, fit_note, fitted_map = _with_schedule(spec)
     cmap = cmap if cmap is not None else fitted_map
@@ -226,7 +228,7 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     notes: list[str] = []
     if spec.schedule is not None:
         if battery is None:
-            battery = run_battery(spec)
+            battery = run_battery(spec, level=scenarios)
         plant_runs = {"spec": runs}
         for variant in battery.plants:
             if variant.name != "spec":
@@ -556,10 +558,14 @@ def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str
             continue
         out.append(_gate(gate, worst.value <= limit, worst.value, limit,
                          _motion_message(gate, worst, limit)))
-    out.insert(1, _gate("scenarios", not failed, float(len(failed)), 0.0,
-                        f"{len(failed)} of {len(battery.measures)} scenario run(s) failed: "
-                        + "; ".join(f"{m.scenario} ({m.plant} plant): {m.error}"
-                                    for m in failed[:3])))
+    if not battery.scenarios:
+        out.insert(1, GateResult("scenarios", None, None, 0.0,
+                                 "not run: the scenario battery was left out (--scenarios none)"))
+    else:
+        out.insert(1, _gate("scenarios", not failed, float(len(failed)), 0.0,
+                            f"{len(failed)} of {len(battery.measures)} scenario run(s) failed: "
+                            + "; ".join(f"{m.scenario} ({m.plant} plant): {m.error}"
+                                        for m in failed[:3])))
     problems = []
     for variant in battery.plants:
         if variant.name == "spec":
@@ -576,9 +582,13 @@ def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str
                 problems.append(f"cycles: {item.cycle.name} fails on the {variant.name} "
                                 f"plant: {item.error}")
     plants = ", ".join(f"{v.name} ({v.note})" for v in battery.plants if v.name != "spec")
-    out.append(_gate("robust", not problems, float(len(problems)), 0.0,
-                     f"{len(problems)} failure(s) on the other plants [{plants}]: "
-                     + "; ".join(problems[:4]) + ("; ..." if len(problems) > 4 else "")))
+    if len(battery.plants) < 2:
+        out.append(GateResult("robust", None, None, 0.0,
+                              "not run: no other plant (--scenarios none)"))
+    else:
+        out.append(_gate("robust", not problems, float(len(problems)), 0.0,
+                         f"{len(problems)} failure(s) on the other plants [{plants}]: "
+                         + "; ".join(problems[:4]) + ("; ..." if len(problems) > 4 else "")))
     for m in battery.on("spec"):
         if m.end_stop_reached is False:
             sc = next(s for s in battery.scenarios if s.name == m.scenario)

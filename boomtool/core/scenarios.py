@@ -45,6 +45,10 @@ from boomtool.core.simulate import (
 )
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
 
+#: How much of the battery runs: ``full`` (every scenario on every plant, the default),
+#: ``quick`` (the first scenario of each kind, on the spec's plant and the slowest valves) or
+#: ``none`` (no scenario; the motion gates judge the cycles on the spec's plant only).
+LEVELS: tuple[str, ...] = ("full", "quick", "none")
 #: Kinds of scenario, in the battery's order.
 KINDS: tuple[str, ...] = ("release", "reversal", "end_stop", "boundary", "creep", "line",
                           "timing")
@@ -423,12 +427,23 @@ def _end_stop_push(spec: BoomSpec, ws: _Workspace, speed: float, joint: str, sid
 
 
 def run_battery(spec: BoomSpec, scenarios: tuple[Scenario, ...] | None = None,
-                plants: tuple[PlantVariant, ...] | None = None, dt: float = 1e-3
-                ) -> BatteryResult:
-    """Every scenario on every plant (default: :func:`battery`, :func:`plant_variants`)."""
+                plants: tuple[PlantVariant, ...] | None = None, dt: float = 1e-3,
+                level: str = "full") -> BatteryResult:
+    """Every scenario on every plant (default: :func:`battery`, :func:`plant_variants`, cut
+    to ``level``, one of :data:`LEVELS`)."""
+    if level not in LEVELS:
+        raise ValueError(f"scenario level {level!r}: must be one of {', '.join(LEVELS)}")
     schedule = make_schedule(spec.schedule)
     scenarios = battery(spec, schedule) if scenarios is None else scenarios
     plants = plant_variants(spec) if plants is None else plants
+    if level == "quick":
+        first: dict[str, Scenario] = {}
+        for sc in scenarios:
+            first.setdefault(sc.kind, sc)
+        scenarios = tuple(first.values())
+        plants = tuple(dict.fromkeys([plants[0], plants[-1]]))
+    elif level == "none":
+        scenarios, plants = (), plants[:1]
     ctrl = Controller.from_spec(spec, schedule, dt=dt)
     out = []
     for sc in scenarios:

@@ -305,7 +305,8 @@ def _verdict(spec: BoomSpec, cmap: CapacityMap | None, views: list[CycleView],
     """The gates of ``boomtool check`` (default thresholds) on this report's map and cycles;
     the export gates only when the options carry an export summary."""
     runs = [CycleRun(v.cycle, v.result, v.error or "") for v in views]
-    return evaluate_spec(spec, cmap=cmap, runs=runs, export_summary=options.export_summary)
+    return evaluate_spec(spec, cmap=cmap, runs=runs, export_summary=options.export_summary,
+                         scenarios=options.scenarios)
 
 
 def headline_values(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,

@@ -40,7 +40,8 @@ class ReportOptions:
     export_summary: the export verification result to show (None: no export made), e.g.
     ``{"passed": True, "max_error_float": 1.4e-6, "tolerance": 1e-5, "files": [...]}``.
     compare: add the strategies compared against the lower bound (:mod:`boomtool.core.compare`;
-    it simulates each cycle five times, so it is off by default).
+    it simulates each cycle five times, so it is off by default). scenarios: how much of the
+    scenario battery the verdict runs (:data:`boomtool.core.scenarios.LEVELS`).
     """
 
     cycles: tuple[str, ...] = ()
@@ -51,6 +52,7 @@ class ReportOptions:
     now: datetime | None = None
     export_summary: Mapping[str, Any] | None = None
     compare: bool = False
+    scenarios: str = "full"
 
 
 @dataclass(frozen=True)
