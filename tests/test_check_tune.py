@@ -33,15 +33,17 @@ def gate(result: core_gates.VariantResult, name: str) -> core_gates.GateResult:
     return next(g for g in result.gates if g.gate == name)
 
 
-def gates_without_export(path: Path, criteria: gating.Criteria | None = None):
+def gates_without_export(path: Path, criteria: gating.Criteria | None = None,
+                         scenarios: str = "none"):
     """The gates of a valid spec file like check_variant, but without the export gates (the C
     export and its verification are most of a check's time; test_export_gate and the booms/
-    runs cover them)."""
+    runs cover them) and, by default, without the scenario battery (tests/test_scenarios.py
+    and the booms/ runs cover it): the motion gates judge the cycles."""
     from boomtool.adapters.io.loader import load_spec
 
     spec = load_spec(path)
     thresholds, _ = (criteria or gating.Criteria()).for_variant(spec.name)
-    return core_gates.evaluate_spec(spec, thresholds)
+    return core_gates.evaluate_spec(spec, thresholds, scenarios=scenarios)
 
 
 @pytest.fixture(scope="module")
@@ -199,7 +201,7 @@ def test_pump_limited_gate(tmp_path):
 
     spec = load_spec(path)
     runs = core_gates.simulate_runs(spec)
-    evaluation = core_gates.evaluate_spec(spec, runs=runs)
+    evaluation = core_gates.evaluate_spec(spec, runs=runs, scenarios="none")
     g = evaluation.gate("pump_limited")
     assert g.passed is False and g.value > 0.3 and g.threshold == 0.3
     assert "truck-load: the pump limits the speed for" in g.message

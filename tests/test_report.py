@@ -70,7 +70,7 @@ def paper_mapping_module() -> dict:
 
 @pytest.fixture(scope="module")
 def paper_data(paper_mapping_module):
-    options = ReportOptions(now=NOW)
+    options = ReportOptions(now=NOW, scenarios="none")
     return build_report(_spec(paper_mapping_module, str(PAPER)), options,
                         spec_file=str(PAPER), spec_bytes=PAPER.read_bytes())
 
@@ -91,7 +91,7 @@ def evil_data(paper_mapping_module):
     mapping["metadata"]["name"] = EVIL
     mapping["metadata"]["notes"] = 'a & b "quoted" <b>bold</b> $x$'
     mapping["cycles"][0]["name"] = "<img src=x onerror=alert(2)>"
-    return build_report(_spec(mapping), ReportOptions(now=NOW))
+    return build_report(_spec(mapping), ReportOptions(now=NOW, scenarios="none"))
 
 
 def _text_html(data) -> str:
@@ -140,7 +140,8 @@ def test_report_data_of_the_paper_boom(paper_data):
 
 
 def test_paper_mode_gives_the_paper_time(paper_mapping_module):
-    d = build_report(_spec(paper_mapping_module), ReportOptions(now=NOW, mode="paper"))
+    d = build_report(_spec(paper_mapping_module), ReportOptions(now=NOW, scenarios="none",
+                                                                mode="paper"))
     assert round(d.segments[-1].time_s, 2) == 5.77
     assert d.provenance.mode == "paper"
 
@@ -149,7 +150,7 @@ def test_paper_mode_gives_the_paper_time(paper_mapping_module):
 def test_unfitted_spec_is_fitted_first_and_says_so(paper_mapping_module):
     mapping = copy.deepcopy(paper_mapping_module)
     del mapping["schedule"]
-    d = build_report(_spec(mapping), ReportOptions(now=NOW))
+    d = build_report(_spec(mapping), ReportOptions(now=NOW, scenarios="none"))
     assert d.schedule_source == "fitted"
     assert d.spec.schedule is not None
     assert any("fitted first" in n for n in d.notes)
@@ -162,7 +163,7 @@ def test_unfitted_spec_is_fitted_first_and_says_so(paper_mapping_module):
 def test_spec_without_lift_data_skips_the_capacity_maps(paper_mapping_module):
     mapping = copy.deepcopy(paper_mapping_module)
     del mapping["lift"]
-    d = build_report(_spec(mapping), ReportOptions(now=NOW))
+    d = build_report(_spec(mapping), ReportOptions(now=NOW, scenarios="none"))
     assert d.capacity_stats is None
     assert "capacity" not in {f.key for f in d.figures}
     assert any("no lift data" in n for n in d.notes)
@@ -176,7 +177,7 @@ def test_spec_without_lift_or_schedule_still_reports():
     from boomtool.adapters.io.loader import load_spec
 
     spec = load_spec(BOOMS / "truck-loader.urdf")
-    d = build_report(spec, ReportOptions(now=NOW))
+    d = build_report(spec, ReportOptions(now=NOW, scenarios="none"))
     assert d.schedule_source == "none"
     assert [f.key for f in d.figures] == ["workspace"]
     assert d.segments == ()
@@ -193,12 +194,12 @@ def test_spec_without_lift_or_schedule_still_reports():
 
 def test_cycle_selection_and_unknown_cycle(paper_mapping_module):
     spec = _spec(paper_mapping_module)
-    d = build_report(spec, ReportOptions(now=NOW, cycles=("forwarder-near",)))
+    d = build_report(spec, ReportOptions(now=NOW, scenarios="none", cycles=("forwarder-near",)))
     assert [c.name for c in d.cycles] == ["forwarder-near"]
     assert d.cycles[0].three_d
     assert d.cycles[0].plotted_joints[0] == "slew"
     with pytest.raises(SimulationError, match="no cycle named 'nosuch'"):
-        build_report(spec, ReportOptions(now=NOW, cycles=("nosuch",)))
+        build_report(spec, ReportOptions(now=NOW, scenarios="none", cycles=("nosuch",)))
 
 
 @pytest.mark.parametrize("options,match", [
@@ -226,7 +227,8 @@ SUMMARY = {
 def test_export_verification_is_a_table_of_checks(paper_mapping_module, paper_html):
     assert "no export made" in paper_html
     d = build_report(_spec(paper_mapping_module),
-                     ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=SUMMARY))
+                     ReportOptions(now=NOW, scenarios="none",
+                                   cycles=("paper-abc",), export_summary=SUMMARY))
     table = d.export_table()
     assert table.columns == ("check", "what it means", "worst / tolerance", "result")
     assert table.rows[0] == ("lookup d3: C vs numpy float32 twin",
@@ -249,7 +251,8 @@ def test_export_verification_is_a_table_of_checks(paper_mapping_module, paper_ht
     failed["verification"]["checks"] = [{**SUMMARY["verification"]["checks"][0],
                                          "passed": False, "worst": 1.0}]
     d = build_report(_spec(paper_mapping_module),
-                     ReportOptions(now=NOW, cycles=("paper-abc",), export_summary=failed))
+                     ReportOptions(now=NOW, scenarios="none",
+                                   cycles=("paper-abc",), export_summary=failed))
     assert d.export_passed is False and "verification failed" in _text_html(d)
     assert d.export_table().rows[0][3] == "FAIL"
 
@@ -258,7 +261,7 @@ def test_verdict_is_the_data_of_check(paper_data):
     from boomtool.core import gates as core_gates
 
     assert [g.gate for g in paper_data.gates] == list(core_gates.GATES[1:])
-    same = core_gates.evaluate_spec(_spec(yaml.safe_load(PAPER.read_text())))
+    same = core_gates.evaluate_spec(_spec(yaml.safe_load(PAPER.read_text())), scenarios="none")
     assert paper_data.gates == same.gates  # values, thresholds, verdicts, messages
     table = paper_data.verdict_table()
     rows = {r[0]: r for r in table.rows}
@@ -303,7 +306,8 @@ def test_crane_terms(paper_data):
 def test_pump_utilisation_on_the_truck_loader():
     from boomtool.adapters.io.loader import load_spec
 
-    d = build_report(load_spec(BOOMS / "truck-loader.yaml"), ReportOptions(now=NOW, grid=40))
+    d = build_report(load_spec(BOOMS / "truck-loader.yaml"),
+                     ReportOptions(now=NOW, scenarios="none", grid=40))
     (util,) = d.crane_tables
     pump = util.rows[-1]
     assert pump[0] == "pump (all joints)" and pump[3].endswith("pump-limited")
@@ -318,7 +322,7 @@ def test_reach_label_is_the_workspace_reach():
     from boomtool.core.kinematics import workspace_envelope
 
     spec = load_spec(BOOMS / "harvester-long-reach.yaml")
-    d = build_report(spec, ReportOptions(now=NOW, grid=40))
+    d = build_report(spec, ReportOptions(now=NOW, scenarios="none", grid=40))
     env = workspace_envelope(spec.geometry, spec.joints)
     assert dict(d.headline)["largest reach"] == "10.84 m" == f"{env.r_max:.2f} m"
     from matplotlib.figure import Figure
@@ -690,7 +694,7 @@ def test_variant_against_variant(runner, tmp_path):
     from boomtool.adapters.report.comparison import build_comparison
     from boomtool.adapters.report.make import report_data
 
-    options = ReportOptions(now=NOW, grid=40)
+    options = ReportOptions(now=NOW, scenarios="none", grid=40)
     cmp = build_comparison(report_data(PAPER, options), report_data(b, options))
     headline, gates = cmp.tables
     rows = {r[0]: r for r in headline.rows}
@@ -714,7 +718,7 @@ def test_cycle_figure_shows_accelerations_with_their_limits():
     from boomtool.adapters.report.build import build_report
 
     spec = load_spec(BOOMS / "paper-forwarder-accel.yaml")
-    data = build_report(spec, ReportOptions(now=NOW))
+    data = build_report(spec, ReportOptions(now=NOW, scenarios="none"))
     plan = next(f for f in data.figures if f.key == "cycle-0-joints")
     fig = Figure(figsize=plan.size_in)
     plan.draw(fig)
