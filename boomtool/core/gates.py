@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -428,14 +428,28 @@ _THRESHOLD_KEY = {"end_stop_speed": "end_stop_speed", "release_distance": "relea
 
 @dataclass
 class _Worst:
-    """The worst case of one motion gate on one plant: value and where it happened."""
+    """The cases of one motion gate on one plant: every (value, where) seen, and the worst."""
 
     value: float = 0.0
     where: str = ""
+    cases: list[tuple[float, str]] = field(default_factory=list)
 
     def see(self, value: float, where: str) -> None:
+        self.cases.append((value, where))
         if value > self.value or not self.where:
             self.value, self.where = value, where
+
+    def others(self, limit: float, count: int = 2) -> list[tuple[float, str]]:
+        """The next worst cases above ``limit`` (the worst scenario and the worst cycle
+        first, when the worst case is the other kind), at most ``count``."""
+        over = sorted((c for c in self.cases if c[0] > limit and c[1] != self.where),
+                      key=lambda c: -c[0])
+        chosen: list[tuple[float, str]] = []
+        for kind in ("scenario ", "cycle "):
+            if not self.where.startswith(kind):
+                chosen += [c for c in over if c[1].startswith(kind)][:1]
+        chosen += [c for c in over if c not in chosen]
+        return chosen[:count]
 
 
 def _where(source: str, extreme: Extreme) -> str:
@@ -514,7 +528,22 @@ def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
     return tuple(rows)
 
 
+def _figure(gate: str, value: float) -> str:
+    """A motion gate's value as its messages give it."""
+    return {"end_stop_speed": f"{value:.0%}", "release_distance": f"{value:.2f} x",
+            "off_line": f"{value * 1e3:.1f} mm", "accel_limits": f"{value + 1.0:.2f} x",
+            "chatter": f"{value:.1f} /s"}[gate]
+
+
 def _motion_message(gate: str, worst: _Worst, limit: float) -> str:
+    """The worst case's sentence, then the next worst cases (another kind first)."""
+    others = worst.others(limit)
+    also = ("; also " + "; ".join(f"{where}: {_figure(gate, value)}" for value, where in others)
+            if others else "")
+    return _worst_sentence(gate, worst, limit) + also
+
+
+def _worst_sentence(gate: str, worst: _Worst, limit: float) -> str:
     value = worst.value
     if gate == "end_stop_speed":
         return (f"{worst.where} reaches its position limit at {value:.0%} of its speed limit "

@@ -582,7 +582,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
             a, b, c = shaped
             if trace.mode == "cylindrical":
                 command = (a * speed, b * speed, c * slew_max, 0)
-                wanted = (a * speed, b * speed, 0.0)
+                wanted = (a * speed, 0.0, b * speed)  # (r, -, z), as tip_points
             else:
                 r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, a * speed, b * speed,
                                                             lateral=geo.lateral_offset)
