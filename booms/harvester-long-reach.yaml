@@ -44,24 +44,34 @@ joints:
     upper_deg: 125
     speed_deg_per_s: 35
     braking_zone_deg: 6
+    # ramps (a crane ECU ramps every function): full speed in about 0.4 s, a stop from full in
+    # about 0.3 s (valve-controller ramp times are 0.2-1.0 s; docs/scenarios.md)
+    accel_rad_per_s2: 1.2
+    decel_rad_per_s2: 1.5
   boom:                   # θ1 from the vertical: 10 deg = nearly upright, 120 deg = 30 deg below horizontal
     lower_deg: 10
     upper_deg: 120
     speed_pos_rad_per_s: 0.55   # θ1 growing: boom going down, boom cylinder retracting
     speed_neg_rad_per_s: 0.45   # θ1 shrinking: boom going up, boom cylinder extending
     braking_zone_deg: 4
+    accel_rad_per_s2: 1.4
+    decel_rad_per_s2: 1.8
   jib:                    # θ2 relative to the main boom: 5 deg = almost straight, 175 deg = folded in
     lower_deg: 5
     upper_deg: 175
     speed_pos_rad_per_s: 0.90   # θ2 growing: jib folding in, jib cylinder retracting
     speed_neg_rad_per_s: 0.75   # θ2 shrinking: jib opening out, jib cylinder extending
     braking_zone_deg: 5
+    accel_rad_per_s2: 2.2
+    decel_rad_per_s2: 3.0
   extension:              # d3: telescope inside the jib
     lower_m: 0.0
     upper_m: 2.8
     speed_pos_m_per_s: 0.55     # d3 growing: telescope cylinder extending
     speed_neg_m_per_s: 0.70     # d3 shrinking: telescope cylinder retracting
     braking_zone_mm: 50
+    accel_m_per_s2: 1.7
+    decel_m_per_s2: 2.3
 control:
   tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3), as for the paper boom
 schedule:

@@ -34,6 +34,7 @@ joints:
     speed_deg_per_s: 30
     braking_zone_deg: 10
     accel_rad_per_s2: 0.35
+    decel_rad_per_s2: 0.5
   boom:                     # θ1 from the vertical, 10..100 deg
     lower_deg: 10
     upper_deg: 100
@@ -41,6 +42,10 @@ joints:
     speed_pos_rad_per_s: 0.36
     speed_neg_rad_per_s: 0.28
     braking_zone_deg: 4
+    # ramps (a crane ECU ramps every function): full speed in about 0.4 s, a stop from full in
+    # about 0.3 s (valve-controller ramp times are 0.2-1.0 s; docs/scenarios.md)
+    accel_rad_per_s2: 0.9
+    decel_rad_per_s2: 1.2
   jib:                      # θ2 relative to the main boom, 3..150 deg (URDF: 3..175 deg)
     # The URDF's 175 deg needs a linkage: this two-pin jib cylinder passes dead centre at
     # 157.8 deg (its lever arm changes sign), which `boomtool validate` rejects, so the range
@@ -51,11 +56,15 @@ joints:
     speed_pos_rad_per_s: 0.40
     speed_neg_rad_per_s: 0.32
     braking_zone_deg: 5
+    accel_rad_per_s2: 1.0
+    decel_rad_per_s2: 1.3
   extension:                # d3, 0..1.6 m at 0.35 m/s (both directions)
     lower_m: 0.0
     upper_m: 1.6
     speed_m_per_s: 0.35
     braking_zone_m: 0.08
+    accel_m_per_s2: 0.9
+    decel_m_per_s2: 1.2
 control:
   tracking_gain_per_s: 20   # k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3)
 schedule:

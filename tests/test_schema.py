@@ -389,6 +389,9 @@ def test_every_schema_key_is_read_by_mapping(section, key):
             break
     sample = SAMPLES.get(base, DEFAULT_SAMPLE) if sample is None else sample
     _drop(node, set(group))
+    if base in PAIRS:  # the quantity it needs is written in the same unit below
+        _drop(node, set(next((g for g in GROUPS.values() if PAIRS[base] in g),
+                             (PAIRS[base],))))
     factor = units.DIMENSIONS[dimension][unit]
     node[key] = _in_unit(sample, factor)
     if base in PAIRS:
