@@ -501,6 +501,26 @@ def _measure_values(m: ScenarioMeasures) -> dict[str, tuple[float, str]]:
     return out
 
 
+def worst_scenario(battery: BatteryResult, thresholds: Mapping[str, float]
+                   ) -> tuple[ScenarioMeasures, str] | None:
+    """The scenario run furthest beyond a motion gate's threshold (value / threshold; the
+    acceleration as achieved / allowed) and that gate; None if every run is within them."""
+    limits = {**DEFAULT_THRESHOLDS, **thresholds}
+    best: tuple[float, ScenarioMeasures, str] | None = None
+    for m in battery.measures:
+        for gate, (value, _) in _measure_values(m).items():
+            limit = limits[_THRESHOLD_KEY[gate]]
+            if value <= limit:
+                continue
+            score = ((value + 1.0) / (limit + 1.0) if gate == "accel_limits"
+                     else value / limit if limit > 0 else math.inf)
+            if gate == "accel_limits" and not math.isfinite(value):
+                score = 1.0  # a joint without a limit: shown only when nothing else fails
+            if best is None or score > best[0]:
+                best = (score, m, gate)
+    return None if best is None else (best[1], best[2])
+
+
 def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
                   ) -> tuple[dict, ...]:
     """One plain row per scenario run (JSON-ready: SI figures, None where not measured): its

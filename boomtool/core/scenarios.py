@@ -456,12 +456,19 @@ def run_scenario(spec: BoomSpec, sc: Scenario, variant: PlantVariant, schedule: 
                  ctrl: Controller, dt: float = 1e-3) -> ScenarioMeasures:
     """One scenario on one plant, measured; a run that fails gives its error."""
     try:
-        res = replay_joystick(spec, sc.trace, sc.start, sc.speed, dt=dt, slew=sc.slew,
-                              dynamics=variant.dynamics, timing=sc.timing, schedule=schedule,
-                              until_settled=True, path_error=False)
+        series = scenario_series(spec, sc, variant, schedule, dt)
     except BoomtoolError as exc:
         return ScenarioMeasures(sc.name, sc.kind, variant.name, error=str(exc))
-    return measure(spec, ctrl, sc, variant, res.run.series)
+    return measure(spec, ctrl, sc, variant, series)
+
+
+def scenario_series(spec: BoomSpec, sc: Scenario, variant: PlantVariant,
+                    schedule: Schedule | None = None, dt: float = 1e-3) -> np.ndarray:
+    """The series (``SERIES_COLUMNS``) of one scenario on one plant, until the valves are
+    empty after the release; raises SimulationError if it cannot run."""
+    return replay_joystick(spec, sc.trace, sc.start, sc.speed, dt=dt, slew=sc.slew,
+                           dynamics=variant.dynamics, timing=sc.timing, schedule=schedule,
+                           until_settled=True, path_error=False).run.series
 
 
 def measure(spec: BoomSpec, ctrl: Controller, sc: Scenario, variant: PlantVariant,
@@ -695,4 +702,4 @@ def release_reference(spec: BoomSpec, ctrl: Controller, dynamics: ValveDynamics,
 
 __all__ = ["JOYSTICK_MODES", "KINDS", "BatteryResult", "PlantVariant", "Scenario",
            "ScenarioMeasures", "battery", "measure", "plant_variants", "run_battery",
-           "run_scenario"]
+           "run_scenario", "scenario_series"]

@@ -54,6 +54,8 @@ from boomtool.core.gates import (
     Evaluation,
     evaluate_spec,
     path_capacity,
+    scenario_rows,
+    worst_scenario,
 )
 from boomtool.core.hydraulics import joint_displacement, joint_flows
 from boomtool.core.kinematics import reachable_mask, workspace_envelope
@@ -203,6 +205,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     tables = summary_tables(used, source, stats, cmap, views)
     evaluation = _verdict(used, cmap, views, options)
     figs += _crane_figures(used, view, cmap, views)
+    figs += _scenario_figures(used, evaluation, options)
     digest = spec_sha256(spec_bytes) if spec_bytes is not None else spec_digest(spec)
     warnings = list(evaluation.warnings)
     exported = (options.export_summary or {}).get("spec_sha256")
@@ -226,7 +229,72 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
         headline=_headline(used, cmap, stats, views, segments, evaluation),
         headline_values=headline_values(used, cmap, stats, views, evaluation),
-        capacity_map=cmap)
+        capacity_map=cmap, scenario_table=scenario_table(evaluation))
+
+
+def scenario_table(evaluation: Evaluation) -> Table | None:
+    """The battery as a table: per scenario its figures on the spec's plant and, per plant,
+    "pass" or the motion gates it fails; None when the battery did not run."""
+    battery = evaluation.battery
+    if battery is None or not battery.scenarios:
+        return None
+    rows_by = {(r["scenario"], r["plant"]): r for r in scenario_rows(battery, {})}
+    plants = [p.name for p in battery.plants]
+    rows = []
+    passed = 0
+    for sc in battery.scenarios:
+        own = rows_by[(sc.name, "spec")]
+        release = ("—" if own["stop_distance_m"] is None else
+                   f"{own['stop_distance_m'] * 1e3:.0f} / {own['release_reference_m'] * 1e3:.0f}"
+                   f" mm")
+        accel = own["accel_ratio"]
+        cells = [sc.name, f"{own['end_stop_share']:.0%}"
+                 + (" (not reached)" if own["end_stop_reached"] is False else ""),
+                 f"{own['off_line_m'] * 1e3:.1f} mm", release,
+                 "no limit" if not math.isfinite(accel) else f"{accel:.2f} x",
+                 f"{own['chatter_per_s']:.1f} /s"]
+        for plant in plants:
+            row = rows_by[(sc.name, plant)]
+            passed += row["passed"]
+            cells.append("pass" if row["passed"] else
+                         ("error" if row["error"] else ", ".join(
+                             g.replace("_", " ") for g in row["failed"])))
+        rows.append(tuple(cells))
+    note = (f"{passed} of {len(battery.measures)} runs pass the motion gates at the default "
+            f"thresholds. Figures on the spec's plant: fastest arrival at an end stop (share of "
+            f"the speed limit), largest distance from the commanded line, tip travel after the "
+            f"release against what the joints' deceleration allows, largest achieved "
+            f"acceleration / its limit, sign changes per second on a limit "
+            f"(docs/scenarios.md).")
+    return Table("Scenario battery", ("scenario", "end stop", "off line", "release",
+                                      "accel.", "chatter", *plants), tuple(rows), note)
+
+
+def _scenario_figures(spec: BoomSpec, evaluation: Evaluation,
+                      options: ReportOptions) -> tuple[ReportFigure, ...]:
+    """The worst scenario run (furthest beyond a motion gate): commanded against achieved tip
+    path and joint speeds, rerun for its series."""
+    from boomtool.core.scenarios import scenario_series
+
+    battery = evaluation.battery
+    found = worst_scenario(battery, {}) if battery is not None else None
+    if found is None or battery is None:
+        return ()
+    worst, gate = found
+    sc = next(s for s in battery.scenarios if s.name == worst.scenario)
+    variant = next(p for p in battery.plants if p.name == worst.plant)
+    try:
+        series = scenario_series(spec, sc, variant, dt=options.dt)
+    except SimulationError:
+        return ()
+    return (ReportFigure(
+        "scenario-worst", f"Worst scenario: {sc.name} on the {variant.name} plant "
+        f"({gate.replace('_', ' ')})",
+        f"Left: the tip in the slewing plane (r, z): the commanded line through the start "
+        f"(dashed) and the achieved path. Right: each joint's commanded (thin) and achieved "
+        f"speed against time, with its speed limits; the release is the vertical line. "
+        f"Plant: {variant.note}.", (FIGURE_WIDTH_IN, 6.4),
+        functools.partial(figures.draw_scenario, spec=spec, scenario=sc, series=series)),)
 
 
 def _crane_figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,

@@ -471,6 +471,52 @@ def draw_cycle_joints(fig: FigureBase, cycle: CycleView, spec: BoomSpec) -> None
         ax.tick_params(labelbottom=False)
 
 
+def draw_scenario(fig: FigureBase, spec: BoomSpec, scenario, series: np.ndarray) -> None:
+    """A scenario run: the tip in (r, z) against the commanded line (left), and per joint the
+    commanded and the achieved speed against time with its limits (right)."""
+    from boomtool.core.simulate import CMD_SPEED_COLUMNS, SPEED_COLUMNS
+
+    grid = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.3])
+    ax = fig.add_subplot(grid[:, 0])
+    t = series[:, 0]
+    r, z = series[:, 11], series[:, 12]
+    ax.plot(r, z, color="#37474f", label="achieved tip")
+    d = scenario.direction
+    if scenario.mode == "cylindrical" and (d[0] or d[1]):
+        span = max(float(np.ptp(r)), float(np.ptp(z)), 0.2)
+        u = np.array([d[0], d[1]]) / math.hypot(d[0], d[1])
+        line = np.array([-span, span])
+        ax.plot(r[0] + line * u[0], z[0] + line * u[1], **style.SCHEDULE_LINE,
+                label="commanded line")
+    ax.plot([r[0]], [z[0]], "o", color="#37474f")
+    ax.set_xlabel("r [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("Tip path\n", loc="left")
+    v, cmd = series[:, SPEED_COLUMNS], series[:, CMD_SPEED_COLUMNS]
+    first = None
+    for row, name in enumerate(("slew", "boom", "jib", "extension")):
+        axj = fig.add_subplot(grid[row, 1], sharex=first)
+        first = first or axj
+        joint = spec.joints[name]
+        factor, _, speed_unit = _joint_scale(joint)
+        colour = style.JOINT_COLOURS[name]
+        axj.plot(t, cmd[:, row] * factor, color=colour, lw=0.8, alpha=0.6, label="commanded")
+        axj.plot(t, v[:, row] * factor, color=colour, lw=1.6, label="achieved")
+        axj.axhline(joint.speed_pos * factor, **style.LIMIT_LINE)
+        axj.axhline(-joint.speed_neg * factor, **style.LIMIT_LINE)
+        if scenario.release_s is not None:
+            axj.axvline(scenario.release_s, **style.SEGMENT_LINE)
+        axj.set_ylabel(f"{name} [{speed_unit}]")
+        if row < 3:
+            axj.tick_params(labelbottom=False)
+        else:
+            axj.set_xlabel("t [s]")
+        if row == 0:
+            axj.set_title("Joint speeds: commanded (thin) and achieved\n", loc="left")
+
+
 # ------------------------------------------------------------------ crane terms
 
 def load_chart_heights(cmap: CapacityMap, count: int = 5) -> list[int]:

@@ -202,6 +202,9 @@ _GATE_FORMATS: dict[str, tuple[str, str]] = {
     "joint_limits": ("{:.3g}", ""), "end_stop_speed": ("{:.0%}", ""),
     "singularity": ("{:.3f}", ""), "pump_limited": ("{:.0%}", ""), "export": ("{:.3g}", ""),
     "export_tolerance": ("{:.2f}", " mm"), "table_error": ("{:.2f}", " mm"),
+    "scenarios": ("{:.0f}", " failed"), "release_distance": ("{:.2f}", " x"),
+    "off_line": ("{:.3f}", " m"), "accel_limits": ("{:.0%}", " over"),
+    "chatter": ("{:.1f}", " /s"), "robust": ("{:.0f}", " failure(s)"),
 }
 
 
@@ -325,6 +328,8 @@ class ReportData:
     #: (figure, value, unit) of the headline as numbers, for comparing variants.
     headline_values: tuple[tuple[str, float, str], ...] = ()
     capacity_map: CapacityMap | None = field(default=None, repr=False, compare=False)
+    #: The scenario battery per scenario and plant (None: not run), after the verdict.
+    scenario_table: Table | None = None
 
     @property
     def verdict(self) -> bool | None:

@@ -353,13 +353,19 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
 
 def page_plan(data: ReportData) -> list:
     """The pages of the PDF in order: each a list of text blocks or a :class:`ReportFigure`.
-    The verdict (gates, headline figures, warnings) starts the first page; the spec's summary
-    starts on a page of its own."""
+    The verdict (gates, headline figures, warnings) starts the first page; the scenario
+    battery's table and its worst run follow on pages of their own; then the spec's summary."""
     measure = _Measure()
     verdict, rest = _text_blocks(data, measure)
     available = PAGE_H - MARGIN_TOP - MARGIN_BOTTOM
-    return (_flow(verdict, available, split_any=True) + _flow(rest, available)
-            + list(data.figures))
+    scenarios: list = []
+    if data.scenario_table is not None:
+        scenarios = _flow([_table_block(data.scenario_table, measure)], available,
+                          split_any=True)
+    worst = [f for f in data.figures if f.key == "scenario-worst"]
+    others = [f for f in data.figures if f.key != "scenario-worst"]
+    return (_flow(verdict, available, split_any=True) + scenarios + worst
+            + _flow(rest, available) + others)
 
 
 def _figure_page(page: Figure, plan: ReportFigure, number: int, measure: _Measure) -> None:
