@@ -293,3 +293,31 @@ def test_a_cycle_on_slow_valves_arrives_at_its_stop_faster_than_commanded(truck)
     commanded = core_gates.end_stop_speeds(spec, dataclasses.replace(run, series=s))
     print("end-stop arrival, achieved vs commanded:", achieved, commanded)
     assert max(achieved.values()) > max(commanded.values())
+
+
+# ---------------------------------------------------------------- the report's scenarios page
+
+
+@pytest.mark.slow  # a whole report with the quick battery on two plants: about 25 s
+def test_report_has_a_scenarios_page_after_the_verdict(truck):
+    from boomtool.adapters.report.build import build_report
+    from boomtool.adapters.report.html import render_html
+    from boomtool.adapters.report.model import ReportOptions
+    from boomtool.adapters.report.pdf import page_plan
+
+    spec = ramped(truck, valves=True)
+    d = build_report(spec, ReportOptions(scenarios="quick", grid=20))
+    table = d.scenario_table
+    assert table is not None and table.columns[-2:] == ("spec", "lag x1.5")
+    assert len(table.rows) == len(KINDS)  # quick: one scenario of each kind
+    assert any(cell != "pass" for row in table.rows for cell in row[-2:])
+    keys = [getattr(p, "key", None) for p in page_plan(d)]
+    worst = keys.index("scenario-worst")
+    assert keys[:worst] == [None] * worst and keys[worst + 1] is None  # after the text pages
+    title = next(f.title for f in d.figures if f.key == "scenario-worst")
+    assert title.startswith("Worst scenario: ")
+    html = render_html(d)
+    assert '<section id="scenarios">' in html and html.index('id="scenarios"') < html.index(
+        'id="summary"')
+    failing = {g.gate for g in d.gates if g.passed is False}
+    assert d.verdict is False and {"end_stop_speed", "off_line", "robust"} <= failing
