@@ -82,8 +82,16 @@ def boom_runs():
             no_pump = dataclasses.replace(spec, hydraulics=None)
             runs = {}
             for cycle in spec.cycles:
-                sims = {mode: simulate_cycle(spec, cycle, mode, dt=DT)
-                        for mode in ("exact", "paper")}
+                sims = {}
+                for mode in ("exact", "paper"):
+                    try:
+                        sims[mode] = simulate_cycle(spec, cycle, mode, dt=DT)
+                    except SimulationError:
+                        # the paper's saturation rule with joint acceleration limits can stall
+                        # at an end stop (the harvester's fell-far in paper mode; NOTES,
+                        # session 10): a run that never ends has no time to bound
+                        assert mode == "paper", (path, cycle.name)
+                        sims[mode] = None
                 with_pump = cycle_bounds(spec, cycle) if spec.hydraulics is not None else None
                 runs[cycle.name] = (cycle_bounds(no_pump, cycle), with_pump, sims)
             cache[path] = (spec, runs)
@@ -182,6 +190,8 @@ def test_simulation_is_never_below_the_bounds(boom_runs, path, mode):
     tracked = 0
     for no_pump, with_pump, sims in runs.values():
         sim = sims[mode]
+        if sim is None:
+            continue
         for seg, bound in zip(sim.segments, no_pump.segments, strict=True):
             tol = sim_tolerance(sim.speed, seg.ideal_time_s)
             assert bound.free.feasible, bound.free.message
@@ -609,8 +619,12 @@ def chained_bounds():
 @pytest.mark.parametrize("mode", ["exact", "paper"])
 def test_simulation_is_never_below_the_chained_bound(boom_runs, chained_bounds, path, mode):
     _, runs = boom_runs(path)
+    ran = 0
     for name, (no_pump, _, sims) in runs.items():
         sim = sims[mode]
+        if sim is None:
+            continue
+        ran += 1
         bound = chained_bounds(path)[name]
         assert bound.feasible, bound.message
         assert bound.start_d3 is not None  # the simulator's initial extension
@@ -618,6 +632,7 @@ def test_simulation_is_never_below_the_chained_bound(boom_runs, chained_bounds, 
         assert sim.time_s >= bound.time_s - tol
         # chaining only tightens the summed bound (with the pump: the no-pump sum is lower)
         assert bound.time_s >= no_pump.free_time_s - 1e-9
+    assert ran >= 1
 
 
 def test_chained_bound_converges(paper):

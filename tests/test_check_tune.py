@@ -53,10 +53,15 @@ def paper_result(booms_serial):
 
 
 @pytest.mark.slow
-def test_paper_boom_passes_every_gate_but_the_export_tolerance(paper_result):
-    # the paper's one-circle schedule (a 1.4 m band) cannot be tabulated to 5 mm in 64 KiB
+def test_paper_boom_fails_the_motion_gates_and_the_export_tolerance(paper_result):
+    # the paper's boom has no acceleration limits and no valve model: pushed into its stops
+    # it arrives at full speed, and on slower valves too; and its one-circle schedule (a
+    # 1.4 m band) cannot be tabulated to 5 mm in 64 KiB
     failed = [g.gate for g in paper_result.gates if g.passed is False]
-    assert failed == ["export_tolerance"], failed
+    assert failed == ["end_stop_speed", "accel_limits", "robust", "export_tolerance"], failed
+    assert "slew, boom, jib, extension: no acceleration limit" in gate(
+        paper_result, "accel_limits").message
+    assert "scenario end-stop-" in gate(paper_result, "end_stop_speed").message
     assert [g.gate for g in paper_result.gates] == list(core_gates.GATES)
     tol = gate(paper_result, "export_tolerance")
     assert tol.threshold == 5.0 and 5.0 < tol.value < 10.0
@@ -71,8 +76,15 @@ def test_paper_boom_gate_values(paper_result):
     assert 0.2 < gate(paper_result, "d3_lag").value < 0.5     # the paper's 1.4 m band
     assert 0.2 < gate(paper_result, "singularity").value < 0.3  # θ2 ~ 15 deg at C
     assert gate(paper_result, "pump_limited").value == 0.0    # no hydraulics section
-    assert gate(paper_result, "end_stop_speed").value < 1e-6  # never runs into a stop
-    assert paper_result.warnings == ()
+    # its own cycle never runs into a stop; the battery's pushes do, at full speed
+    from boomtool.adapters.io.loader import load_spec
+
+    spec = load_spec(PAPER)
+    run = core_gates.simulate_cycle(spec, spec.cycles[0])
+    assert max(core_gates.end_stop_speeds(spec, run).values()) < 1e-6
+    assert gate(paper_result, "end_stop_speed").value > 0.9
+    # the only warnings: the end stops no push reached (the extension is scheduled inside)
+    assert paper_result.warnings and all("did not reach its" in w for w in paper_result.warnings)
 
 
 def test_invalid_spec_fails_valid(tmp_path):
@@ -336,18 +348,30 @@ def test_junit_counts_and_cli(tmp_path):
                                                           "speed_rad_per_s: 0"))
     junit = tmp_path / "out.xml"
     loose = tmp_path / "gate.yaml"  # the paper's circles tabulate to 7.4 mm in 64 KiB
-    loose.write_text("defaults: {export_tolerance_mm: 8}\n")
+    # the paper boom has no acceleration limits: its motion gates are turned off here, so
+    # that one variant passes its gates
+    loose.write_text("defaults: {export_tolerance_mm: 8}\nvariants:\n  paper-forwarder:\n"
+                     "    gates: {end_stop_speed: false, accel_limits: false, robust: false}\n")
     result = CliRunner().invoke(cli, ["check", str(PAPER), str(bad), "--junit", str(junit),
-                                      "--criteria", str(loose)])
+                                      "--criteria", str(loose), "--scenarios", "quick"])
     assert result.exit_code == 1
     assert "broken: valid: 1 problem(s)" in result.output
     root = ET.parse(junit).getroot()
     suites = root.findall("testsuite")
-    assert [s.get("name") for s in suites] == ["paper-forwarder", "broken"]
-    assert all(len(s.findall("testcase")) == len(core_gates.GATES) for s in suites)
-    assert suites[0].get("failures") == "0"
-    assert int(suites[1].get("failures")) == len(core_gates.GATES)
-    assert root.get("failures") == str(len(core_gates.GATES))
+    assert [s.get("name") for s in suites] == ["paper-forwarder", "paper-forwarder scenarios",
+                                               "broken"]
+    gate_suites = [suites[0], suites[2]]
+    assert all(len(s.findall("testcase")) == len(core_gates.GATES) for s in gate_suites)
+    assert suites[0].get("failures") == "0" and suites[0].get("skipped") == "3"
+    assert int(suites[2].get("failures")) == len(core_gates.GATES)
+    # the scenario suite: one testcase per scenario of each kind, on two plants
+    from boomtool.core.scenarios import KINDS
+
+    cases = suites[1].findall("testcase")
+    assert len(cases) == 2 * len(KINDS) and cases[0].get("name").endswith("[spec]")
+    scenario_failures = int(suites[1].get("failures"))
+    assert scenario_failures == len(suites[1].findall("testcase/failure")) > 0
+    assert root.get("failures") == str(len(core_gates.GATES) + scenario_failures)
     message = suites[1].find("testcase/failure").get("message")
     assert "joints.jib.speed_rad_per_s: 0: must be greater than zero" in message
     # --json (on the invalid spec alone: the paper's passing row is in the JUnit file above)

@@ -634,7 +634,7 @@ print(json.dumps({"runs": runs, "pyplot": "matplotlib.pyplot" in sys.modules}))
 
 
 @pytest.mark.slow  # two whole reports of the paper boom (HTML, PDF) in a new interpreter
-def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path, paper_pdf):
+def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path, paper_mapping_module):
     """The paper boom's HTML and PDF reports by the CLI, in an interpreter that imported
     nothing else: the files are written, the report modules never load pyplot (only the
     object-oriented Figure API, which keeps no global state between reports), and the PDF is
@@ -647,6 +647,10 @@ def test_cli_report_in_a_fresh_interpreter_never_loads_pyplot(tmp_path, paper_pd
     answer = json.loads(done.stdout)
     _check_cli_reports([tuple(r) for r in answer["runs"]], html, pdf)
     assert answer["pyplot"] is False
+    # the defaults: the full scenario battery (paper_data leaves it out, for speed)
+    paper_pdf = render_pdf(build_report(_spec(paper_mapping_module, str(PAPER)),
+                                        ReportOptions(now=NOW), spec_file=str(PAPER),
+                                        spec_bytes=PAPER.read_bytes()))
     assert pdf.read_bytes() == paper_pdf
     assert b"D:20240501123000Z" in paper_pdf  # CreationDate from the provenance
 

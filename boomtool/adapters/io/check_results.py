@@ -82,10 +82,13 @@ def junit_failure_text(g: GateResult) -> str:
 
 
 def to_junit(results: list[VariantResult]) -> str:
-    """JUnit XML: a testsuite per variant, a testcase per gate (turned-off gates skipped)."""
+    """JUnit XML: a testsuite per variant, a testcase per gate (turned-off gates skipped), and
+    per variant with a scenario battery a testsuite of its runs (a testcase per scenario and
+    plant); the root counts them all."""
     root = ET.Element("testsuites", name="boomtool check",
-                      tests=str(sum(len(r.gates) for r in results)),
-                      failures=str(sum(g.passed is False for r in results for g in r.gates)))
+                      tests=str(sum(len(r.gates) + len(r.scenarios) for r in results)),
+                      failures=str(sum(g.passed is False for r in results for g in r.gates)
+                                   + sum(not x["passed"] for r in results for x in r.scenarios)))
     for r in results:
         suite = ET.SubElement(root, "testsuite", name=printable(r.variant),
                               tests=str(len(r.gates)),
