@@ -372,7 +372,7 @@ def test_junit_counts_and_cli(tmp_path):
     scenario_failures = int(suites[1].get("failures"))
     assert scenario_failures == len(suites[1].findall("testcase/failure")) > 0
     assert root.get("failures") == str(len(core_gates.GATES) + scenario_failures)
-    message = suites[1].find("testcase/failure").get("message")
+    message = suites[2].find("testcase/failure").get("message")
     assert "joints.jib.speed_rad_per_s: 0: must be greater than zero" in message
     # --json (on the invalid spec alone: the paper's passing row is in the JUnit file above)
     data = json.loads(CliRunner().invoke(cli, ["check", str(bad), "--json"]).output)
