@@ -616,8 +616,9 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         pump_s += tick * res.pump_limited
         singular_s += tick * res.singular
         min_scale = min(min_scale, res.scale)
-        tip_points.append((r, 0.0, z) if trace.mode == "cylindrical" else (x, y, z))
-        velocity.append(wanted)
+        if path_error:
+            tip_points.append((r, 0.0, z) if trace.mode == "cylindrical" else (x, y, z))
+            velocity.append(wanted)
         rows.append((t, 0, q0, q1, q2, q3, *achieved, res.scale, r, z, res.d3_schedule,
                      0.0, *res.saturated, res.singular, *command, *acc, res.accel_limited,
                      res.deviated, *speeds, *cmd_acc))

@@ -3,7 +3,9 @@
 Columns: ``variant``, the varied keys, the derived values, ``status`` (ok, failed, invalid,
 excluded), ``error``, the figures (:data:`boomtool.core.sweep.rows.FIGURE_COLUMNS`), then
 the check gates as ``gate.<name>`` (measured value) and ``pass.<name>`` (true, false, or empty when
-turned off) in the order check reports them, and ``check_failures``. One row per variant,
+turned off) in the order check reports them, ``scenarios_failed`` and ``scenario_failures``
+(the scenario battery's runs that fail a motion gate: how many, and each with its plant and
+gates), and ``check_failures``. One row per variant,
 sorted by ``variant``.
 
 The journal ``rows.jsonl`` gets one JSON line per finished variant as it arrives (with the

@@ -320,6 +320,12 @@ def _check(ctx: SweepContext, spec: BoomSpec, row: dict) -> None:
         row[f"gate.{g.gate}"] = math.nan if g.value is None else float(g.value)
         row[f"pass.{g.gate}"] = g.passed
     row["check_passed"] = bool(result.passed)
+    if result.scenarios:  # the battery in two columns: how many runs fail, and which
+        bad = [s for s in result.scenarios if not s["passed"]]
+        row["scenarios_failed"] = len(bad)
+        row["scenario_failures"] = "; ".join(
+            f"{s['scenario']} [{s['plant']}]: {', '.join(s['failed']) or s['error']}"
+            for s in bad)
     failed = [f"{g.gate}: {g.message}" for g in result.gates if g.passed is False]
     if failed:
         row["check_failures"] = "; ".join(failed)
