@@ -88,6 +88,13 @@ def hydraulics_mapping() -> dict:
     return data
 
 
+def hanging_load_mapping() -> dict:
+    """The harvester with a 2.5 m, 800 kg load hanging from its tip."""
+    data = load(HARVESTER)
+    data["hanging_load"] = {"length_m": 2.5, "mass_kg": 800}
+    return data
+
+
 def errors(validator, data) -> list[str]:
     return [e.message for e in validator.iter_errors(data)]
 
@@ -322,6 +329,7 @@ SECTIONS = {
     "control": (lambda: load(HARVESTER), ("control",), lambda s: s.control),
     "metadata": (lambda: load(HARVESTER), ("metadata",), lambda s: s.metadata),
     "hydraulics": (hydraulics_mapping, ("hydraulics",), lambda s: s.hydraulics),
+    "hanging_load": (hanging_load_mapping, ("hanging_load",), lambda s: s.hanging_load),
     "displacement_revolute": (hydraulics_mapping, ("hydraulics", "displacement", "jib"),
                               lambda s: s.hydraulics.displacement["jib"]),
     "displacement_prismatic": (hydraulics_mapping, ("hydraulics", "displacement", "extension"),

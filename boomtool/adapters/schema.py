@@ -364,6 +364,10 @@ def hydraulics() -> Schema:
                table_fields(specformat.HYDRAULICS, schemas={"displacement": disp}))
 
 
+def hanging_load() -> Schema:
+    return obj(specformat.HANGING_LOAD.meaning, table_fields(specformat.HANGING_LOAD))
+
+
 def metadata() -> Schema:
     return obj(specformat.METADATA.meaning, table_fields(specformat.METADATA))
 
@@ -384,7 +388,8 @@ def definitions() -> dict[str, Schema]:
         "torque_curve": torque_curve(), "link": link(), "schedule": schedule(),
         "schedule_circles": schedule_circles(), "schedule_table": schedule_table(),
         "circle_zone": circle_zone(), "cycle": cycle(), "control": control(),
-        "hydraulics": hydraulics(), "displacement_revolute": displacement("revolute"),
+        "hydraulics": hydraulics(), "hanging_load": hanging_load(),
+        "displacement_revolute": displacement("revolute"),
         "displacement_prismatic": displacement("prismatic"),
     })
     return defs
@@ -393,7 +398,7 @@ def definitions() -> dict[str, Schema]:
 def spec_json_schema() -> dict:
     """The JSON Schema of a boomtool YAML spec (format version 1); a fresh dict on every call."""
     sections = {name: nullable(ref(name), _sentence(specformat.TOP.key(name).meaning) + ".")
-                for name in ("lift", "schedule", "control", "hydraulics")}
+                for name in ("lift", "schedule", "control", "hydraulics", "hanging_load")}
     sections.update(
         metadata=ref("metadata"), geometry=ref("geometry"),
         joints=nullable(ref("joints"), "The four joints."),

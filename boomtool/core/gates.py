@@ -544,7 +544,7 @@ def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
             "accel_t_s": m.accel.t, "max_accel": dict(m.max_accel),
             "max_jerk": dict(m.max_jerk), "chatter_per_s": m.chatter_per_s.value,
             "chatter_joint": m.chatter_per_s.joint or None, "stuck_s": m.stuck_s,
-            "min_radius_m": m.min_radius_m})
+            "min_radius_m": m.min_radius_m, "residual_sway_m": m.residual_sway_m})
     return tuple(rows)
 
 
@@ -588,9 +588,8 @@ def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str
     motion gates on every other plant of the battery). Appends to ``notes`` what the battery
     could not exercise (an end stop no push reached)."""
     from boomtool.core.control import Controller
-    from boomtool.core.schedule import make_schedule
 
-    ctrl = Controller.from_spec(spec, make_schedule(spec.schedule))
+    ctrl = Controller.from_spec(spec)  # the spec's schedule (evaluate_spec ensures one)
     failed = [m for m in battery.measures if m.error]
     out = []
     per_plant = {p.name: _plant_worst(spec, battery, p.name, list(plant_runs.get(p.name, [])),

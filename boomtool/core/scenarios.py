@@ -23,7 +23,7 @@ import numpy as np
 
 from boomtool.core.control import Controller
 from boomtool.core.cycles import standard_cycles
-from boomtool.core.errors import BoomtoolError
+from boomtool.core.errors import BoomtoolError, SimulationError
 from boomtool.core.kinematics import (
     forward_planar,
     inverse_planar,
@@ -44,6 +44,7 @@ from boomtool.core.simulate import (
     replay_joystick,
 )
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
+from boomtool.core.sway import residual_sway
 
 #: How much of the battery runs: ``full`` (every scenario on every plant, the default),
 #: ``quick`` (the first scenario of each kind, on the spec's plant and the slowest valves) or
@@ -134,7 +135,8 @@ class ScenarioMeasures:
     left out; max_accel / max_jerk per joint [rad/s², m/s² | rad/s³, m/s³]; chatter_per_s:
     acceleration sign changes per second while a joint sits on a limit; stuck_s: time the tip
     moved at under 5 % of a nonzero command; min_radius_m: the tip's smallest distance from the
-    slewing axis; error: why the run failed ('' if it ran)."""
+    slewing axis; residual_sway_m: with a hanging load, the amplitude of its swing once the
+    crane has stopped (:mod:`boomtool.core.sway`); error: why the run failed ('' if it ran)."""
 
     scenario: str
     kind: str
@@ -154,6 +156,7 @@ class ScenarioMeasures:
     chatter_per_s: Extreme = Extreme(0.0)
     stuck_s: float = 0.0
     min_radius_m: float = math.inf
+    residual_sway_m: float | None = None
     error: str = ""
 
 
@@ -260,7 +263,10 @@ def _release_phases(deflection, hold: float) -> list:
 
 def battery(spec: BoomSpec, schedule: Schedule | None = None) -> tuple[Scenario, ...]:
     """The scenarios for ``spec`` (which must have a schedule), in :data:`KINDS` order."""
-    schedule = schedule if schedule is not None else make_schedule(spec.schedule)
+    if schedule is None:
+        if spec.schedule is None:
+            raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
+        schedule = make_schedule(spec.schedule)
     ws = _workspace(spec, schedule)
     speed = scenario_speed(spec)
     slew = spec.joints["slew"]
@@ -274,9 +280,9 @@ def battery(spec: BoomSpec, schedule: Schedule | None = None) -> tuple[Scenario,
         out.append(Scenario(name, kind, mode, start, kw.pop("slew", slew_mid),
                             _trace(mode, phases), speed, release, **kw))
 
-    def hold_for(start, u) -> tuple[float, float]:
+    def hold_for(start: tuple[float, float], u: tuple[float, float]) -> tuple[float, float]:
         """Deflection sign along u with the more room, and how long it can be held."""
-        plus, minus = ws.room(*start, u), ws.room(*start, (-u[0], -u[1]))
+        plus, minus = ws.room(start[0], start[1], u), ws.room(start[0], start[1], (-u[0], -u[1]))
         sign = 1.0 if plus >= minus else -1.0
         return sign, max(0.3, min(HOLD_S, 0.7 * max(plus, minus) / speed))
 
@@ -325,19 +331,20 @@ def battery(spec: BoomSpec, schedule: Schedule | None = None) -> tuple[Scenario,
             found = _end_stop_push(spec, ws, speed, joint, side)
             if found is None:
                 continue
-            start, d, travel_s = found
+            pose, heading, travel_s = found
             push = travel_s + 1.5
-            add(f"end-stop-{joint}-{side}", "end_stop", "cylindrical", start,
-                _release_phases((d[0], d[1], 0.0), push), push, joint=joint, side=side)
+            add(f"end-stop-{joint}-{side}", "end_stop", "cylindrical", pose,
+                _release_phases((heading[0], heading[1], 0.0), push), push, joint=joint,
+                side=side)
     # workspace boundary
-    for label, u in (("outer", (1.0, 0.0)), ("inner", (-1.0, 0.0)), ("top", (0.0, 1.0)),
-                     ("bottom", (0.0, -1.0))):
-        room = ws.room(*mid, u)
-        back = min(room, 0.8 * speed * HOLD_S)
-        start = (mid[0] + (room - back) * u[0], mid[1] + (room - back) * u[1])
-        push = back / speed + 1.5
-        add(f"boundary-{label}", "boundary", "cylindrical", start,
-            _release_phases((u[0], u[1], 0.0), push), push)
+    for label, outward in (("outer", (1.0, 0.0)), ("inner", (-1.0, 0.0)), ("top", (0.0, 1.0)),
+                           ("bottom", (0.0, -1.0))):
+        edge = ws.room(mid[0], mid[1], outward)
+        margin = min(edge, 0.8 * speed * HOLD_S)
+        near_edge = (mid[0] + (edge - margin) * outward[0], mid[1] + (edge - margin) * outward[1])
+        push = margin / speed + 1.5
+        add(f"boundary-{label}", "boundary", "cylindrical", near_edge,
+            _release_phases((outward[0], outward[1], 0.0), push), push)
     # creep just above the dead band
     creep = min(spec.control.dead_band + CREEP_ABOVE_DEAD_BAND, 1.0)
     for axis, d in (("radial", (1.0, 0.0, 0.0)), ("vertical", (0.0, 1.0, 0.0)),
@@ -433,6 +440,8 @@ def run_battery(spec: BoomSpec, scenarios: tuple[Scenario, ...] | None = None,
     to ``level``, one of :data:`LEVELS`)."""
     if level not in LEVELS:
         raise ValueError(f"scenario level {level!r}: must be one of {', '.join(LEVELS)}")
+    if spec.schedule is None:
+        raise SimulationError(f"{spec.name}: the spec has no d3 schedule; run `boomtool fit`")
     schedule = make_schedule(spec.schedule)
     scenarios = battery(spec, schedule) if scenarios is None else scenarios
     plants = plant_variants(spec) if plants is None else plants
@@ -547,7 +556,9 @@ def measure(spec: BoomSpec, ctrl: Controller, sc: Scenario, variant: PlantVarian
         end_stop=end_stop, end_stop_reached=reached, off_line_m=off_line,
         overshoot_m=overshoot, over_speed=max(over, 0.0), accel=fig.accel,
         max_accel=fig.max_accel, max_jerk=fig.max_jerk, chatter_per_s=fig.chatter, stuck_s=stuck,
-        min_radius_m=float(np.min(np.hypot(r, spec.geometry.lateral_offset))))
+        min_radius_m=float(np.min(np.hypot(r, spec.geometry.lateral_offset))),
+        residual_sway_m=(None if spec.hanging_load is None else
+                         residual_sway(t, world, spec.hanging_load.length)))
 
 
 @dataclass(frozen=True)

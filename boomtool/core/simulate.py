@@ -635,8 +635,10 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         path = commanded_path(times, np.array(velocity), tips[0])
         series[:, SERIES_COLUMNS.index("path_error_m")] = distance(times, tips, path)
     duration = len(rows) * tick
-    first = (float(series[0, 11]), float(series[0, 12])) if len(rows) else tuple(start)
-    last = (float(series[-1, 11]), float(series[-1, 12])) if len(rows) else tuple(start)
+    first = ((float(series[0, 11]), float(series[0, 12])) if len(rows)
+             else (float(start[0]), float(start[1])))
+    last = ((float(series[-1, 11]), float(series[-1, 12])) if len(rows)
+            else (float(start[0]), float(start[1])))
     seg = SegmentResult(
         index=0, start=first, end=last, time_s=duration, ideal_time_s=duration,
         saturated_s=dict(zip(JOINT_NAMES, sat_time, strict=True)), min_scale=min_scale,

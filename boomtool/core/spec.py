@@ -263,6 +263,16 @@ class ControlSpec:
 
 
 @dataclass(frozen=True)
+class HangingLoad:
+    """A load hanging from the tip on a rope or a free-swinging rotator, for the simulator's
+    plant (the residual sway after a stop): pendulum length from the tip's pivot to the load's
+    centre of mass [m] and the load's mass [kg] (with the tool)."""
+
+    length: float
+    mass: float
+
+
+@dataclass(frozen=True)
 class Metadata:
     name: str
     manufacturer: str = ""
@@ -282,6 +292,7 @@ class BoomSpec:
     cycles: tuple[Cycle, ...] = ()
     control: ControlSpec = field(default_factory=ControlSpec)
     hydraulics: HydraulicsSpec | None = None
+    hanging_load: HangingLoad | None = None
 
     @property
     def name(self) -> str:

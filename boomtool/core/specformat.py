@@ -29,6 +29,7 @@ from boomtool.core.spec import (
     Cylinder,
     Displacement,
     Geometry,
+    HangingLoad,
     HydraulicsSpec,
     JointSpec,
     LiftSpec,
@@ -355,6 +356,14 @@ HYDRAULICS = Section("hydraulics", "One pump feeds all functions: the actuators'
            rule="every planar joint needs one; boom and jib may take it from their cylinder"),
 ), HydraulicsSpec)
 
+HANGING_LOAD = Section("hanging_load", "A load hanging from the tip (rope or free-swinging "
+                       "rotator): the simulator's plant swings it as a pendulum and the "
+                       "scenario battery measures the sway left after a stop.", (
+    _q("length", "length", "pendulum length, from the tip's pivot to the load's centre of mass",
+       sign="positive"),
+    _q("mass", "mass", "the load's mass with its tool", sign="nonnegative"),
+), HangingLoad)
+
 TOP = Section("top", "A boomtool spec.", (
     _plain("boomtool_spec", {"const": FORMAT_VERSION}, f"format version; must be "
            f"{FORMAT_VERSION}", optional=True, doc_default=str(FORMAT_VERSION)),
@@ -367,8 +376,10 @@ TOP = Section("top", "A boomtool spec.", (
     _plain("cycles", {"type": "array"}, "list of work cycles", optional=True),
     _plain("control", {"type": "object"}, "controller settings", optional=True),
     _plain("hydraulics", {"type": "object"}, "the shared pump's flow limit", optional=True),
+    _plain("hanging_load", {"type": "object"}, "a load swinging below the tip (simulator "
+           "plant)", optional=True),
 ))
 
 SECTIONS: dict[str, Section] = {s.name: s for s in (
     TOP, METADATA, GEOMETRY, JOINT, LIFT, CYLINDER, TORQUE_CURVE, LINK, SCHEDULE_CIRCLES,
-    CIRCLE_ZONE, SCHEDULE_TABLE, CYCLE, CONTROL, HYDRAULICS, DISPLACEMENT)}
+    CIRCLE_ZONE, SCHEDULE_TABLE, CYCLE, CONTROL, HYDRAULICS, DISPLACEMENT, HANGING_LOAD)}

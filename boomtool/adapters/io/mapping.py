@@ -35,6 +35,7 @@ from boomtool.core.spec import (
     Cylinder,
     Displacement,
     Geometry,
+    HangingLoad,
     HydraulicsSpec,
     JointSpec,
     LiftSpec,
@@ -792,13 +793,20 @@ def spec_from_mapping(
     if hyd_data is not None:
         hydraulics = read_hydraulics(reader, hyd_data, "hydraulics", lift,
                                      lift_failed=lift_data is not None and lift is None)
+    hanging = None
+    hanging_data = reader.section(data, "hanging_load", "", required=False)
+    if hanging_data is not None:
+        values = reader.fields(specformat.HANGING_LOAD, hanging_data, "hanging_load")
+        if all(v is not None for v in values.values()):
+            hanging = HangingLoad(**_attrs(specformat.HANGING_LOAD, values))
     if geometry is not None and len(joints) == len(JOINT_NAMES) and cycles:
         check_cycles_reachable(reader, geometry, joints, cycles, "cycles")
     if reader.problems:
         raise SpecError(reader.problems)
     assert metadata is not None and geometry is not None
     return BoomSpec(metadata=metadata, geometry=geometry, joints=joints, lift=lift,
-                    schedule=schedule, cycles=cycles, control=control, hydraulics=hydraulics)
+                    schedule=schedule, cycles=cycles, control=control, hydraulics=hydraulics,
+                    hanging_load=hanging)
 
 
 # ----------------------------------------------------------------------------- writing
@@ -903,4 +911,6 @@ def spec_to_mapping(spec: BoomSpec) -> dict:
     if spec.cycles:
         out["cycles"] = [section_to_mapping(specformat.CYCLE, c, plain={"name": c.name})
                          for c in spec.cycles]
+    if spec.hanging_load is not None:
+        out["hanging_load"] = section_to_mapping(specformat.HANGING_LOAD, spec.hanging_load)
     return out

@@ -240,6 +240,7 @@ def scenario_table(evaluation: Evaluation) -> Table | None:
         return None
     rows_by = {(r["scenario"], r["plant"]): r for r in scenario_rows(battery, {})}
     plants = [p.name for p in battery.plants]
+    swinging = evaluation.spec.hanging_load is not None
     rows = []
     passed = 0
     for sc in battery.scenarios:
@@ -253,6 +254,9 @@ def scenario_table(evaluation: Evaluation) -> Table | None:
                  f"{own['off_line_m'] * 1e3:.1f} mm", release,
                  "no limit" if not math.isfinite(accel) else f"{accel:.2f} x",
                  f"{own['chatter_per_s']:.1f} /s"]
+        if swinging:
+            cells.append("—" if own["residual_sway_m"] is None
+                         else f"{own['residual_sway_m'] * 1e3:.0f} mm")
         for plant in plants:
             row = rows_by[(sc.name, plant)]
             passed += row["passed"]
@@ -266,8 +270,12 @@ def scenario_table(evaluation: Evaluation) -> Table | None:
             f"release against what the joints' deceleration allows, largest achieved "
             f"acceleration / its limit, sign changes per second on a limit "
             f"(docs/scenarios.md).")
+    sway = ("sway",) if swinging else ()
+    if swinging:
+        note += (" Sway: the hanging load's swing amplitude left once the crane has stopped "
+                 "(not a gate).")
     return Table("Scenario battery", ("scenario", "end stop", "off line", "release",
-                                      "accel.", "chatter", *plants), tuple(rows), note)
+                                      "accel.", "chatter", *sway, *plants), tuple(rows), note)
 
 
 def _scenario_figures(spec: BoomSpec, evaluation: Evaluation,
