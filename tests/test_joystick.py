@@ -94,9 +94,11 @@ def test_plant_lag_delay_and_dead_band(paper_spec):
     out = np.array(out)
     assert np.all(out[:20] == 0.0)  # transport delay of 20 steps
     assert np.all(out[:, 2] == 0.0)  # 0.05 rad/s is inside 10 % of 1.23 rad/s
+    # beyond the dead band the flow grows from 0: (0.5 - 10 % of the limit) / (1 - 10 %)
+    flow = (0.5 - 0.1 * paper_spec.joints["boom"].speed_pos) / 0.9
     k = 20 + 50  # one time constant after the delay
-    assert out[k - 1, 1] == pytest.approx(0.5 * (1 - math.exp(-1.0)), rel=1e-3)
-    assert out[-1, 1] == pytest.approx(0.5, rel=1e-3)
+    assert out[k - 1, 1] == pytest.approx(flow * (1 - math.exp(-1.0)), rel=1e-3)
+    assert out[-1, 1] == pytest.approx(flow, rel=1e-3)
     ideal = Plant(paper_spec, dt)
     assert ideal.step((0.1, 0.2, 0.3, 0.4)) == (0.1, 0.2, 0.3, 0.4)
 

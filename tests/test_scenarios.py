@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 
 from boomtool.core import gates as core_gates
 from boomtool.core.control import Controller
-from boomtool.core.plant import ValveDynamics
 from boomtool.core.scenarios import (
     KINDS,
     Scenario,
@@ -43,13 +42,15 @@ TRUCK_RAMPS = {"slew": (0.35, 0.5), "boom": (0.5, 0.8), "jib": (0.6, 0.9),
                "extension": (0.5, 0.8)}
 
 
-def ramped(spec, valves: bool):
+def ramped(spec, valves: bool, braking: str = "predicted"):
     """``spec`` with :data:`TRUCK_RAMPS` on every joint and, with ``valves``, issue 26's valve
-    model: 80 ms lag, 30 ms delay, 5 % dead band."""
+    model: 80 ms lag, 30 ms delay, 5 % dead band; ``braking``: the law's (``measured``: the law
+    before issue 27, which brakes on the measured position only)."""
     extra = dict(valve_lag=0.08, valve_delay=0.03, valve_dead_band=0.05) if valves else {}
     joints = {n: dataclasses.replace(j, accel_max=TRUCK_RAMPS[n][0], decel_max=TRUCK_RAMPS[n][1],
                                      **extra) for n, j in spec.joints.items()}
-    return dataclasses.replace(spec, joints=joints)
+    return dataclasses.replace(spec, joints=joints,
+                               control=dataclasses.replace(spec.control, braking=braking))
 
 
 @pytest.fixture(scope="module")
@@ -246,8 +247,8 @@ def test_a_late_task_is_seeded_and_tells_the_step_its_period(truck):
     gaps = np.diff(changes) * 1e-4
     assert gaps.max() >= 0.02  # the stall
     # per task the command changes by at most the limit × the period the step was told
-    ideal = replay_joystick(spec, trace, (5.0, 0.7), 0.5, timing=late,
-                            dynamics=ValveDynamics.from_spec(spec).without_valves()).run
+    ideal = replay_joystick(ramped(truck, valves=False), trace, (5.0, 0.7), 0.5,
+                            timing=late).run
     fig = motion_figures(ideal.series, Controller.from_spec(spec), task_accel=True)
     assert fig.accel.value <= 1.0 + 1e-6
 
@@ -264,7 +265,7 @@ def test_today_law_fails_the_truck_with_realistic_valves(truck, level):
     """Issue 26: accel/decel on every joint, 80 ms lag, 30 ms delay, 5 % dead band, under
     today's law (it brakes on the measured position only): end_stop_speed (achieved), off_line
     and robust fail, each naming a scenario."""
-    ev = _evaluate(ramped(truck, valves=True), level)
+    ev = _evaluate(ramped(truck, valves=True, braking="measured"), level)
     for name in ("end_stop_speed", "off_line", "robust"):
         g = ev.gate(name)
         assert g.passed is False, (name, g)
@@ -272,6 +273,19 @@ def test_today_law_fails_the_truck_with_realistic_valves(truck, level):
     assert ev.gate("end_stop_speed").value > 0.3  # the jib or boom arrives at a third of speed
     assert ev.gate("off_line").value > 0.05
     assert ev.gate("scenarios").passed is True
+
+
+@pytest.mark.parametrize("level", ["quick", pytest.param("full", marks=pytest.mark.slow)])
+def test_the_valve_aware_law_stops_the_realistic_truck_at_its_limits(truck, level):
+    """Issue 27: braking on the predicted position (the controller's valve model), with the
+    dead band jumped: every end stop and push arrives at <= 5 % of its speed limit on the
+    spec's valves (under the law before it: 30-60 %), no joint changes its command by more
+    than its limits allow."""
+    ev = _evaluate(ramped(truck, valves=True), level)
+    g = ev.gate("end_stop_speed")
+    assert g.passed is True and g.value <= 0.05, g
+    before = _evaluate(ramped(truck, valves=True, braking="measured"), "quick")
+    assert before.gate("end_stop_speed").value > 6 * max(g.value, 0.05)
 
 
 @pytest.mark.parametrize("level", ["quick", pytest.param("full", marks=pytest.mark.slow)])

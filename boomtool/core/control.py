@@ -107,7 +107,11 @@ class ControllerConstants:
     same as accel); tracking_gain k [1/s]; tracking_share [1];
     tip_accel [m/s²], tip_jerk [m/s³] of the tip ramp (inf: none); dead_band, expo: joystick
     shaping [1]; pump: the shared pump (None without hydraulics); offsets: the geometry's
-    offsets [m] in ``spec.GEOMETRY_OFFSETS`` order (all 0: the paper's boom)."""
+    offsets [m] in ``spec.GEOMETRY_OFFSETS`` order (all 0: the paper's boom).
+    valve_lag [s], valve_delay [s], valve_dead_band [share of the speed limit]: the
+    controller's model of each joint's valve (the spec's ``valve_*``; all 0 when the spec's
+    ``control.braking`` is ``measured``): the step brakes on the position it predicts and
+    :func:`valve_commands` jumps the dead band."""
 
     column_height: float
     boom_length: float
@@ -127,6 +131,14 @@ class ControllerConstants:
     expo: float
     pump: PumpModel | None
     offsets: tuple[float, ...]
+    valve_lag: tuple[float, float, float, float]
+    valve_delay: tuple[float, float, float, float]
+    valve_dead_band: tuple[float, float, float, float]
+
+    @cached_property
+    def valve_model(self) -> bool:
+        """True when the step predicts what its valves still deliver (a lag or a delay)."""
+        return any(self.valve_lag) or any(self.valve_delay)
 
     @cached_property
     def geometry(self) -> Geometry:
@@ -167,6 +179,7 @@ class ControllerConstants:
             expo=control.expo,
             pump=PumpModel.from_spec(spec),
             offsets=tuple(getattr(spec.geometry, name) for name in GEOMETRY_OFFSETS),
+            **_valve_model(spec),
         )
 
     @property
@@ -258,7 +271,28 @@ class Controller(ControllerConstants):
         return tuple(out)
 
 
+def _valve_model(spec: BoomSpec) -> dict[str, tuple[float, float, float, float]]:
+    """The controller's valve model: the spec's valves, or none when it brakes on the measured
+    position (``control.braking: measured``)."""
+    zero = (0.0, 0.0, 0.0, 0.0)
+    if spec.control.braking == "measured":
+        return {"valve_lag": zero, "valve_delay": zero, "valve_dead_band": zero}
+    joints = [spec.joints[name] for name in JOINT_NAMES]
+
+    def per_joint(attr: str) -> tuple[float, float, float, float]:
+        a, b, c, d = (float(getattr(j, attr)) for j in joints)
+        return a, b, c, d
+
+    return {"valve_lag": per_joint("valve_lag"), "valve_delay": per_joint("valve_delay"),
+            "valve_dead_band": per_joint("valve_dead_band")}
+
+
 _INF = math.inf
+#: Braking ahead of the limits counts the valves' undelivered motion this many times
+#: (:func:`undelivered`): the step brakes as if lag and delay were 1.5 × the model, so a valve
+#: that slow still stops short of the limit; with the nominal valves the joint stops a little
+#: early and creeps the rest (the box reopens as the valves empty).
+BRAKING_MARGIN = 1.5
 
 
 class StepResult(NamedTuple):
@@ -295,11 +329,62 @@ class StepState:
     """What the control step remembers between calls (one per crane; updated in place by
     :func:`control_step`). speed: joint speeds of the previous step [rad/s, m/s] (joint order);
     tip: the ramped tip command (ṙ, ż, tangential r·θ̇0) [m/s]; tip_rate: its rate of change
-    [m/s²] (for the jerk limit). A fresh state is a crane at rest."""
+    [m/s²] (for the jerk limit); pipe, valve: the valve model's state per joint (what the
+    delay still holds [rad | m], the speed the lag delivers [rad/s | m/s];
+    :func:`advance_valves`). A fresh state is a crane at rest."""
 
     speed: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     tip: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     tip_rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    pipe: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+    valve: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+
+    def copy(self) -> StepState:
+        """An independent state with the same values."""
+        return StepState(list(self.speed), list(self.tip), list(self.tip_rate), list(self.pipe),
+                         list(self.valve))
+
+    def reset(self) -> None:
+        """At rest, nothing in the valves (after invalid input)."""
+        self.speed[:] = self.pipe[:] = self.valve[:] = (0.0, 0.0, 0.0, 0.0)
+
+
+def undelivered(ctrl: ControllerConstants, state: StepState, index: int) -> float:
+    """How far joint ``index`` will still move on what its valve holds [rad | m], signed: the
+    delay's content plus the lag's tail (τ × the delivered speed), by the controller's model.
+    The joint's final position after a stop command is q + this + the distance the new
+    commands add."""
+    return state.pipe[index] + ctrl.valve_lag[index] * state.valve[index]
+
+
+def advance_valves(ctrl: ControllerConstants, state: StepState, speeds: Sequence[float],
+                   dt: float) -> None:
+    """The valve model one period dt [s] on: each joint's command c (``speeds``) enters the
+    delay, modelled as a first-order store of time constant D (its content p, p' = c − p/D),
+    whose output w = p/D feeds the lag τ (v' = (w − v)/τ); both by implicit Euler, so that the
+    undelivered distance p + τ v changes by exactly (c − v)·dt and a held command c settles at
+    p = D c, v = c. In place; D = 0 or τ = 0 pass straight through."""
+    pipe, valve = state.pipe, state.valve
+    for i in range(4):
+        delay = ctrl.valve_delay[i]
+        w = (pipe[i] + speeds[i] * dt) / (delay + dt)
+        pipe[i] = delay * w
+        lag = ctrl.valve_lag[i]
+        valve[i] = (lag * valve[i] + dt * w) / (lag + dt)
+
+
+def valve_commands(ctrl: ControllerConstants, speeds: Sequence[float]) -> tuple[float, ...]:
+    """The valve commands [rad/s | m/s] that deliver ``speeds`` through a valve whose dead band
+    is the share b of its speed limit v_max: the valve passes (|u| − b v_max)/(1 − b) beyond
+    its dead band, so u = sign(c)(b v_max + (1 − b)|c|) (0 for c = 0); ``speeds`` unchanged
+    where the model has no dead band."""
+    out = list(speeds)
+    for i, band in enumerate(ctrl.valve_dead_band):
+        c = out[i]
+        if band > 0.0 and c != 0.0:
+            top = ctrl.speed_pos[i] if c > 0.0 else ctrl.speed_neg[i]
+            out[i] = math.copysign(band * top + (1.0 - band) * abs(c), c)
+    return tuple(out)
 
 
 def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float, float]:
@@ -747,7 +832,7 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
         # a sensor fault (the tip at the jib joint, a NaN or an infinite input; a sum beyond
         # the double range is infinite in float32 too): stop, as the C's invalid-input path
         if state is not None:
-            state.speed[:] = (0.0, 0.0, 0.0, 0.0)
+            state.reset()
         return StepResult((0.0, 0.0, 0.0, 0.0), 0.0, (False,) * 4, (False,) * 4, True, 0.0)
     geo = ctrl.geometry
     arm = arm_scalar(geo, q[1], q[2], d3)
@@ -851,8 +936,13 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     ‖J q̇ − ẋ‖² over the boxes (:func:`box_least_squares`; ``deviated``), then shrink towards
     the boxes' smallest speeds if the pump needs it. ``state.speed`` is updated."""
     params = ctrl.box_params
-    speed_boxes = (_box(params[0], q[0]), _box(params[1], q[1]), _box(params[2], q[2]),
-                   _box(params[3], q[3]))
+    if state is not None and ctrl.valve_model:  # brake on the predicted positions
+        at = [q[i] + BRAKING_MARGIN * undelivered(ctrl, state, i) for i in range(4)]
+        speed_boxes = (_box(params[0], at[0]), _box(params[1], at[1]), _box(params[2], at[2]),
+                       _box(params[3], at[3]))
+    else:
+        speed_boxes = (_box(params[0], q[0]), _box(params[1], q[1]), _box(params[2], q[2]),
+                       _box(params[3], q[3]))
     limited = state is not None and ctrl.accel_limited
     reach: list[tuple[int, float, float]] = []  # (joint, reachable lo, hi) this step
     if limited and state is not None:
@@ -862,13 +952,14 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             before = prev[i]
             r_lo, r_hi = reachable_speeds(before, up, down)
             reach.append((i, r_lo, r_hi))
-            # the speed box within reach; if it has moved further than a step allows (only by
-            # rounding with the braking speed), its nearest side wins
+            # the speed box within reach; if it has moved further than a step allows (rounding,
+            # or valves that deliver more than the model says), the reach's nearest side wins:
+            # never a step over the acceleration or deceleration limit
             b_lo, b_hi = boxes[i]
             a = r_lo if r_lo > b_lo else b_lo  # max(b_lo, r_lo), min(b_hi, r_hi)
             b = r_hi if r_hi < b_hi else b_hi
             boxes[i] = ((a, b) if a <= b
-                        else (b_hi, b_hi) if before > b_hi else (b_lo, b_lo))
+                        else (r_lo, r_lo) if before > b_hi else (r_hi, r_hi))
         (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = boxes
     else:
         (slew_lo, slew_hi), (lo0, hi0), (lo1, hi1), (lo2, hi2) = speed_boxes
@@ -1016,6 +1107,8 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                     accel_hit = True
                     break
         state.speed[:] = speeds
+        if ctrl.valve_model:
+            advance_valves(ctrl, state, speeds, ctrl.dt)
     return _new_result(StepResult, (speeds, scale, saturated, blocked, singular, d3_sched,
                                     pump_limited, accel_hit, deviated))
 

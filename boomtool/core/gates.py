@@ -51,7 +51,7 @@ from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError
 from boomtool.core.fit import CapacityMap
 from boomtool.core.kinematics import elbow_angle
-from boomtool.core.plant import ValveDynamics
+from boomtool.core.plant import ValveDynamics, controller_spec
 from boomtool.core.scenarios import (
     BatteryResult,
     Extreme,
@@ -255,7 +255,8 @@ def simulate_runs(spec: BoomSpec, dynamics: ValveDynamics | None = None) -> list
     runs = []
     for cycle in standard_cycles(spec):
         try:
-            runs.append(CycleRun(cycle, simulate_cycle(spec, cycle, dynamics=dynamics)))
+            runs.append(CycleRun(cycle, simulate_cycle(controller_spec(spec, dynamics), cycle,
+                                                       dynamics=dynamics)))
         except BoomtoolError as exc:
             runs.append(CycleRun(cycle, None, str(exc)))
     return runs

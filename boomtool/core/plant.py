@@ -1,11 +1,13 @@
 """The crane's actuators in the simulator: commanded joint speeds to achieved motion.
 
 Per joint (joint order slew, boom, jib, extension) a proportional valve: a transport delay
-(round(delay/dt) steps), a dead band (commands below dead_band × the speed limit in their
-direction give no flow), then a first-order lag with time constant τ, exact for a command held
-over dt: v += (1 − e^(−dt/τ)) (v_cmd − v). The lag's state is the valve's delivered speed; the
-joint moves with it until it reaches a position limit, where it stops (the cylinder at its end)
-while the valve may go on delivering (:func:`integrate`).
+(round(delay/dt) steps), a dead band (an overlapped spool: commands below b = dead_band × the
+speed limit in their direction give no flow; beyond it the flow grows from zero to the full
+speed at the full command, (|u| − b)/(1 − dead_band)), then a first-order lag with time
+constant τ, exact for a command held over dt: v += (1 − e^(−dt/τ)) (v_cmd − v). The lag's
+state is the valve's delivered speed; the joint moves with it until it reaches a position
+limit, where it stops (the cylinder at its end) while the valve may go on delivering
+(:func:`integrate`). The controller jumps the dead band (control.valve_commands).
 
 :class:`ValveDynamics` is the data (the spec's ``valve_*`` per joint, or a scaled or default
 set for robustness runs); :class:`Plant` is its state in a run. Pure: SI units, no I/O.
@@ -74,6 +76,17 @@ class ValveDynamics:
                                    delay=(DEFAULT_VALVE_DELAY,) * n)
 
 
+def controller_spec(spec: BoomSpec, dynamics: ValveDynamics | None) -> BoomSpec:
+    """The spec whose controller runs on ``dynamics``: ``spec`` itself, but on the ideal plant
+    the spec without its valve data (a crane with perfect valves runs a controller tuned for
+    them: no braking ahead of a lag that is not there, no dead-band jump)."""
+    if dynamics is None or not dynamics.ideal or ValveDynamics.from_spec(spec).ideal:
+        return spec
+    joints = {name: dataclasses.replace(j, valve_lag=0.0, valve_delay=0.0, valve_dead_band=0.0)
+              for name, j in spec.joints.items()}
+    return dataclasses.replace(spec, joints=joints)
+
+
 class Plant:
     """The valves' state in one run at a fixed step ``dt`` [s]: built from a spec (its
     ``valve_*``) or from :class:`ValveDynamics`."""
@@ -87,6 +100,7 @@ class Plant:
         self.queue: list[list[float]] = [[0.0] * d for d in self.delay]
         self.band = [(b * neg, b * pos) for b, pos, neg in
                      zip(dyn.dead_band, dyn.speed_pos, dyn.speed_neg, strict=True)]
+        self.spread = [1.0 / (1.0 - b) for b in dyn.dead_band]  # flow per command beyond it
         self.gain = [1.0 - math.exp(-dt / lag) if lag > 0.0 else 1.0 for lag in dyn.lag]
         self.speed = [0.0] * 4
 
@@ -99,7 +113,12 @@ class Plant:
             if self.delay[i]:
                 self.queue[i].append(v)
                 v = self.queue[i].pop(0)
-            if -self.band[i][0] < v < self.band[i][1]:
+            neg, pos = self.band[i]
+            if v >= pos:
+                v = (v - pos) * self.spread[i]
+            elif v <= -neg:
+                v = (v + neg) * self.spread[i]
+            else:
                 v = 0.0
             self.speed[i] += self.gain[i] * (v - self.speed[i])
         return tuple(self.speed)

@@ -31,7 +31,7 @@ from boomtool.core.kinematics import (
     workspace_envelope,
     world_xy,
 )
-from boomtool.core.plant import SETTLED_SPEED, Plant, ValveDynamics
+from boomtool.core.plant import SETTLED_SPEED, Plant, ValveDynamics, controller_spec
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.simulate import (
     ACCEL_COLUMNS,
@@ -475,7 +475,8 @@ def scenario_series(spec: BoomSpec, sc: Scenario, variant: PlantVariant,
                     schedule: Schedule | None = None, dt: float = 1e-3) -> np.ndarray:
     """The series (``SERIES_COLUMNS``) of one scenario on one plant, until the valves are
     empty after the release; raises SimulationError if it cannot run."""
-    return replay_joystick(spec, sc.trace, sc.start, sc.speed, dt=dt, slew=sc.slew,
+    return replay_joystick(controller_spec(spec, variant.dynamics), sc.trace, sc.start,
+                           sc.speed, dt=dt, slew=sc.slew,
                            dynamics=variant.dynamics, timing=sc.timing, schedule=schedule,
                            until_settled=True, path_error=False).run.series
 

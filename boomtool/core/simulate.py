@@ -32,6 +32,8 @@ from boomtool.core.control import (
     StepState,
     cartesian_to_cylindrical,
     control_step,
+    undelivered,
+    valve_commands,
 )
 from boomtool.core.errors import SimulationError
 from boomtool.core.kinematics import (
@@ -279,6 +281,7 @@ class _Motion:
 
     def __init__(self, plant: Plant, ctrl: Controller, dt: float):
         self.plant = plant
+        self.ctrl = ctrl if any(ctrl.valve_dead_band) else None  # jumps the valves' dead band
         self.lower, self.upper = ctrl.lower, ctrl.upper
         self.speed_pos, self.speed_neg = ctrl.speed_pos, ctrl.speed_neg
         self.dt = dt
@@ -302,7 +305,8 @@ class _Motion:
         halted by its limit this step or the last) are left out of the figures: the arrival is
         judged by its speed."""
         dt = self.dt
-        delivered = self.plant.step(command)
+        delivered = self.plant.step(command if self.ctrl is None
+                                    else valve_commands(self.ctrl, command))
         lower, upper = self.lower, self.upper
         speed, accel, cmd_speed, cmd_accel = self.speed, self.accel, self.cmd_speed, self.cmd_accel
         achieved = [0.0] * 4
@@ -383,6 +387,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     direct = type(chooser) is ScheduleStrategy
     step_ctrl = chooser.ctrl if isinstance(chooser, ScheduleStrategy) else ctrl
     step_state = chooser.state if isinstance(chooser, ScheduleStrategy) else None
+    predict = step_state is not None and step_ctrl.valve_model
     while True:
         r, z = tip_scalar(geo, q[1], q[2], q[3])
         if three_d:
@@ -403,6 +408,19 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         if steps >= max_steps:
             raise SimulationError(f"{label}: not completed within {max_steps * dt:.1f} s "
                                   f"(ideal {ideal:.2f} s); the tip is {to_end:.3f} m short")
+        if predict:  # feed back where the tip will be once the valves are empty (a Smith
+            # predictor: the controller's valve model takes the lag and delay out of the loop)
+            assert step_state is not None
+            pr, pz_ = tip_scalar(geo, q[1] + undelivered(step_ctrl, step_state, 1),
+                                 q[2] + undelivered(step_ctrl, step_state, 2),
+                                 q[3] + undelivered(step_ctrl, step_state, 3))
+            if three_d:
+                px_, py_ = world_scalar(geo, q[0] + undelivered(step_ctrl, step_state, 0), pr)
+            else:
+                px_, py_ = pr, 0.0
+            ex, ey, ez = px_ - a[0], py_ - a[1], pz_ - a[2]
+            along = ex * ux + ey * uy + ez * uz
+            px, py, pz = ex - along * ux, ey - along * uy, ez - along * uz
         if profiled:
             rest = length - along
             goal = math.copysign(min(speed, math.sqrt(2.0 * a_tip * abs(rest))), rest)

@@ -252,6 +252,11 @@ class ControlSpec:
         band (0 = linear, 1 = cubic).
     tip_accel, tip_jerk: limits of the ramp that the commanded tip velocity follows [m/s², m/s³];
         None = no ramp.
+    braking: ``predicted`` (default): the controller carries the joints' valve model (lag,
+        delay, dead band): it brakes ahead of the limits on the predicted position (measured +
+        what the valves still deliver) and compensates the valve dead band; ``measured``: it
+        brakes on the measured position and sends its speeds as they are (the law before
+        issue 27, kept for comparison).
     """
 
     tracking_gain: float = 20.0
@@ -260,6 +265,7 @@ class ControlSpec:
     expo: float = 0.0
     tip_accel: float | None = None
     tip_jerk: float | None = None
+    braking: Literal["predicted", "measured"] = "predicted"
 
 
 @dataclass(frozen=True)

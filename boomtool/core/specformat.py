@@ -328,6 +328,9 @@ CYCLE = Section("cycle", "A named work cycle: the tip through waypoints (r, z) a
        rule="one per waypoint, within the slew limits"),
 ), Cycle)
 
+#: The control section's braking choices (ControlSpec.braking).
+BRAKING = ("predicted", "measured")
+
 CONTROL = Section("control", "Controller settings.", (
     _q("tracking_gain", "gain", "k in ḋ3 = f ṙ + g ż + k (d3_schedule − d3)",
        sign="nonnegative"),
@@ -340,6 +343,10 @@ CONTROL = Section("control", "Controller settings.", (
     _q("tip_accel", "accel", "ramp of the commanded tip velocity: acceleration limit",
        sign="positive"),
     _q("tip_jerk", "jerk", "ramp of the commanded tip velocity: jerk limit", sign="positive"),
+    _plain("braking", {"enum": list(BRAKING)}, "`predicted`: brake ahead of the limits on the "
+           "position the valve model (the joints' valve_* fields) predicts, and compensate the "
+           "valve dead band; `measured`: brake on the measured position, speeds sent as they "
+           "are (the law before the valve model)", optional=True, doc_default="predicted"),
 ), ControlSpec, write_defaults=True)
 
 DISPLACEMENT = Section("displacement", "Oil volume of one joint's actuator per unit motion, "

@@ -176,6 +176,9 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
     bounds: dict[str, float] = {}
     if fixed is None:
         common["ctype"] = "float"
+        model = control.ControllerConstants.from_spec(spec)
+        common["valve_model"] = model.valve_model  # the memory's valve state (boom.h)
+        common["valve_dead_band"] = any(model.valve_dead_band)
         common["scaling"] = "none (IEEE 754 binary32)"
         common["fixed_bound_line"] = ""
         fmt_value: Callable[[Any], str] = c_float
@@ -184,6 +187,7 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
     else:
         bounds = fixed_error_bound(tables, fixed)
         common["ctype"] = "int16_t"
+        common["valve_model"] = common["valve_dead_band"] = False  # refused (check_supported)
         common["formats"] = fixed.formats
         common["scaling"] = ("int16 Q formats: " + ", ".join(
             f"{n} {fixed.formats[n].name} (LSB {fixed.formats[n].lsb:.3g})" for n in TABLE_NAMES)
@@ -296,4 +300,8 @@ def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
         "share": c_float(k.tracking_share),
         # the tip ramp of control.ramp_command (only with memory; its limits are calibratable)
         "ramp": k.ramp, "jerk": math.isfinite(k.tip_jerk),
+        # the valve model (control.advance_valves; only with memory; calibratable) and the
+        # dead-band jump (control.valve_commands): emitted only when the spec has them
+        "valve": k.valve_model, "braking_margin": c_float(control.BRAKING_MARGIN),
+        "dead_band": any(k.valve_dead_band),
     }

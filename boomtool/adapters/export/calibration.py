@@ -128,6 +128,16 @@ def calibration_params(spec: BoomSpec, pump_flow: float | None) -> list[CalParam
                  scalar=True),
     ]
     out += _shaping_params(spec)
+    if k.valve_model:
+        out += [_per_joint(spec, "valve_lag", "valve model: lag time constant (braking ahead "
+                           "of the limits on the predicted position)", k.valve_lag,
+                           lambda j: "s", lambda j: (0.0, 1.0)),
+                _per_joint(spec, "valve_delay", "valve model: transport delay", k.valve_delay,
+                           lambda j: "s", lambda j: (0.0, 1.0))]
+    if any(k.valve_dead_band):
+        out.append(_per_joint(spec, "valve_dead_band", "valve dead band, share of the speed "
+                              "limit that the valve command jumps", k.valve_dead_band,
+                              lambda j: "1", lambda j: (0.0, 0.5)))
     if pump_flow is not None:
         out.append(CalParam("pump_flow", (float(pump_flow),), ("L/min",),
                             ((0.0, 3.0 * float(pump_flow)),), ("",),

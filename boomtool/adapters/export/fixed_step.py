@@ -49,6 +49,24 @@ SIN_INTERVALS = 512
 STEP_BOUND = 2e-4
 
 
+def refuse_valve_model(spec: BoomSpec, step: str) -> None:
+    """ExportError naming the first joint whose valve model (``valve_lag``, ``valve_delay``,
+    ``valve_dead_band``, used by the law unless ``control.braking: measured``) ``step`` does
+    not carry: it would brake on the measured position and stop late behind its valves."""
+    if spec.control.braking == "measured":
+        return
+    for name in JOINT_NAMES:
+        j = spec.joints[name]
+        for key, value in (("valve_lag_s", j.valve_lag), ("valve_delay_s", j.valve_delay),
+                           ("valve_dead_band_fraction", j.valve_dead_band)):
+            if value:
+                raise ExportError(
+                    f"{spec.name}: joints.{name}.{key} = {value:g}: {step} has no valve model "
+                    "(braking ahead of valve lag and delay, the dead-band jump); export the "
+                    "float C step, or set control.braking: measured to brake on the measured "
+                    "position")
+
+
 def check_supported(spec: BoomSpec) -> None:
     """ExportError for what the integer step does not implement and would silently change
     (the tip ramp, ``control.tip_accel`` / ``tip_jerk``) and for constants beyond the ranges
@@ -58,6 +76,7 @@ def check_supported(spec: BoomSpec) -> None:
             raise ExportError(f"{spec.name}: control.{key} is set: the fixed-point control "
                               "step (--fixed int16) has no tip ramp; ramp the command before "
                               "the step, or export the float32 step")
+    refuse_valve_model(spec, "the fixed-point control step (--fixed int16)")
     for offset in GEOMETRY_OFFSETS:
         value = getattr(spec.geometry, offset)
         if not abs(value) <= OFFSET_MAX:

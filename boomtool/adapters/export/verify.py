@@ -321,8 +321,7 @@ def _at_a_cell_edge(ctrl: Controller, row: tuple, got: np.ndarray, limits: np.nd
         return None
     for axes in _EDGE_AXES:
         other = dataclasses.replace(ctrl, schedule=cast("Schedule", _NeighbourCell(twin, axes)))
-        memory = None if state is None else StepState(list(state.speed), list(state.tip),
-                                                      list(state.tip_rate))
+        memory = None if state is None else state.copy()
         res = control_step(other, tuple(row[:4]), row[4], row[5], row[6], bool(row[7]), memory)
         errors = np.append(np.abs(got[:4] - np.array(res.joint_speed)) / limits,
                            abs(got[4] - res.scale))
@@ -500,7 +499,7 @@ def _accel_excess(ctrl: Controller, prev: np.ndarray, speeds: np.ndarray) -> flo
 
 
 def _copied(state: StepState) -> StepState:
-    return StepState(list(state.speed), list(state.tip), list(state.tip_rate))
+    return state.copy()
 
 
 def _memory_sequences(ctrl: Controller, lines: list[str], expected: list[tuple],

@@ -675,14 +675,20 @@ def check_cycles_reachable(reader: Reader, spec_geometry: Geometry,
 def read_control(reader: Reader, data: Mapping, path: str) -> ControlSpec:
     """The ``control`` section; absent fields keep ControlSpec's defaults."""
     values = reader.fields(specformat.CONTROL, data, path)
-    return ControlSpec(**{k: v for k, v in _attrs(specformat.CONTROL, values).items()
+    braking = data.get("braking", "predicted")
+    if braking not in specformat.BRAKING:
+        reader.problem(_join(path, "braking"), braking,
+                       f"must be one of {', '.join(specformat.BRAKING)}")
+        braking = "predicted"
+    return ControlSpec(braking=braking,
+                       **{k: v for k, v in _attrs(specformat.CONTROL, values).items()
                           if v is not None or specformat.CONTROL.default(
                               specformat.CONTROL.key(k)) is None})
 
 
-def control_to_mapping(control: ControlSpec) -> dict[str, float]:
+def control_to_mapping(control: ControlSpec) -> dict[str, Any]:
     """The ``control`` section in preferred units (unset ramps left out)."""
-    return section_to_mapping(specformat.CONTROL, control)
+    return section_to_mapping(specformat.CONTROL, control, plain={"braking": control.braking})
 
 
 TOP_KEYS = specformat.TOP.file_keys()

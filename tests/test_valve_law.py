@@ -1,0 +1,181 @@
+"""The law's valve model (issue 27): the controller's model of lag and delay, braking on the
+predicted position, the dead-band jump, no step over a deceleration limit at the position
+limits, and what the exporters do with it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from boomtool.core.control import (
+    Controller,
+    StepState,
+    advance_valves,
+    control_step,
+    reachable_speeds,
+    undelivered,
+    valve_commands,
+)
+from boomtool.core.errors import ExportError
+from boomtool.core.plant import Plant, ValveDynamics, integrate
+
+from .conftest import BOOMS
+
+RAMPS = {"slew": (0.35, 0.5), "boom": (0.5, 0.8), "jib": (0.6, 0.9), "extension": (0.5, 0.8)}
+
+
+@pytest.fixture(scope="module")
+def truck():
+    from boomtool.adapters.io.loader import load_spec
+
+    return load_spec(BOOMS / "truck-loader.yaml")
+
+
+def with_valves(spec, lag: float, delay: float, band: float, braking: str = "predicted"):
+    joints = {n: dataclasses.replace(j, accel_max=RAMPS[n][0], decel_max=RAMPS[n][1],
+                                     valve_lag=lag, valve_delay=delay, valve_dead_band=band)
+              for n, j in spec.joints.items()}
+    return dataclasses.replace(spec, joints=joints,
+                               control=dataclasses.replace(spec.control, braking=braking))
+
+
+# ---------------------------------------------------------------- the model
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(0.0, 0.15), st.floats(0.0, 0.05), st.lists(st.floats(-1.0, 1.0), min_size=1,
+                                                             max_size=40))
+def test_the_undelivered_distance_changes_by_command_minus_delivery(truck, lag, delay, commands):
+    ctrl = Controller.from_spec(with_valves(truck, lag, delay, 0.0))
+    state = StepState()
+    dt = 1e-3
+    for c in commands:
+        before = undelivered(ctrl, state, 1)
+        advance_valves(ctrl, state, (0.0, c, 0.0, 0.0), dt)
+        # what entered (the command) minus what left (the delivered speed), over dt
+        assert undelivered(ctrl, state, 1) - before == pytest.approx(
+            (c - state.valve[1]) * dt, abs=1e-15)
+
+
+def test_a_held_command_settles_at_delay_times_command_plus_lag_times_command(truck):
+    ctrl = Controller.from_spec(with_valves(truck, 0.08, 0.03, 0.0))
+    state = StepState()
+    for _ in range(5000):
+        advance_valves(ctrl, state, (0.1, -0.2, 0.0, 0.3), 1e-3)
+    assert state.valve == pytest.approx([0.1, -0.2, 0.0, 0.3], rel=1e-9)
+    assert undelivered(ctrl, state, 3) == pytest.approx(0.3 * (0.03 + 0.08), rel=1e-9)
+    # and that is what the plant still moves after the command stops
+    plant = Plant(ValveDynamics.from_spec(with_valves(truck, 0.08, 0.03, 0.0)), 1e-3)
+    for _ in range(5000):
+        plant.step((0.0, 0.0, 0.0, 0.3))
+    moved = sum(plant.step((0.0, 0.0, 0.0, 0.0))[3] * 1e-3 for _ in range(3000))
+    assert moved == pytest.approx(undelivered(ctrl, state, 3), rel=0.02)
+
+
+def test_without_valve_data_or_with_measured_braking_there_is_no_model(truck):
+    assert not Controller.from_spec(truck).valve_model
+    measured = Controller.from_spec(with_valves(truck, 0.08, 0.03, 0.05, braking="measured"))
+    assert not measured.valve_model and not any(measured.valve_dead_band)
+    assert valve_commands(measured, (0.1, 0.0, -0.1, 0.0)) == (0.1, 0.0, -0.1, 0.0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(0.0, 0.2), st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4))
+def test_the_dead_band_jump_delivers_the_speed_asked_for(truck, band, shares):
+    spec = with_valves(truck, 0.0, 0.0, band)
+    ctrl = Controller.from_spec(spec)
+    speeds = tuple(s * (ctrl.speed_pos[i] if s > 0 else ctrl.speed_neg[i])
+                   for i, s in enumerate(shares))
+    delivered = Plant(ValveDynamics.from_spec(spec), 1e-3).step(valve_commands(ctrl, speeds))
+    assert delivered == pytest.approx(speeds, abs=1e-12)
+
+
+# ---------------------------------------------------------------- the law on the plant
+
+
+def _push(spec, joint: int, toward: float, steps: int = 6000, dynamics=None):
+    """Drive joint ``joint`` towards its limit on the side of ``toward`` at full speed through
+    the law's box (a memoryful step fed a tip command that needs that joint), on the plant;
+    return the commanded and achieved speeds (steps, 4)."""
+    ctrl = Controller.from_spec(spec)
+    plant = Plant(dynamics or ValveDynamics.from_spec(spec), 1e-3)
+    state = StepState()
+    q = [0.0, 0.9, 1.8, 0.6]
+    cmds, achieved = [], []
+    for _ in range(steps):
+        res = control_step(ctrl, tuple(q), toward, 0.0, 0.0, False, state)
+        delivered = plant.step(valve_commands(ctrl, res.joint_speed))
+        achieved.append(integrate(q, delivered, ctrl.lower, ctrl.upper, 1e-3))
+        cmds.append(res.joint_speed)
+    return ctrl, np.array(cmds), np.array(achieved)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.0, 0.15), st.floats(0.0, 0.05), st.floats(0.0, 0.1),
+       st.sampled_from([0.5, 1.0, 1.5]), st.sampled_from([-0.6, 0.6]))
+def test_no_command_step_beyond_the_limits_and_no_fast_arrival(truck, lag, delay, band,
+                                                              mismatch, toward):
+    """Random valve models, the plant's lag and delay off from the model by ``mismatch``:
+    every commanded speed change stays within the joints' acceleration and deceleration
+    limits (at the position limits too), and a joint reaching a limit arrives at most at
+    10 % of its speed limit (5 % with the model exact)."""
+    spec = with_valves(truck, lag, delay, band)
+    dyn = ValveDynamics.from_spec(spec).scaled(mismatch)
+    ctrl, cmds, achieved = _push(spec, 3, toward, dynamics=dyn)
+    prev = np.zeros(4)
+    for row in cmds:
+        for i, up, down in ctrl.accel_steps:
+            lo, hi = reachable_speeds(float(prev[i]), up, down)
+            assert lo - 1e-12 <= row[i] <= hi + 1e-12
+        prev = row
+    # arrival: the achieved speed in the step before a joint stops at its limit
+    assert _arrival(ctrl, achieved) <= (0.05 if mismatch == 1.0 else 0.10) + 1e-9
+
+
+def _arrival(ctrl, achieved: np.ndarray) -> float:
+    limits = np.array([max(a, b) for a, b in zip(ctrl.speed_pos, ctrl.speed_neg, strict=True)])
+    stopped = (np.abs(achieved[1:]) == 0.0) & (np.abs(achieved[:-1]) > 0.0)
+    return float(np.where(stopped, np.abs(achieved[:-1]) / limits, 0.0).max(initial=0.0))
+
+
+def test_an_inward_push_reaches_the_stops_slowly_only_when_braking_on_the_prediction(truck):
+    # pulling the tip in runs the extension, then the jib, into a stop
+    ctrl, _, achieved = _push(with_valves(truck, 0.08, 0.03, 0.05), 3, -0.6)
+    assert np.any(achieved == 0.0) and _arrival(ctrl, achieved) <= 0.05
+    ctrl, _, before = _push(with_valves(truck, 0.08, 0.03, 0.05, "measured"), 3, -0.6)
+    assert _arrival(ctrl, before) > 0.3
+
+
+# ---------------------------------------------------------------- the exporters
+
+
+@pytest.mark.parametrize("options, step", [({"target": "st"}, "Structured Text"),
+                                           ({"storage": "int16"}, "fixed-point")])
+def test_steps_without_the_valve_model_refuse_it_before_any_work(truck, tmp_path, options,
+                                                                 step):
+    from boomtool.adapters.export.package import export_target
+
+    spec = with_valves(truck, 0.08, 0.03, 0.05)
+    with pytest.raises(ExportError, match=rf"joints\.slew\.valve_lag_s = 0.08: the {step}"):
+        export_target(spec, tmp_path / "out", **options)
+    assert not (tmp_path / "out").exists()
+    # with braking on the measured position the law has no valve model: nothing to refuse
+    assert with_valves(truck, 0.08, 0.03, 0.05, "measured").control.braking == "measured"
+
+
+@pytest.mark.slow  # a full float export with --verify: about 15 s
+def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
+    from boomtool.adapters.export.package import export_target
+
+    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", verify=True)
+    assert res.verification is not None and res.verification.passed, res.verification
+    source = (tmp_path / "out" / f"{res.package.prefix}.c").read_text()
+    assert "_advance_valves(mem, out->speed, dt)" in source and "_valve_speed(" in source
+    memory = [c for c in res.verification.checks if "with memory" in c.name]
+    assert memory and all(c.passed for c in memory)
+    assert math.isfinite(memory[0].worst)
