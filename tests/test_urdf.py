@@ -264,7 +264,7 @@ def boom_specs(draw) -> BoomSpec:
         return 0.0 if abs(value) < 2 * ROUNDING else value
 
     column = draw(st.floats(0.0, 3.0))
-    geometry = Geometry(column_height=0.0 if column < 1e-6 else column,
+    geometry = Geometry(column_height=0.0 if column < 2 * ROUNDING else column,  # as offset()
                         boom_length=draw(st.floats(0.5, 8.0)),
                         jib_length=draw(st.floats(0.5, 6.0)),
                         pivot_offset=offset(0.8), lateral_offset=offset(0.5),
