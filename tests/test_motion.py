@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog, lsq_linear
 
 from boomtool.adapters.io.loader import load_spec
+from boomtool.core import control
 from boomtool.core.control import (
     Controller,
     StepState,
@@ -197,11 +198,25 @@ def _check_steps(ctrl, spec, q, prev, res: list, rd, zd, slew, couple) -> None:
     tip = np.einsum("nij,nj->ni", jacobian_3d(geo, *q[cartesian].T), speeds[cartesian])
     rc, zc, wc = rd[cartesian], zd[cartesian], slew[cartesian]
     want = np.stack([rc * c0 - r * wc * s0, rc * s0 + r * wc * c0, zc], axis=1)
-    np.testing.assert_allclose(tip, scale[cartesian, None] * want, atol=1e-7)
+    _on_the_line(tip, want, scale[cartesian], 1e-7)
     jac = jacobian_planar(geo, q[cylindrical, 1], q[cylindrical, 2], q[cylindrical, 3])
     planar = np.einsum("nij,nj->ni", jac, speeds[cylindrical, 1:])
-    np.testing.assert_allclose(planar, scale[cylindrical, None]
-                               * np.stack([rd[cylindrical], zd[cylindrical]], axis=1), atol=1e-8)
+    _on_the_line(planar, np.stack([rd[cylindrical], zd[cylindrical]], axis=1),
+                 scale[cylindrical], 1e-8)
+
+
+def _on_the_line(tip: np.ndarray, want: np.ndarray, scale: np.ndarray, atol: float) -> None:
+    """The tip velocities (N, k) are σ × the commands (N, k): on the commanded line; σ is the
+    scale reported where it lies in [0, 1], and beyond it (the on-line fallback: braking the
+    old way, σ < 0, or down to the command, σ > 1) the scale reads 0 or 1."""
+    size = np.einsum("ni,ni->n", want, want)
+    sigma = np.where(size > 0, np.einsum("ni,ni->n", tip, want) / np.where(size > 0, size, 1),
+                     scale)
+    np.testing.assert_allclose(tip, sigma[:, None] * want, atol=atol)
+    real = size > 1e-12  # σ of a command below 1 µm/s is rounding
+    np.testing.assert_allclose(scale[real], np.clip(sigma[real], 0.0, 1.0), atol=1e-6)
+    assert np.all((sigma[real] >= -control.ON_LINE_SCALE - 1e-6)
+                  & (sigma[real] <= control.ON_LINE_SCALE + 1e-6))
 
 
 @settings(max_examples=600, deadline=None)

@@ -319,7 +319,7 @@ def test_report_has_a_scenarios_page_after_the_verdict(truck):
     from boomtool.adapters.report.model import ReportOptions
     from boomtool.adapters.report.pdf import page_plan
 
-    spec = ramped(truck, valves=True)
+    spec = ramped(truck, valves=True, braking="measured")  # the law before issue 27 fails
     d = build_report(spec, ReportOptions(scenarios="quick", grid=20))
     table = d.scenario_table
     assert table is not None and table.columns[-2:] == ("spec", "lag x1.5")

@@ -248,11 +248,30 @@ class Controller(ControllerConstants):
         for i in range(4):
             head = (self.lower[i], self.upper[i], self.speed_neg[i], self.speed_pos[i])
             if self.accel[i] < math.inf:
-                accel = self.decel_limits[i]
+                accel = self.braking_decel[i]
                 out.append((*head, True, accel, accel * self.dt, *self.braking_reach[i]))
             else:
                 out.append((*head, False, self.braking_zone[i]))
         return tuple(out)
+
+    @cached_property
+    def braking_decel(self) -> tuple[float, ...]:
+        """Per joint the deceleration [rad/s² | m/s²] the braking before a position limit
+        plans with: the deceleration limit, or with a valve model the smaller of it and the
+        acceleration limit (the last part of a stop runs in :attr:`reversal_window`)."""
+        return tuple(min(d, a) if self.valve_model else d
+                     for a, d in zip(self.accel, self.decel_limits, strict=True))
+
+    @cached_property
+    def reversal_window(self) -> tuple[float, ...]:
+        """Per joint the speed [rad/s | m/s] below which the command slows at no more than its
+        acceleration limit (where that is the smaller): a valve that lags τ behind a delay D
+        carries the command's slope for about τ + D, past zero into a reversal, where the
+        acceleration limit holds. BRAKING_MARGIN × (τ + D) × the deceleration limit; 0 without
+        a valve model. It costs a stop v²/2 (1/a − 1/b) of extra travel at that speed v."""
+        return tuple(BRAKING_MARGIN * (self.valve_lag[i] + self.valve_delay[i])
+                     * self.decel_limits[i] if self.valve_model and self.accel[i] < math.inf
+                     else 0.0 for i in range(4))
 
     @cached_property
     def braking_reach(self) -> tuple[tuple[float, float], ...]:
@@ -261,7 +280,7 @@ class Controller(ControllerConstants):
         (0, 0) without an acceleration limit. D(v) of :func:`braking_speed`."""
         out = []
         for i in range(4):
-            a = self.decel_limits[i]
+            a = self.braking_decel[i]
             if self.accel[i] == math.inf:
                 out.append((0.0, 0.0))
                 continue
@@ -319,6 +338,15 @@ class StepResult(NamedTuple):
     accel_limited: bool = False
     deviated: bool = False
 
+
+#: Weight of the tip's motion across its line against its progress along it in the
+#: least-squares fallback of :func:`saturate` (:func:`_line_rows`).
+OFF_LINE_WEIGHT = 10.0
+#: How far beyond the command's range [0, 1] the on-line fallback of :func:`saturate` looks
+#: for a scale of the command (the tip on its line, braking) before the least-squares one:
+#: a reversal needs about −1; beyond (a full-speed tip cut to a creep command) the weighted
+#: least squares keeps the tip near its line. 2: the fixed-point step's proved range.
+ON_LINE_SCALE = 2.0
 
 #: StepResult(*fields) without the named tuple's Python-level __new__ (the control loop's)
 _new_result = tuple.__new__
@@ -825,6 +853,14 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
     λ_pref = 0, p = 0 and exactly zero joint speeds (from rest; with acceleration limits the
     joints first brake to zero at their limits).
     """
+    ahead = BRAKING_MARGIN
+    if state is not None and ctrl.valve_model and math.isfinite(q[0] + q[1] + q[2] + q[3]):
+        # the law runs at the predicted joints, q + what the valves still deliver: its
+        # commands then add up along the commanded path (d/dt (q + undelivered) = command),
+        # and the measured joints follow that path behind the valves (a Smith predictor)
+        q = (q[0] + undelivered(ctrl, state, 0), q[1] + undelivered(ctrl, state, 1),
+             q[2] + undelivered(ctrl, state, 2), q[3] + undelivered(ctrl, state, 3))
+        ahead = BRAKING_MARGIN - 1.0
     d3 = q[3]
     reach = ctrl.jib_length + d3
     if not (reach >= MIN_REACH
@@ -855,7 +891,7 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
         track = -cap
     lambda_pref = track / n3
     return saturate(ctrl, q, p, n, lambda_pref, r_dot, z_dot, slew_rate, couple_slew, singular,
-                    d3_sched, False, state)
+                    d3_sched, False, state, ahead)
 
 
 def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float, z_dot: float,
@@ -924,7 +960,8 @@ def reachable_speeds(prev: float, up: float, down: float) -> tuple[float, float]
 def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, float],
              n: tuple[float, float, float], lambda_pref: float, r_dot: float, z_dot: float,
              slew_rate: float, couple_slew: bool, singular: bool,
-             d3_sched: float, strict: bool = False, state: StepState | None = None) -> StepResult:
+             d3_sched: float, strict: bool = False, state: StepState | None = None,
+             ahead: float = BRAKING_MARGIN) -> StepResult:
     """Joint speeds q̇ = s·p + λ·n (p a particular solution for the tip command, n the null
     vector, λ_pref the redundancy law's choice) within the speed boxes, position limits and the
     pump, by ``ctrl.mode``. Shared by the schedule law and the other strategies; pass
@@ -934,10 +971,12 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     acceleration limit), the largest feasible s is taken as before (:func:`line_saturation`),
     and when no s ∈ [0, 1] is feasible the planar speeds minimise the tip-velocity error
     ‖J q̇ − ẋ‖² over the boxes (:func:`box_least_squares`; ``deviated``), then shrink towards
-    the boxes' smallest speeds if the pump needs it. ``state.speed`` is updated."""
+    the boxes' smallest speeds if the pump needs it. ``state.speed`` is updated. With a valve
+    model the boxes sit at q + ``ahead`` × :func:`undelivered` (q measured: BRAKING_MARGIN;
+    q already predicted, as :func:`control_step` passes it: BRAKING_MARGIN − 1)."""
     params = ctrl.box_params
     if state is not None and ctrl.valve_model:  # brake on the predicted positions
-        at = [q[i] + BRAKING_MARGIN * undelivered(ctrl, state, i) for i in range(4)]
+        at = [q[i] + ahead * undelivered(ctrl, state, i) for i in range(4)]
         speed_boxes = (_box(params[0], at[0]), _box(params[1], at[1]), _box(params[2], at[2]),
                        _box(params[3], at[3]))
     else:
@@ -948,8 +987,12 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     if limited and state is not None:
         boxes = list(speed_boxes)
         prev = state.speed
+        window = ctrl.reversal_window
+        released = r_dot == 0.0 and z_dot == 0.0 and slew_rate == 0.0  # no reversal ahead
         for i, up, down in ctrl.accel_steps:
             before = prev[i]
+            if -window[i] < before < window[i] and up < down and not released:
+                down = up  # near zero: the valve's lag carries this slope past it
             r_lo, r_hi = reachable_speeds(before, up, down)
             reach.append((i, r_lo, r_hi))
             # the speed box within reach; if it has moved further than a step allows (rounding,
@@ -967,6 +1010,7 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
     hi = (hi0, hi1, hi2)
     slew_cap, slew_min = 1.0, 0.0
     slew_ok = True
+    released = r_dot == 0.0 and z_dot == 0.0 and slew_rate == 0.0
     if couple_slew:
         if slew_rate > 0.0:
             slew_cap = min(1.0, slew_hi / slew_rate)
@@ -1046,8 +1090,25 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
                 pump_limited = True
         ok = not limited or (all(lo[i] <= planar[i] <= hi[i] for i in range(3)) and slew_ok
                              and (not couple_slew or slew_min <= scale <= slew_cap))
+    if not ok and ctrl.mode == "exact" and limited and not released and not couple_slew:
+        # no progress along the command is reachable (a reversal, a command cut faster than
+        # the joints brake): stay on the line through the tip along the command, the nearest
+        # s below 0 (still going the old way, braking) or above 1 (braking to the command)
+        scale, lam, ok = line_saturation(p, n, lo, hi, lambda_pref, -ON_LINE_SCALE, 0.0,
+                                         planes, strict)
+        if not ok:
+            minus_p = (-p0, -p1, -p2)  # s' = −s: the pump's half-planes change the s sign
+            minus_planes = None if planes is None else [(-a, b, c) for a, b, c in planes]
+            scale, lam, ok = line_saturation(minus_p, n, lo, hi, lambda_pref, -ON_LINE_SCALE,
+                                             -1.0, minus_planes, strict)
+            scale = -scale
+        if ok:
+            v0, v1, v2 = scale * p0 + lam * n0, scale * p1 + lam * n1, scale * p2 + lam * n2
+            planar = [hi0 if v0 > hi0 else lo0 if v0 < lo0 else v0,
+                      hi1 if v1 > hi1 else lo1 if v1 < lo1 else v1,
+                      hi2 if v2 > hi2 else lo2 if v2 < lo2 else v2]
+            scale = 0.0 if scale < 0.0 else 1.0  # the progress reported: none, or all of it
     if not ok:
-        released = r_dot == 0.0 and z_dot == 0.0 and slew_rate == 0.0
         if released:  # brake all joints in proportion: the tip stops along its path
             assert state is not None  # only the acceleration-limited step can fail
             prev = state.speed
@@ -1058,7 +1119,8 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
         else:
             if couple_slew:  # the slew leaves the tip command: clipped on its own
                 slew_fixed = min(max(slew_rate, slew_lo), slew_hi)
-            planar = list(box_least_squares(jacobian_rows(ctrl, q), (r_dot, z_dot), lo, hi))
+            planar = list(box_least_squares(*_line_rows(jacobian_rows(ctrl, q), r_dot, z_dot),
+                                            lo, hi))
         slew_flow = 0.0
         if couple_slew and dpos is not None and dneg is not None:  # not yet taken from the pump
             slew_flow = dpos[0] * slew_fixed if slew_fixed > 0.0 else -dneg[0] * slew_fixed
@@ -1111,6 +1173,22 @@ def saturate(ctrl: Controller, q: tuple[float, ...], p: tuple[float, float, floa
             advance_valves(ctrl, state, speeds, ctrl.dt)
     return _new_result(StepResult, (speeds, scale, saturated, blocked, singular, d3_sched,
                                     pump_limited, accel_hit, deviated))
+
+
+def _line_rows(jac: tuple[tuple[float, ...], tuple[float, ...]], r_dot: float, z_dot: float
+               ) -> tuple[tuple[tuple[float, ...], tuple[float, ...]], tuple[float, float]]:
+    """The least-squares problem of a command no joint speeds can follow: the tip velocity's
+    components along the command u and across it, J q̇ ≈ (|ẋ| u), the across one weighted by
+    :data:`OFF_LINE_WEIGHT` (the tip brakes its motion off the line first, then makes what
+    progress it can). Returns (rows, target) for :func:`box_least_squares`; the plain rows
+    and the command for a zero planar command."""
+    speed = math.sqrt(r_dot * r_dot + z_dot * z_dot)
+    if speed == 0.0:
+        return jac, (r_dot, z_dot)
+    ur, uz = r_dot / speed, z_dot / speed
+    along = tuple(ur * jac[0][k] + uz * jac[1][k] for k in range(3))
+    across = tuple(OFF_LINE_WEIGHT * (uz * jac[0][k] - ur * jac[1][k]) for k in range(3))
+    return (along, across), (speed, 0.0)
 
 
 def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg,

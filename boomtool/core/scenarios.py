@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from boomtool.core.control import Controller
+from boomtool.core.control import Controller, valve_commands
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError, SimulationError
 from boomtool.core.kinematics import (
@@ -687,8 +687,13 @@ def release_reference(spec: BoomSpec, ctrl: Controller, dynamics: ValveDynamics,
     one), the joints integrated with their end stops, the tip by forward kinematics."""
     plant = Plant(dynamics, tick)
     cmds = series[:, CMD_SPEED_COLUMNS]
+
+    def valve(speeds) -> tuple[float, ...]:  # what the law sends its valves (the dead band)
+        return valve_commands(ctrl, tuple(speeds)) if any(ctrl.valve_dead_band) else tuple(
+            speeds)
+
     for k in range(k_rel):
-        plant.step(tuple(cmds[k]))
+        plant.step(valve(cmds[k]))
     q = list(series[k_rel, 2:6])
     command = list(cmds[k_rel - 1]) if k_rel > 0 else [0.0] * 4
     decel = ctrl.decel_limits
@@ -699,7 +704,7 @@ def release_reference(spec: BoomSpec, ctrl: Controller, dynamics: ValveDynamics,
             b = decel[i] * tick
             c = command[i]
             command[i] = 0.0 if not math.isfinite(b) or abs(c) <= b else c - math.copysign(b, c)
-        delivered = plant.step(tuple(command))
+        delivered = plant.step(valve(command))
         for i in range(4):
             q[i] = min(max(q[i] + tick * delivered[i], lower[i]), upper[i])
         path.append(tuple(q))

@@ -304,4 +304,6 @@ def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
         # dead-band jump (control.valve_commands): emitted only when the spec has them
         "valve": k.valve_model, "braking_margin": c_float(control.BRAKING_MARGIN),
         "dead_band": any(k.valve_dead_band),
+        "on_line_scale": c_float(control.ON_LINE_SCALE),
+        "off_line_weight": c_float(control.OFF_LINE_WEIGHT),
     }

@@ -22,7 +22,7 @@ from typing import cast
 import numpy as np
 
 from boomtool.core import control
-from boomtool.core.control import Controller
+from boomtool.core.control import OFF_LINE_WEIGHT, ON_LINE_SCALE, Controller
 from boomtool.core.errors import ExportError
 from boomtool.core.schedule import Schedule
 from boomtool.core.spec import GEOMETRY_OFFSETS, JOINT_NAMES, BoomSpec
@@ -196,6 +196,9 @@ def step_context(spec: BoomSpec, tables: ScheduleTables, fixed: FixedTables,
     return {
         "fx": {
             "frac": FRAC, "one": ONE, "dt_ms": DT * 1000.0,
+            # the on-line fallback's s range and the least-squares weight (control.saturate)
+            "on_line_scale": f"{raw(ON_LINE_SCALE)}LL",
+            "off_line_weight": f"{int(OFF_LINE_WEIGHT)}LL",
             "d0": raw(spec.geometry.column_height), "d1": raw(spec.geometry.boom_length),
             "d2": raw(spec.geometry.jib_length),
             "lower": row([raw(j.lower) for j in joints]),

@@ -166,6 +166,8 @@ static const float golden_boom_null_eps = 1.00000001e-07f;
 static const float golden_boom_parallel_eps = 9.99999997e-07f;
 static const float golden_boom_at_limit = 0.999998987f;
 static const float golden_boom_feasible_eps = 9.99999997e-07f;
+static const float golden_boom_on_line_scale = 2.0f;  /* control.ON_LINE_SCALE */
+static const float golden_boom_off_line_weight = 10.0f;  /* control.OFF_LINE_WEIGHT */
 
 static float golden_boom_taper(float distance, float width)
 {
@@ -561,6 +563,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     float slew_cap = 1.0f;
     float slew_min = 0.0f;
     float scale = 0.0f;
+    float s_line = 0.0f;
     float lam = 0.0f;
     float slew;
     float slew_flow_fixed = 0.0f;
@@ -570,6 +573,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     uint8_t ok = 1U;
     uint8_t limited = 0U;
     uint8_t deviated = 0U;
+    uint8_t released;
     uint32_t i;
     golden_boom_schedule_t sch;
 
@@ -590,6 +594,7 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
         out->flags = GOLDEN_BOOM_STEP_INPUT_INVALID;
         return;
     }
+    released = ((rd == 0.0f) && (zd == 0.0f) && (slew_rate == 0.0f)) ? 1U : 0U;
     golden_boom_schedule_law(r, z, &sch);
     flags = sch.flags;
     if (fabsf(s2) < golden_boom_singular_sin) {
@@ -654,6 +659,29 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
                       slew_min, slew_cap, &scale, &lam) == 0U) {
         ok = 0U;
     }
+    s_line = scale;
+    if ((ok == 0U) && (limited != 0U) && (released == 0U) && (cmd->couple_slew == 0U)) {
+        /* no progress along the command is reachable: stay on the line through the tip, the
+         * nearest s below 0 (braking the old way) or above 1 (control.saturate) */
+        if (golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
+                          -golden_boom_on_line_scale, 0.0f, &s_line, &lam) != 0U) {
+            ok = 1U;
+        } else {
+            const float minus_p[3] = { -p[0], -p[1], -p[2] };
+            float minus_planes[8][3];  /* s' = -s: the half-planes' s coefficient flips */
+            for (i = 0U; i < n_planes; i++) {
+                minus_planes[i][0] = -planes[i][0];
+                minus_planes[i][1] = planes[i][1];
+                minus_planes[i][2] = planes[i][2];
+            }
+            if (golden_boom_exact(minus_p, n, &lo[1], &hi[1], minus_planes, n_planes, lambda_pref,
+                              -golden_boom_on_line_scale, -1.0f, &s_line, &lam) != 0U) {
+                ok = 1U;
+                s_line = -s_line;
+            }
+        }
+        scale = (s_line < 0.0f) ? 0.0f : 1.0f;  /* the progress reported: none, or all */
+    }
     if ((ok == 0U) && (limited != 0U)) {
         deviated = 1U;
         scale = 0.0f;
@@ -686,11 +714,25 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
                 slew = golden_boom_clampf(slew_rate, lo[0], hi[0]);
             }
-            golden_boom_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
+            {  /* along the command and across it, the across weighted (control._line_rows) */
+                float speed = sqrtf((rd * rd) + (zd * zd));
+                if (speed > 0.0f) {
+                    float rows[2][3];
+                    float ur = rd / speed;
+                    float uz = zd / speed;
+                    for (i = 0U; i < 3U; i++) {
+                        rows[0][i] = (ur * jac[0][i]) + (uz * jac[1][i]);
+                        rows[1][i] = golden_boom_off_line_weight * ((uz * jac[0][i]) - (ur * jac[1][i]));
+                    }
+                    golden_boom_box_lsq(rows, speed, 0.0f, &lo[1], &hi[1], planar);
+                } else {
+                    golden_boom_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
+                }
+            }
         }
     } else {
         for (i = 0U; i < 3U; i++) {
-            planar[i] = golden_boom_clampf((scale * p[i]) + (lam * n[i]), lo[i + 1U], hi[i + 1U]);
+            planar[i] = golden_boom_clampf((s_line * p[i]) + (lam * n[i]), lo[i + 1U], hi[i + 1U]);
         }
         if (((flags & GOLDEN_BOOM_STEP_SINGULAR) != 0U) && (((rd * rd) + (zd * zd)) > 0.0f)) {
             /* P is only approximate in the singular band: never move the tip against the

@@ -419,21 +419,19 @@ static void golden_boom_fx_speed_box(uint32_t i, int64_t q, int64_t *lo, int64_t
 static uint8_t golden_boom_fx_s_bound(int64_t big_a, int64_t big_b, int64_t *s_low,
                                   int64_t *s_high, uint8_t *feasible)
 {
+    /* big_a s <= big_b; the ratio capped at 4 (|s| <= ON_LINE_SCALE = 2 is all the step
+     * searches: a capped bound is beyond the range either way) */
     uint8_t lowered = 0U;
     if (big_a > 0) {
-        if (big_b < big_a) {
-            int64_t t = golden_boom_fx_ratio(big_b, big_a, 1U);
-            if (t < *s_high) {
-                *s_high = t;
-                lowered = 1U;
-            }
+        int64_t t = golden_boom_fx_ratio(big_b, big_a, 2U);
+        if (t < *s_high) {
+            *s_high = t;
+            lowered = 1U;
         }
     } else if (big_a < 0) {
-        if (big_b < 0) {
-            int64_t t = golden_boom_fx_ratio(big_b, big_a, 1U);
-            if (t > *s_low) {
-                *s_low = t;
-            }
+        int64_t t = golden_boom_fx_ratio(big_b, big_a, 2U);
+        if (t > *s_low) {
+            *s_low = t;
         }
     } else if (big_b < -65536) {
         *feasible = 0U;
@@ -708,6 +706,7 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
     int64_t slew_cap = GOLDEN_BOOM_FX_ONE;
     int64_t slew_min = 0;
     int64_t scale = 0;
+    int64_t s_line = 0;
     int64_t lam = 0;
     int64_t slew;
     int64_t jac[2][3];
@@ -856,6 +855,24 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
                          &lam) == 0U) {
         ok = 0U;
     }
+    s_line = scale;
+    if ((ok == 0U) && (limited != 0U) && ((rd != 0) || (zd != 0) || (sr != 0)) &&
+        (cmd->couple_slew == 0U)) {
+        /* no progress along the command is reachable: stay on the line through the tip, the
+         * nearest s below 0 (braking the old way) or above 1 (control.saturate) */
+        if (golden_boom_fx_exact(p, n, &lo[1], &hi[1], lambda_pref, -33554432LL, 0,
+                             &s_line, &lam) != 0U) {
+            ok = 1U;
+        } else {
+            const int64_t minus_p[3] = { -p[0], -p[1], -p[2] };
+            if (golden_boom_fx_exact(minus_p, n, &lo[1], &hi[1], lambda_pref,
+                                 -33554432LL, -GOLDEN_BOOM_FX_ONE, &s_line, &lam) != 0U) {
+                ok = 1U;
+                s_line = -s_line;
+            }
+        }
+        scale = (s_line < 0) ? 0 : GOLDEN_BOOM_FX_ONE;  /* the progress reported: none, or all */
+    }
     if ((ok == 0U) && (limited != 0U)) {
         deviated = 1U;
         scale = 0;
@@ -882,11 +899,24 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
             if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
                 slew = golden_boom_fx_clamp(sr, lo[0], hi[0]);
             }
-            golden_boom_fx_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
+            int64_t speed = (int64_t)golden_boom_fx_isqrt((uint64_t)((rd * rd) + (zd * zd)));
+            if (speed > 0) {  /* along the command and across it, weighted (_line_rows) */
+                int64_t rows[2][3];
+                int64_t ur = golden_boom_fx_ratio(rd, speed, 1U);
+                int64_t uz = golden_boom_fx_ratio(zd, speed, 1U);
+                for (i = 0U; i < 3U; i++) {
+                    rows[0][i] = golden_boom_fx_mul(ur, jac[0][i]) + golden_boom_fx_mul(uz, jac[1][i]);
+                    rows[1][i] = 10LL * (golden_boom_fx_mul(uz, jac[0][i])
+                                                            - golden_boom_fx_mul(ur, jac[1][i]));
+                }
+                golden_boom_fx_box_lsq(rows, speed, 0, &lo[1], &hi[1], planar);
+            } else {
+                golden_boom_fx_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
+            }
         }
     } else {
         for (i = 0U; i < 3U; i++) {
-            planar[i] = golden_boom_fx_clamp(golden_boom_fx_mul(scale, p[i]) + golden_boom_fx_mul(lam, n[i]),
+            planar[i] = golden_boom_fx_clamp(golden_boom_fx_mul(s_line, p[i]) + golden_boom_fx_mul(lam, n[i]),
                                          lo[i + 1U], hi[i + 1U]);
         }
         if (((flags & GOLDEN_BOOM_STEP_SINGULAR) != 0U) && ((rd != 0) || (zd != 0))) {

@@ -396,6 +396,8 @@ VAR CONSTANT
     AT_LIMIT : REAL := 0.999998987;
     FEASIBLE_EPS : REAL := 9.99999997E-07;
     BIG : REAL := 3.0E+38; (* stands for infinity *)
+    ON_LINE_SCALE : REAL := 2.0; (* boomtool.core.control.ON_LINE_SCALE *)
+    OFF_LINE_WEIGHT : REAL := 10.0; (* control.OFF_LINE_WEIGHT *)
 END_VAR
 VAR
     (* the step memory *)
@@ -415,6 +417,11 @@ VAR
     zd : REAL;
     sr : REAL;
     p : ARRAY[0..2] OF REAL;
+    pp : ARRAY[0..2] OF REAL;
+    sgn : REAL;
+    s_line : REAL;
+    attempt : DINT;
+    released : BOOL;
     n : ARRAY[0..2] OF REAL;
     lo : ARRAY[0..3] OF REAL;
     hi : ARRAY[0..3] OF REAL;
@@ -644,120 +651,156 @@ slew := LIMIT(lo[0], sr, hi[0]);
  * lo <= s p + lambda n <= hi (and the half-planes), then the lambda nearest lambda_pref; each
  * constraint is a lower line lambda >= a + b s, an upper line lambda <= a + b s or a bound on s,
  * and each (lower, upper) pair bounds s from above or below (docs/control.md) *)
-n_lo := 0;
-n_hi := 0;
-s_top := slew_cap;
-s_low := slew_min;
-lam_lo := -BIG;
-lam_hi := BIG;
-feasible := TRUE;
-FOR i := 0 TO 2 DO
-    IF ABS(n[i]) <= NULL_EPS THEN
-        top := s_top;
-        bottom := s_low;
-        IF p[i] > 0.0 THEN
-            top := hi[i + 1] / p[i];
-            bottom := lo[i + 1] / p[i];
-        ELSIF p[i] < 0.0 THEN
-            top := lo[i + 1] / p[i];
-            bottom := hi[i + 1] / p[i];
-        ELSIF (lo[i + 1] > 0.0) OR (hi[i + 1] < 0.0) THEN
-            feasible := FALSE;
-        END_IF;
-        IF top < s_top THEN
-            s_top := top;
-        END_IF;
-        IF bottom > s_low THEN
-            s_low := bottom;
-        END_IF;
-    ELSE
-        u := -p[i] / n[i];
-        low_b[n_lo] := u;
-        up_b[n_hi] := u;
-        IF n[i] > 0.0 THEN
-            low_a[n_lo] := lo[i + 1] / n[i];
-            up_a[n_hi] := hi[i + 1] / n[i];
+released := (rd = 0.0) AND (zd = 0.0) AND (sr = 0.0);
+s_line := 0.0;
+FOR attempt := 0 TO 2 DO
+    (* 0: the largest s in [slew_min, slew_cap]; when none is feasible with acceleration
+     * limits (a reversal, a command cut faster than the joints brake) the tip stays on the
+     * line through it: 1, the nearest s below 0; 2, the nearest above 1 (-p, s in [-big, -1]) *)
+    IF (attempt = 0) OR ((NOT ok) AND limited AND (NOT released) AND (NOT couple_slew)) THEN
+        sgn := 1.0;
+        IF attempt = 0 THEN
+            s_top := slew_cap;
+            s_low := slew_min;
+        ELSIF attempt = 1 THEN
+            s_top := 0.0;
+            s_low := -ON_LINE_SCALE;
         ELSE
-            low_a[n_lo] := hi[i + 1] / n[i];
-            up_a[n_hi] := lo[i + 1] / n[i];
+            sgn := -1.0;
+            s_top := -1.0;
+            s_low := -ON_LINE_SCALE;
         END_IF;
-        n_lo := n_lo + 1;
-        n_hi := n_hi + 1;
-    END_IF;
-END_FOR;
-FOR j := 0 TO n_planes - 1 DO
-    IF ABS(plane_b[j]) <= NULL_EPS THEN
-        IF (plane_a[j] > 0.0) AND ((plane_c[j] / plane_a[j]) < s_top) THEN
-            s_top := plane_c[j] / plane_a[j];
-        ELSIF (plane_a[j] < 0.0) AND ((plane_c[j] / plane_a[j]) > s_low) THEN
-            s_low := plane_c[j] / plane_a[j];
-        ELSIF (plane_a[j] = 0.0) AND (plane_c[j] < 0.0) THEN
-            feasible := FALSE;
-        END_IF;
-    ELSIF plane_b[j] > 0.0 THEN
-        up_a[n_hi] := plane_c[j] / plane_b[j];
-        up_b[n_hi] := -plane_a[j] / plane_b[j];
-        n_hi := n_hi + 1;
-    ELSE
-        low_a[n_lo] := plane_c[j] / plane_b[j];
-        low_b[n_lo] := -plane_a[j] / plane_b[j];
-        n_lo := n_lo + 1;
-    END_IF;
-END_FOR;
-FOR i := 0 TO n_lo - 1 DO
-    FOR j := 0 TO n_hi - 1 DO
-        ds := low_b[i] - up_b[j];
-        tol := PARALLEL_EPS * (1.0 + ABS(low_b[i]) + ABS(up_b[j]));
-        IF ds > tol THEN
-            u := (up_a[j] - low_a[i]) / ds;
-            IF u < s_top THEN
-                s_top := u;
+        FOR i := 0 TO 2 DO
+            pp[i] := sgn * p[i];
+        END_FOR;
+        n_lo := 0;
+        n_hi := 0;
+        lam_lo := -BIG;
+        lam_hi := BIG;
+        feasible := TRUE;
+        FOR i := 0 TO 2 DO
+            IF ABS(n[i]) <= NULL_EPS THEN
+                top := s_top;
+                bottom := s_low;
+                IF pp[i] > 0.0 THEN
+                    top := hi[i + 1] / pp[i];
+                    bottom := lo[i + 1] / pp[i];
+                ELSIF pp[i] < 0.0 THEN
+                    top := lo[i + 1] / pp[i];
+                    bottom := hi[i + 1] / pp[i];
+                ELSIF (lo[i + 1] > 0.0) OR (hi[i + 1] < 0.0) THEN
+                    feasible := FALSE;
+                END_IF;
+                IF top < s_top THEN
+                    s_top := top;
+                END_IF;
+                IF bottom > s_low THEN
+                    s_low := bottom;
+                END_IF;
+            ELSE
+                u := -pp[i] / n[i];
+                low_b[n_lo] := u;
+                up_b[n_hi] := u;
+                IF n[i] > 0.0 THEN
+                    low_a[n_lo] := lo[i + 1] / n[i];
+                    up_a[n_hi] := hi[i + 1] / n[i];
+                ELSE
+                    low_a[n_lo] := hi[i + 1] / n[i];
+                    up_a[n_hi] := lo[i + 1] / n[i];
+                END_IF;
+                n_lo := n_lo + 1;
+                n_hi := n_hi + 1;
             END_IF;
-        ELSIF ds < -tol THEN
-            u := (up_a[j] - low_a[i]) / ds;
-            IF u > s_low THEN
-                s_low := u;
+        END_FOR;
+        FOR j := 0 TO n_planes - 1 DO
+            IF ABS(plane_b[j]) <= NULL_EPS THEN
+                IF ((sgn * plane_a[j]) > 0.0) AND ((plane_c[j] / (sgn * plane_a[j])) < s_top) THEN
+                    s_top := plane_c[j] / (sgn * plane_a[j]);
+                ELSIF ((sgn * plane_a[j]) < 0.0) AND ((plane_c[j] / (sgn * plane_a[j])) > s_low) THEN
+                    s_low := plane_c[j] / (sgn * plane_a[j]);
+                ELSIF ((sgn * plane_a[j]) = 0.0) AND (plane_c[j] < 0.0) THEN
+                    feasible := FALSE;
+                END_IF;
+            ELSIF plane_b[j] > 0.0 THEN
+                up_a[n_hi] := plane_c[j] / plane_b[j];
+                up_b[n_hi] := -(sgn * plane_a[j]) / plane_b[j];
+                n_hi := n_hi + 1;
+            ELSE
+                low_a[n_lo] := plane_c[j] / plane_b[j];
+                low_b[n_lo] := -(sgn * plane_a[j]) / plane_b[j];
+                n_lo := n_lo + 1;
             END_IF;
-        ELSIF low_a[i] > (up_a[j] + (FEASIBLE_EPS * (1.0 + ABS(low_a[i]) + ABS(up_a[j])))) THEN
+        END_FOR;
+        FOR i := 0 TO n_lo - 1 DO
+            FOR j := 0 TO n_hi - 1 DO
+                ds := low_b[i] - up_b[j];
+                tol := PARALLEL_EPS * (1.0 + ABS(low_b[i]) + ABS(up_b[j]));
+                IF ds > tol THEN
+                    u := (up_a[j] - low_a[i]) / ds;
+                    IF u < s_top THEN
+                        s_top := u;
+                    END_IF;
+                ELSIF ds < -tol THEN
+                    u := (up_a[j] - low_a[i]) / ds;
+                    IF u > s_low THEN
+                        s_low := u;
+                    END_IF;
+                ELSIF low_a[i] > (up_a[j] + (FEASIBLE_EPS * (1.0 + ABS(low_a[i]) + ABS(up_a[j])))) THEN
+                    feasible := FALSE;
+                END_IF;
+            END_FOR;
+        END_FOR;
+        IF (NOT feasible) OR NOT (s_low <= (s_top + (FEASIBLE_EPS * (1.0 + MIN(ABS(s_top), 1.0E+30)))))
+                THEN
             feasible := FALSE;
+        ELSE
+            IF s_top < s_low THEN
+                s_top := s_low;
+            END_IF;
+            FOR i := 0 TO n_lo - 1 DO
+                line := low_a[i] + (low_b[i] * s_top);
+                IF line > lam_lo THEN
+                    lam_lo := line;
+                END_IF;
+            END_FOR;
+            FOR j := 0 TO n_hi - 1 DO
+                line := up_a[j] + (up_b[j] * s_top);
+                IF line < lam_hi THEN
+                    lam_hi := line;
+                END_IF;
+            END_FOR;
+            IF lam_lo > lam_hi THEN
+                lam := 0.5 * (lam_lo + lam_hi);
+            ELSIF lambda_pref < lam_lo THEN
+                lam := lam_lo;
+            ELSIF lambda_pref > lam_hi THEN
+                lam := lam_hi;
+            ELSE
+                lam := lambda_pref;
+            END_IF;
+            IF NOT golden_boom_finite(lam) THEN
+                lam := 0.0;
+            END_IF;
+            s_line := sgn * s_top;
         END_IF;
-    END_FOR;
+        IF attempt = 0 THEN
+            IF feasible THEN
+                scale := s_line;
+            ELSE
+                scale := slew_min;
+                lam := 0.0;
+                ok := FALSE;
+            END_IF;
+        ELSIF feasible THEN
+            ok := TRUE;
+            IF s_line < 0.0 THEN (* the progress reported: none, or all of it *)
+                scale := 0.0;
+            ELSE
+                scale := 1.0;
+            END_IF;
+        END_IF;
+    END_IF;
 END_FOR;
-IF (NOT feasible) OR NOT (s_low <= (s_top + (FEASIBLE_EPS * (1.0 + MIN(ABS(s_top), 1.0E+30)))))
-        THEN
-    scale := slew_min;
-    lam := 0.0;
-    ok := FALSE;
-ELSE
-    IF s_top < s_low THEN
-        s_top := s_low;
-    END_IF;
-    FOR i := 0 TO n_lo - 1 DO
-        line := low_a[i] + (low_b[i] * s_top);
-        IF line > lam_lo THEN
-            lam_lo := line;
-        END_IF;
-    END_FOR;
-    FOR j := 0 TO n_hi - 1 DO
-        line := up_a[j] + (up_b[j] * s_top);
-        IF line < lam_hi THEN
-            lam_hi := line;
-        END_IF;
-    END_FOR;
-    IF lam_lo > lam_hi THEN
-        lam := 0.5 * (lam_lo + lam_hi);
-    ELSIF lambda_pref < lam_lo THEN
-        lam := lam_lo;
-    ELSIF lambda_pref > lam_hi THEN
-        lam := lam_hi;
-    ELSE
-        lam := lambda_pref;
-    END_IF;
-    IF NOT golden_boom_finite(lam) THEN
-        lam := 0.0;
-    END_IF;
-    scale := s_top;
-END_IF;
 jac0[0] := (D1 * c1) + (reach * c12);
 jac0[1] := reach * c12;
 jac0[2] := s12;
@@ -791,9 +834,24 @@ IF (NOT ok) AND limited THEN
         IF couple_slew THEN (* the slew leaves the tip command *)
             slew := LIMIT(lo[0], sr, hi[0]);
         END_IF;
-        (* argmin |J v - (rd, zd)|^2 over lo <= v <= hi (boomtool.core.control.box_least_squares):
+        (* argmin |J v - (tr, tz)|^2 over lo <= v <= hi (boomtool.core.control.box_least_squares):
          * a face (one joint at a bound, the other two exact) or else an edge (two at bounds,
          * the third by 1-D least squares, clipped); the first exact face ends the search *)
+        (* along the command and across it, the across weighted (control._line_rows) *)
+        tr := SQRT((rd * rd) + (zd * zd));
+        tz := 0.0;
+        IF tr > 0.0 THEN
+            u := rd / tr;
+            v := zd / tr;
+            FOR i := 0 TO 2 DO
+                w := (u * jac0[i]) + (v * jac1[i]);
+                jac1[i] := OFF_LINE_WEIGHT * ((v * jac0[i]) - (u * jac1[i]));
+                jac0[i] := w;
+            END_FOR;
+        ELSE
+            tr := rd;
+            tz := zd;
+        END_IF;
         best_err := BIG;
         done := FALSE;
         FOR i := 0 TO 2 DO
@@ -821,8 +879,8 @@ IF (NOT ok) AND limited THEN
                             ELSE
                                 bound := hi[free_j + 1];
                             END_IF;
-                            rr := rd - (cr * bound);
-                            rz := zd - (cz * bound);
+                            rr := tr - (cr * bound);
+                            rz := tz - (cz * bound);
                             vi := ((rr * jac1[jj]) - (jac0[jj] * rz)) / det;
                             vj := ((jac0[ji] * rz) - (rr * jac1[ji])) / det;
                             IF (vi >= lo[ji + 1]) AND (vi <= hi[ji + 1]) AND (vj >= lo[jj + 1])
@@ -848,8 +906,8 @@ IF (NOT ok) AND limited THEN
                             ELSE
                                 bj := hi[jj + 1];
                             END_IF;
-                            rr := rd - (jac0[ji] * bi) - (jac0[jj] * bj);
-                            rz := zd - (jac1[ji] * bi) - (jac1[jj] * bj);
+                            rr := tr - (jac0[ji] * bi) - (jac0[jj] * bj);
+                            rz := tz - (jac1[ji] * bi) - (jac1[jj] * bj);
                             IF cn > 0.0 THEN
                                 v := ((cr * rr) + (cz * rz)) / cn;
                             ELSE
@@ -873,7 +931,7 @@ IF (NOT ok) AND limited THEN
     END_IF;
 ELSE
     FOR i := 0 TO 2 DO
-        planar[i] := LIMIT(lo[i + 1], (scale * p[i]) + (lam * n[i]), hi[i + 1]);
+        planar[i] := LIMIT(lo[i + 1], (s_line * p[i]) + (lam * n[i]), hi[i + 1]);
     END_FOR;
     IF ((flags AND FLAG_SINGULAR) <> 0) AND (((rd * rd) + (zd * zd)) > 0.0) THEN
         (* P is only approximate in the singular band: never move the tip against the command;
