@@ -100,11 +100,11 @@ def test_offsets_are_in_the_st_exactly_when_the_spec_has_them(boom):
              "TIP_NORMAL": g.extension_offset + g.tool_normal, "TOOL_ALONG": g.tool_along}
     if not g.has_offsets:
         assert not any(n in text for n in (*names, "LATERAL_OFFSET", "sin_elbow", "radius"))
-        assert "s2 := SIN(q[2]);" in text
+        assert "s2 := SIN(qp[2]);" in text
         return
     for name, value in names.items():
         assert f"    {name} : REAL := {st_real(value)};" in text, name
-    assert "s2 := SIN(q[2]);" not in text and "den := (br * wz) - (bz * wr);" in text
+    assert "s2 := SIN(qp[2]);" not in text and "den := (br * wz) - (bz * wr);" in text
     if g.lateral_offset != 0.0:
         assert f"LATERAL_OFFSET : REAL := {st_real(g.lateral_offset)};" in text
         assert "tangential := radius * sr;" in text

@@ -154,8 +154,7 @@ def test_an_inward_push_reaches_the_stops_slowly_only_when_braking_on_the_predic
 # ---------------------------------------------------------------- the exporters
 
 
-@pytest.mark.parametrize("options, step", [({"target": "st"}, "Structured Text"),
-                                           ({"storage": "int16"}, "fixed-point")])
+@pytest.mark.parametrize("options, step", [({"storage": "int16"}, "fixed-point")])
 def test_steps_without_the_valve_model_refuse_it_before_any_work(truck, tmp_path, options,
                                                                  step):
     from boomtool.adapters.export.package import export_target
@@ -179,3 +178,16 @@ def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
     memory = [c for c in res.verification.checks if "with memory" in c.name]
     assert memory and all(c.passed for c in memory)
     assert math.isfinite(memory[0].worst)
+
+
+@pytest.mark.slow  # the ST export with --verify (the ST interpreter): about 40 s
+def test_the_st_step_carries_the_valve_model_back_to_back(truck, tmp_path):
+    from boomtool.adapters.export.package import export_target
+
+    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", target="st",
+                        verify=True)
+    assert res.verification is not None and res.verification.passed, res.verification
+    text = (tmp_path / "out" / f"{res.package.prefix}.st").read_text()
+    assert "mem_pipe[i] := valve_delay[i] * w;" in text and "valve_dead_band :" in text
+    params = (tmp_path / "out" / f"{res.package.prefix}_parameters.csv").read_text()
+    assert "valve_lag[0],slew,s,0.0799999982," in params  # float32 of 80 ms

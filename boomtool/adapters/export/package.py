@@ -8,7 +8,7 @@ from pathlib import Path
 
 from boomtool.adapters.export.a2l import a2l_for_c, a2l_for_st
 from boomtool.adapters.export.c_code import CPackage, build_c_package
-from boomtool.adapters.export.fixed_step import check_supported, refuse_valve_model
+from boomtool.adapters.export.fixed_step import check_supported
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.export.st import StPackage, build_st_package, parameter_list
 from boomtool.adapters.export.verify import VerifyReport, verify_package
@@ -244,9 +244,7 @@ def export_target(spec: BoomSpec, out_dir: Path, options: ExportOptions | None =
     ``options.target``; ``fields`` as for :func:`export_c`."""
     options = export_options(options, fields)
     # refusals that depend only on the spec and the options, before any work
-    if options.target == "st":
-        refuse_valve_model(spec, "the Structured Text step (--target st)")
-    elif options.storage == "int16":
+    if options.target == "c" and options.storage == "int16":
         check_supported(spec)
     if options.target == "st":
         if options.storage != "float32":

@@ -172,9 +172,10 @@ def _st_literals(c_text: str) -> str:
 
 #: The step's calibratable VAR_INPUTs in declaration order (names of
 #: :func:`boomtool.adapters.export.calibration.calibration_params`; pump_flow only with hydraulics,
-#: tip_accel / tip_jerk only with a tip ramp).
+#: the valve model's only with valve data, tip_accel / tip_jerk only with a tip ramp).
 ST_CALIBRATABLES = ("lower", "upper", "speed_pos", "speed_neg", "accel", "decel", "braking",
-                    "gain", "share", "pump_flow", "tip_accel", "tip_jerk")
+                    "gain", "share", "pump_flow", "valve_lag", "valve_delay", "valve_dead_band",
+                    "tip_accel", "tip_jerk")
 
 #: SI unit (what the ST holds) of each display unit of a calibratable (the A2L's unit).
 _SI_UNITS = {"deg": "rad", "deg/s": "rad/s", "deg/s^2": "rad/s^2", "L/min": "m^3/s"}

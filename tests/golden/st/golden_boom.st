@@ -416,6 +416,8 @@ VAR
     rd : REAL;
     zd : REAL;
     sr : REAL;
+    qp : ARRAY[0..3] OF REAL; (* the joints as the law sees them (predicted) *)
+    q_box : REAL;
     p : ARRAY[0..2] OF REAL;
     pp : ARRAY[0..2] OF REAL;
     sgn : REAL;
@@ -512,10 +514,13 @@ END_IF;
 saturated := 0;
 blocked := 0;
 flags := 0;
+FOR i := 0 TO 3 DO
+    qp[i] := q[i];
+END_FOR;
 IF NOT (golden_boom_finite(q[0]) AND golden_boom_finite(q[1]) AND golden_boom_finite(q[2])
         AND golden_boom_finite(q[3]) AND golden_boom_finite(r_dot) AND golden_boom_finite(z_dot)
         AND golden_boom_finite(slew_rate) AND golden_boom_finite(dt) AND (dt > 0.0))
-        OR ((D2 + q[3]) < MIN_REACH) THEN
+        OR ((D2 + qp[3]) < MIN_REACH) THEN
     (* a sensor fault (the tip at the jib joint) or a bad input: stop *)
     FOR i := 0 TO 3 DO
         speed[i] := 0.0;
@@ -528,13 +533,13 @@ IF NOT (golden_boom_finite(q[0]) AND golden_boom_finite(q[1]) AND golden_boom_fi
     flags := FLAG_INPUT_INVALID;
     RETURN;
 END_IF;
-reach := D2 + q[3];
-s1 := SIN(q[1]);
-c1 := COS(q[1]);
-s12 := SIN(q[1] + q[2]);
-c12 := COS(q[1] + q[2]);
-s2 := SIN(q[2]);
-c2 := COS(q[2]);
+reach := D2 + qp[3];
+s1 := SIN(qp[1]);
+c1 := COS(qp[1]);
+s12 := SIN(qp[1] + qp[2]);
+c12 := COS(qp[1] + qp[2]);
+s2 := SIN(qp[2]);
+c2 := COS(qp[2]);
 r := (D1 * s1) + (reach * s12);
 z := D0 + (D1 * c1) + (reach * c12);
 rd := r_dot;
@@ -549,6 +554,7 @@ n_planes := 0;
 ok := TRUE;
 limited := FALSE;
 deviated := FALSE;
+released := (rd = 0.0) AND (zd = 0.0) AND (sr = 0.0);
 (* the law's schedule: d3 and the gradient of the d3 table's bilinear surface *)
 sched(r := r, z := z);
 flags := sched.flags;
@@ -577,19 +583,20 @@ n[2] := n[2] / norm;
 (* speed boxes: braking speed (with an acceleration limit) or braking zone; then the
  * acceleration boxes around the previous speeds *)
 FOR i := 0 TO 3 DO
+    q_box := qp[i];
     IF (accel[i] > 0.0) AND (dt > 0.0) THEN
         (* braking at the deceleration limit b: the braking speed exceeds v wherever
          * 2 b (d - v dt) >= v^2: skip its root there *)
         bdec := golden_boom_decel_of(accel := accel[i], decel := decel[i]);
         w := 2.0 * bdec;
-        u := q[i] - lower[i];
+        u := q_box - lower[i];
         v := speed_neg[i];
         IF (w * (u - (v * dt))) >= (v * v) THEN
             box_lo[i] := -v;
         ELSE
             box_lo[i] := -MIN(v, golden_boom_braking_speed(distance := u, accel := bdec, dt := dt));
         END_IF;
-        u := upper[i] - q[i];
+        u := upper[i] - q_box;
         v := speed_pos[i];
         IF (w * (u - (v * dt))) >= (v * v) THEN
             box_hi[i] := v;
@@ -597,8 +604,8 @@ FOR i := 0 TO 3 DO
             box_hi[i] := MIN(v, golden_boom_braking_speed(distance := u, accel := bdec, dt := dt));
         END_IF;
     ELSE
-        box_lo[i] := -speed_neg[i] * golden_boom_taper(distance := q[i] - lower[i], width := braking[i]);
-        box_hi[i] := speed_pos[i] * golden_boom_taper(distance := upper[i] - q[i], width := braking[i]);
+        box_lo[i] := -speed_neg[i] * golden_boom_taper(distance := q_box - lower[i], width := braking[i]);
+        box_hi[i] := speed_pos[i] * golden_boom_taper(distance := upper[i] - q_box, width := braking[i]);
     END_IF;
     lo[i] := box_lo[i];
     hi[i] := box_hi[i];
@@ -627,7 +634,7 @@ END_FOR;
 (* the d3 tracking term, limited to share x the commanded tip speed (stop on release) *)
 tangential := r * sr;
 cap := share * SQRT((rd * rd) + (zd * zd) + (tangential * tangential));
-track := LIMIT(-cap, gain * (sched.d3 - q[3]), cap);
+track := LIMIT(-cap, gain * (sched.d3 - qp[3]), cap);
 lambda_pref := track / n[2];
 IF couple_slew THEN
     IF sr > 0.0 THEN
@@ -651,7 +658,6 @@ slew := LIMIT(lo[0], sr, hi[0]);
  * lo <= s p + lambda n <= hi (and the half-planes), then the lambda nearest lambda_pref; each
  * constraint is a lower line lambda >= a + b s, an upper line lambda <= a + b s or a bound on s,
  * and each (lower, upper) pair bounds s from above or below (docs/control.md) *)
-released := (rd = 0.0) AND (zd = 0.0) AND (sr = 0.0);
 s_line := 0.0;
 FOR attempt := 0 TO 2 DO
     (* 0: the largest s in [slew_min, slew_cap]; when none is feasible with acceleration
