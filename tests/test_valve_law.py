@@ -21,7 +21,6 @@ from boomtool.core.control import (
     undelivered,
     valve_commands,
 )
-from boomtool.core.errors import ExportError
 from boomtool.core.plant import Plant, ValveDynamics, integrate
 
 from .conftest import BOOMS
@@ -154,19 +153,6 @@ def test_an_inward_push_reaches_the_stops_slowly_only_when_braking_on_the_predic
 # ---------------------------------------------------------------- the exporters
 
 
-@pytest.mark.parametrize("options, step", [({"storage": "int16"}, "fixed-point")])
-def test_steps_without_the_valve_model_refuse_it_before_any_work(truck, tmp_path, options,
-                                                                 step):
-    from boomtool.adapters.export.package import export_target
-
-    spec = with_valves(truck, 0.08, 0.03, 0.05)
-    with pytest.raises(ExportError, match=rf"joints\.slew\.valve_lag_s = 0.08: the {step}"):
-        export_target(spec, tmp_path / "out", **options)
-    assert not (tmp_path / "out").exists()
-    # with braking on the measured position the law has no valve model: nothing to refuse
-    assert with_valves(truck, 0.08, 0.03, 0.05, "measured").control.braking == "measured"
-
-
 @pytest.mark.slow  # a full float export with --verify: about 15 s
 def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
     from boomtool.adapters.export.package import export_target
@@ -191,3 +177,14 @@ def test_the_st_step_carries_the_valve_model_back_to_back(truck, tmp_path):
     assert "mem_pipe[i] := valve_delay[i] * w;" in text and "valve_dead_band :" in text
     params = (tmp_path / "out" / f"{res.package.prefix}_parameters.csv").read_text()
     assert "valve_lag[0],slew,s,0.0799999982," in params  # float32 of 80 ms
+
+
+@pytest.mark.slow  # the int16 export with --verify: about 20 s
+def test_the_int16_step_carries_the_valve_model_back_to_back(truck, tmp_path):
+    from boomtool.adapters.export.package import export_target
+
+    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", storage="int16",
+                        verify=True)
+    assert res.verification is not None and res.verification.passed, res.verification
+    step = (tmp_path / "out" / f"{res.package.prefix}_step.c").read_text()
+    assert "_fx_advance_valves(mem, out->speed);" in step and "_fx_valve_speed(" in step

@@ -22,7 +22,7 @@ from typing import cast
 import numpy as np
 
 from boomtool.core import control
-from boomtool.core.control import OFF_LINE_WEIGHT, ON_LINE_SCALE, Controller
+from boomtool.core.control import BRAKING_MARGIN, OFF_LINE_WEIGHT, ON_LINE_SCALE, Controller
 from boomtool.core.errors import ExportError
 from boomtool.core.schedule import Schedule
 from boomtool.core.spec import GEOMETRY_OFFSETS, JOINT_NAMES, BoomSpec
@@ -49,24 +49,6 @@ SIN_INTERVALS = 512
 STEP_BOUND = 2e-4
 
 
-def refuse_valve_model(spec: BoomSpec, step: str) -> None:
-    """ExportError naming the first joint whose valve model (``valve_lag``, ``valve_delay``,
-    ``valve_dead_band``, used by the law unless ``control.braking: measured``) ``step`` does
-    not carry: it would brake on the measured position and stop late behind its valves."""
-    if spec.control.braking == "measured":
-        return
-    for name in JOINT_NAMES:
-        j = spec.joints[name]
-        for key, value in (("valve_lag_s", j.valve_lag), ("valve_delay_s", j.valve_delay),
-                           ("valve_dead_band_fraction", j.valve_dead_band)):
-            if value:
-                raise ExportError(
-                    f"{spec.name}: joints.{name}.{key} = {value:g}: {step} has no valve model "
-                    "(braking ahead of valve lag and delay, the dead-band jump); export the "
-                    "float C step, or set control.braking: measured to brake on the measured "
-                    "position")
-
-
 def check_supported(spec: BoomSpec) -> None:
     """ExportError for what the integer step does not implement and would silently change
     (the tip ramp, ``control.tip_accel`` / ``tip_jerk``) and for constants beyond the ranges
@@ -76,7 +58,6 @@ def check_supported(spec: BoomSpec) -> None:
             raise ExportError(f"{spec.name}: control.{key} is set: the fixed-point control "
                               "step (--fixed int16) has no tip ramp; ramp the command before "
                               "the step, or export the float32 step")
-    refuse_valve_model(spec, "the fixed-point control step (--fixed int16)")
     for offset in GEOMETRY_OFFSETS:
         value = getattr(spec.geometry, offset)
         if not abs(value) <= OFFSET_MAX:
@@ -185,7 +166,10 @@ def step_context(spec: BoomSpec, tables: ScheduleTables, fixed: FixedTables,
     step = [raw_down(a * DT) if on else 0 for a, on in zip(given.accel, accel_on, strict=True)]
     brake = [raw_down(b * DT) if on else 0
              for b, on in zip(given.decel_limits, accel_on, strict=True)]
-    unit = [round(b * DT * 2.0**24) for b in brake]  # b dt^2 in Q48 of the compiled b dt
+    # the braking curve's step: b dt, or min(a, b) dt with a valve model (braking_decel)
+    box = [raw_down(b * DT) if on else 0
+           for b, on in zip(given.braking_decel, accel_on, strict=True)]
+    unit = [round(b * DT * 2.0**24) for b in box]  # b dt^2 in Q48 of the compiled b dt
     geo = spec.geometry
     reach_lo = [raw(lo) for lo, _ in ctrl.braking_reach]
     reach_hi = [raw(hi) for _, hi in ctrl.braking_reach]
@@ -198,6 +182,16 @@ def step_context(spec: BoomSpec, tables: ScheduleTables, fixed: FixedTables,
             "frac": FRAC, "one": ONE, "dt_ms": DT * 1000.0,
             # the on-line fallback's s range and the least-squares weight (control.saturate)
             "on_line_scale": f"{raw(ON_LINE_SCALE)}LL",
+            # the valve model (control.advance_valves) and the dead-band jump
+            "valve": given.valve_model, "dead_band": any(given.valve_dead_band),
+            "valve_lag": row([raw(v) for v in given.valve_lag]),
+            "valve_delay": row([raw(v) for v in given.valve_delay]),
+            "inv_delay_dt": row([raw(1.0 / (v + DT)) for v in given.valve_delay]),
+            "inv_lag_dt": row([raw(1.0 / (v + DT)) for v in given.valve_lag]),
+            "window": row([raw(w) for w in given.reversal_window]),
+            "box_step": row(box), "dt_q": f"{raw(DT)}LL",
+            "margin_less_one": f"{raw(BRAKING_MARGIN - 1.0)}LL",
+            "dead_band_q": row([raw(b) for b in given.valve_dead_band]),
             "off_line_weight": f"{int(OFF_LINE_WEIGHT)}LL",
             "d0": raw(spec.geometry.column_height), "d1": raw(spec.geometry.boom_length),
             "d2": raw(spec.geometry.jib_length),

@@ -590,15 +590,17 @@ class FixedCases:
     memory: np.ndarray
     prev: np.ndarray
     ref: np.ndarray
+    states: tuple = ()  # per row the reference's whole memory before it (StepState) or None
 
     def __len__(self) -> int:
         return len(self.kind)
 
     def case(self, k: int) -> tuple:
-        """Row k as (q raw, cmd raw, couple, previous speeds or None, reference) for
-        :func:`near_boundary` and :func:`_beyond_reach`."""
+        """Row k as (q raw, cmd raw, couple, previous speeds or None, reference, the memory
+        before it or None) for :func:`near_boundary` and :func:`_beyond_reach`."""
         prev = self.prev[k].tolist() if self.memory[k] else None
-        return self.q[k], self.cmd[k], int(self.couple[k]), prev, self.ref[k]
+        memory = self.states[k] if self.memory[k] and self.states else None
+        return self.q[k], self.cmd[k], int(self.couple[k]), prev, self.ref[k], memory
 
 
 #: width of one integer field in the harness lines: a space, the sign and 10 digits
@@ -675,12 +677,14 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
     kinds: list[int] = []
     prevs: list[list[float]] = []
     refs: list[list[float]] = []
+    states: list[StepState | None] = []
 
     def add(kind: str, q, cmd, couple: int, state: StepState | None, tag: int = 0) -> None:
         qr, cr = to_raw_array(q), to_raw_array(cmd)
         letters.append(ord(kind))
         values.append(np.concatenate([qr, cr, [couple]]))
         prevs.append([0.0] * 4 if state is None else list(state.speed))
+        states.append(None if state is None else state.copy())
         # memoryless rows: all at once at the end (control_steps)
         refs.append([0.0] * 5 if state is None else _fx_reference(ctrl, qr, cr, couple, state))
         kinds.append(tag)
@@ -689,6 +693,7 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
         letters.append(ord("R"))
         values.append(np.zeros(8, dtype=np.int64))
         prevs.append([0.0] * 4)
+        states.append(None)
         refs.append([0.0] * 5)
         kinds.append(1)
         return StepState()
@@ -740,7 +745,7 @@ def fixed_step_cases(spec: BoomSpec, ctrl: Controller, random_states: int = 2000
                                   raw[free, 7] == 1)
     ref[free] = np.column_stack([speeds, scale])
     return FixedCases(fixed_step_text(codes, raw), raw[:, :4], raw[:, 4:7], raw[:, 7],
-                      np.array(kinds), codes == ord("Y"), np.array(prevs), ref)
+                      np.array(kinds), codes == ord("Y"), np.array(prevs), ref, tuple(states))
 
 
 def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.ndarray,
@@ -753,7 +758,8 @@ def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.nd
     small error bound can hold."""
     from boomtool.adapters.export.fixed_step import LSB
 
-    q_raw, c_raw, couple, prev, ref = case
+    q_raw, c_raw, couple, prev, ref = case[:5]
+    memory = case[5] if len(case) > 5 else None  # the valve model's state rides along
     c = [float(v) * LSB for v in c_raw]
     base = tuple(float(v) * LSB for v in q_raw)
     moves = [(i, sign, False) for i in range(4) for sign in (-1.0, 1.0)]
@@ -765,8 +771,9 @@ def near_boundary(ctrl: Controller, case: tuple, tolerance: float, limits: np.nd
         q = (moved[0], moved[1], moved[2], moved[3])
         state = None
         if prev is not None:
-            state = StepState(speed=[v + (sign * tolerance * limits[k] if k == i and in_memory
-                                          else 0.0) for k, v in enumerate(prev)])
+            state = memory.copy() if memory is not None else StepState()
+            state.speed[:] = [v + (sign * tolerance * limits[k] if k == i and in_memory
+                                   else 0.0) for k, v in enumerate(prev)]
         res = control_step(ctrl, q, c[0], c[1], c[2], bool(couple), state)
         if np.max(np.abs(np.array(res.joint_speed) - ref[:4]) / limits) > tolerance:
             return True

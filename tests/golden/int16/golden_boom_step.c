@@ -714,11 +714,13 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
     uint8_t ok = 1U;
     uint8_t limited = 0U;
     uint8_t deviated = 0U;
+    uint8_t released;
     uint32_t i;
 
     for (i = 0U; i < 4U; i++) {
         q[i] = (int64_t)state->q[i];
     }
+    released = ((rd == 0) && (zd == 0) && (sr == 0)) ? 1U : 0U;
     reach = golden_boom_fx_d2 + q[3];
     out->saturated = 0U;
     out->blocked = 0U;
@@ -856,8 +858,7 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
         ok = 0U;
     }
     s_line = scale;
-    if ((ok == 0U) && (limited != 0U) && ((rd != 0) || (zd != 0) || (sr != 0)) &&
-        (cmd->couple_slew == 0U)) {
+    if ((ok == 0U) && (limited != 0U) && (released == 0U) && (cmd->couple_slew == 0U)) {
         /* no progress along the command is reachable: stay on the line through the tip, the
          * nearest s below 0 (braking the old way) or above 1 (control.saturate) */
         if (golden_boom_fx_exact(p, n, &lo[1], &hi[1], lambda_pref, -33554432LL, 0,
