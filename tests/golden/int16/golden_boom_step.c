@@ -900,7 +900,8 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
             if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
                 slew = golden_boom_fx_clamp(sr, lo[0], hi[0]);
             }
-            int64_t speed = (int64_t)golden_boom_fx_isqrt((uint64_t)((rd * rd) + (zd * zd)));
+            int64_t square = (rd * rd) + (zd * zd);
+            int64_t speed = (int64_t)golden_boom_fx_isqrt((uint64_t)square);
             if (speed > 0) {  /* along the command and across it, weighted (_line_rows) */
                 int64_t rows[2][3];
                 int64_t ur = golden_boom_fx_ratio(rd, speed, 1U);
