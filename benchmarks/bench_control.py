@@ -141,6 +141,25 @@ def main() -> None:
             control_step(ctrl, q, c[0], c[1], 0.0, False, state)
 
     results["accel, random"] = per_call_us(run_accel)
+    # ... with the valve model active (issue 27): the realistic truck (lag, delay, dead band),
+    # the same pattern of random states and releases
+    from realistic import realistic_truck  # benchmarks/realistic.py
+
+    valves = realistic_truck(ROOT)
+    ctrl_valves = Controller.from_spec(valves, make_schedule(valves.schedule), "exact")
+    valve_state = StepState()
+    truck_states = [tuple(float(v) for v in rng.uniform(ctrl_valves.lower, ctrl_valves.upper))
+                    for _ in range(64)]
+
+    def run_valves():
+        k = next(count)
+        q, c = truck_states[k & 63], cmds[k & 63]
+        if k % 5 == 0:
+            control_step(ctrl_valves, q, 0.0, 0.0, 0.0, False, valve_state)
+        else:
+            control_step(ctrl_valves, q, 0.5 * c[0], 0.5 * c[1], 0.0, False, valve_state)
+
+    results["valves, random"] = per_call_us(run_valves)
     # ... and along the simulated paper cycle of that boom, the states and commands replayed in
     # order with one state (the limits bind at every start, stop and corner)
     run = simulate(accel_spec).cycles[0]
@@ -165,7 +184,8 @@ def main() -> None:
     print(f"  (accel, random: the state carried across random states, every 5th command a "
           f"release; accel, cycle: the paper cycle replayed, {share:.0%} of its steps at an "
           f"acceleration limit; cycle, no state: the same steps without acceleration limits; "
-          f"control_steps, pump: the pump binds on {bound:.0%} of the rows)")
+          f"control_steps, pump: the pump binds on {bound:.0%} of the rows; valves, random: "
+          f"the truck with ramps and its valve model (issue 27, target <= 12 us))")
     for name, us in results.items():
         base = results["cycle, no state"] if name == "accel, cycle" else results["exact"]
         print(f"  {name:<19} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "

@@ -188,9 +188,12 @@ def fixed_step() -> None:
     one program, same states, thread CPU time (issue 13: <= 250 ns; float <= 200 ns)."""
     print("integer control step vs float32 step (-O2, best of 5, thread CPU time; memoryless | "
           "with memory along a smooth path); target <= 250 ns")
-    for name in ("paper-forwarder.yaml", "paper-forwarder-accel.yaml", "truck-loader.yaml",
-                 "truck-loader-offset.yaml"):
-        spec = load_spec(SPEC.parent / name)
+    from realistic import realistic_truck  # benchmarks/realistic.py
+
+    specs = [load_spec(SPEC.parent / name) for name in (
+        "paper-forwarder.yaml", "paper-forwarder-accel.yaml", "truck-loader.yaml",
+        "truck-loader-offset.yaml")]
+    for spec in [*specs, realistic_truck(SPEC.parent.parent)]:  # the last: the valve model
         t = time_step_pair(spec)
         print(f"  {spec.name:<24} float32 {t[0]:6.1f} | {t[2]:6.1f} ns   integer "
               f"{t[1]:6.1f} | {t[3]:6.1f} ns   ratio {t[1] / t[0]:.2f} | {t[3] / t[2]:.2f}   "

@@ -119,7 +119,9 @@ def test_exact_saturation_matches_linprog(p, n, lo, hi, lam_pref):
     # the λ nearest the preferred one among the feasible λ at the optimum scale
     if not (math.isnan(lam_min) or math.isnan(lam_max)):
         expected = min(max(lam_pref, lam_min), lam_max)
-        assert lam == pytest.approx(expected, abs=1e-6)
+        # (HiGHS's feasibility tolerance is 1e-7 relative, its λ range a few 1e-6 wide on
+        # tiny boxes: a 1 µm/s box once gave λ_max = 1.00003e-6 for an exact 0)
+        assert lam == pytest.approx(expected, abs=2e-6)
 
 
 def test_exact_keeps_the_law_when_feasible():
@@ -321,16 +323,16 @@ def _near(values: list[float]) -> list[float]:
 
 
 def _decision_states(ctrl: Controller, rng: np.random.Generator, count: int):
-    """``count`` random states (up to 10 % beyond each position limit) and commands (up to
-    3 m/s and 1 rad/s, both joystick modes), then the same rows with one coordinate put on one
-    of the step's decision boundaries (and its floating-point neighbours): each position limit,
-    braking-zone and braking-reach edge, the singular band's edges (of the effective elbow) and
-    a stretched or folded jib, the extension at MIN_REACH; zero, pure-slew, tiny and huge
-    commands; NaN and inf readings (positions only without acceleration limits).
+    """``count`` random states (up to 4 % beyond each position limit, inside the sensor window) and
+    commands (up to 3 m/s and 1 rad/s, both joystick modes), then the same rows with one
+    coordinate put on one of the step's decision boundaries (and its floating-point neighbours):
+    each position limit, braking-zone and braking-reach edge, the singular band's edges (of the
+    effective elbow) and a stretched or folded jib, the extension at MIN_REACH; zero, pure-slew,
+    tiny and huge commands; NaN and inf readings (positions only without acceleration limits).
     Returns (q (N, 4), r_dot, z_dot, slew_rate, couple)."""
     lo, hi = np.array(ctrl.lower), np.array(ctrl.upper)
     span = hi - lo
-    q = rng.uniform(lo - 0.1 * span, hi + 0.1 * span, (count, 4))
+    q = rng.uniform(lo - 0.04 * span, hi + 0.04 * span, (count, 4))  # < RANGE_MARGIN
     cmd = rng.uniform(-3.0, 3.0, (count, 3))
     cmd[:, 2] /= 3.0
     couple = rng.integers(0, 2, count).astype(bool)
@@ -428,15 +430,15 @@ def test_control_steps_equal_control_step_bit_for_bit(path, monkeypatch):
 
 
 def _pump_states(ctrl: Controller, rng: np.random.Generator, count: int):
-    """``count`` random states (up to 10 % beyond each position limit), tip commands up to
-    2.5 m/s and slew rates up to 1 rad/s (both joystick modes), then the pump's decision
-    boundaries: each row's command scaled by the scale control_step found for it and that
-    scale's floating-point neighbours (the pump just binding, or just not), cylindrical slew
-    rates whose flow is the whole pump (and neighbours), pure-slew and zero tip commands.
+    """``count`` random states (up to 4 % beyond each position limit, inside the sensor window), tip
+    commands up to 2.5 m/s and slew rates up to 1 rad/s (both joystick modes), then the pump's
+    decision boundaries: each row's command scaled by the scale control_step found for it and
+    that scale's floating-point neighbours (the pump just binding, or just not), cylindrical
+    slew rates whose flow is the whole pump (and neighbours), pure-slew and zero tip commands.
     Returns (q (N, 4), r_dot, z_dot, slew_rate, couple)."""
     lo, hi = np.array(ctrl.lower), np.array(ctrl.upper)
     span = hi - lo
-    q = rng.uniform(lo - 0.1 * span, hi + 0.1 * span, (count, 4))
+    q = rng.uniform(lo - 0.04 * span, hi + 0.04 * span, (count, 4))  # < RANGE_MARGIN
     cmd = rng.uniform(-2.5, 2.5, (count, 3))
     cmd[:, 2] /= 2.5
     couple = rng.integers(0, 2, count).astype(bool)

@@ -188,3 +188,68 @@ def test_the_int16_step_carries_the_valve_model_back_to_back(truck, tmp_path):
     assert res.verification is not None and res.verification.passed, res.verification
     step = (tmp_path / "out" / f"{res.package.prefix}_step.c").read_text()
     assert "_fx_advance_valves(mem, out->speed);" in step and "_fx_valve_speed(" in step
+
+
+# ---------------------------------------------------------------- the step's inputs
+
+
+@pytest.mark.parametrize("dt", [-0.001, 0.0, 1e-20, 3.4e38, 1.0, float("nan")])
+def test_a_period_outside_the_window_stops_the_c_and_the_python_step(truck, tmp_path, dt):
+    """Issue 27: the float C step refused no period; dt = -1 ms with the joystick released
+    commanded full slew speed, a 1 s stall let the slew jump 0 -> 0.35 rad/s. Outside
+    control.DT_MIN .. DT_MAX both steps stop, flag INPUT_INVALID and start again from rest."""
+    from boomtool.adapters.export.package import export_target
+    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.core.control import DT_MAX, DT_MIN
+
+    spec = with_valves(truck, 0.08, 0.03, 0.05)
+    res = export_target(spec, tmp_path / "c", node_values="sampled", max_bytes=3000)
+    exe = compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+    q = "0.1 0.9 1.8 0.6"
+    lines = ["R"] + [f"M {q} 0 0 0.3 0 0.001"] * 300 + [f"M {q} 0 0 0 0 {dt!r}",
+                                                       f"M {q} 0 0 0 0 0.001"]
+    out = run_harness(exe, lines)
+    moving, bad, after = out[-3], out[-2], out[-1]
+    assert abs(float(moving[0])) > 0.05  # the slew was turning
+    assert [float(v) for v in bad[:4]] == [0.0, 0.0, 0.0, 0.0] and int(bad[-1]) & 8, bad
+    assert [float(v) for v in after[:4]] == [0.0, 0.0, 0.0, 0.0]  # from rest, released
+    ctrl = Controller.from_spec(spec)
+    state = StepState(speed=[0.2, 0.0, 0.0, 0.0])
+    told = dataclasses.replace(ctrl, dt=dt)
+    assert not DT_MIN <= dt <= DT_MAX
+    assert control_step(told, (0.1, 0.9, 1.8, 0.6), 0.0, 0.0, 0.0, False, state).joint_speed \
+        == (0.0, 0.0, 0.0, 0.0)
+    assert state.speed == [0.0, 0.0, 0.0, 0.0] and state.pipe == [0.0] * 4
+
+
+def test_a_late_but_valid_period_ramps_within_the_limits(truck):
+    ctrl = Controller.from_spec(with_valves(truck, 0.08, 0.03, 0.05))
+    state = StepState()
+    late = dataclasses.replace(ctrl, dt=0.02)  # a 20 ms stall
+    res = control_step(late, (0.1, 0.9, 1.8, 0.6), 0.0, 0.0, 0.3, False, state)
+    assert 0.0 < res.joint_speed[0] <= RAMPS["slew"][0] * 0.02 + 1e-12
+
+
+@pytest.mark.parametrize("joint, beyond", [(1, 0.06), (3, -0.06), (2, 0.5)])
+def test_a_position_beyond_its_range_is_a_sensor_fault(truck, tmp_path, joint, beyond):
+    """A measured position further than control.RANGE_MARGIN of the travel beyond a limit
+    stops both steps (INPUT_INVALID in the C); within the margin the step runs."""
+    from boomtool.adapters.export.package import export_target
+    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.core.control import RANGE_MARGIN
+
+    ctrl = Controller.from_spec(truck)
+    q = [0.1, 0.9, 1.8, 0.6]
+    travel = ctrl.upper[joint] - ctrl.lower[joint]
+    edge = ctrl.upper[joint] if beyond > 0 else ctrl.lower[joint]
+    q[joint] = edge + beyond * travel
+    res = export_target(truck, tmp_path / "c", node_values="sampled", max_bytes=3000)
+    exe = compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+    out = run_harness(exe, ["S " + " ".join(f"{v!r}" for v in q) + " 0.3 0.1 0 0 0.001"])
+    python = control_step(ctrl, tuple(q), 0.3, 0.1, 0.0)
+    assert abs(beyond) > RANGE_MARGIN
+    assert [float(v) for v in out[0][:4]] == [0.0] * 4 and int(out[0][-1]) & 8
+    assert python.joint_speed == (0.0, 0.0, 0.0, 0.0)
+    q[joint] = edge + math.copysign(0.5 * RANGE_MARGIN * travel, beyond)  # inside the margin
+    out = run_harness(exe, ["S " + " ".join(f"{v!r}" for v in q) + " 0.3 0.1 0 0 0.001"])
+    assert not int(out[0][-1]) & 8

@@ -255,6 +255,13 @@ class Controller(ControllerConstants):
         return tuple(out)
 
     @cached_property
+    def sensor_window(self) -> tuple[tuple[float, float], ...]:
+        """Per joint the measured positions the step accepts [rad | m]: the limits widened by
+        RANGE_MARGIN of the travel (beyond: a sensor fault, the step stops)."""
+        return tuple((lo - RANGE_MARGIN * (hi - lo), hi + RANGE_MARGIN * (hi - lo))
+                     for lo, hi in zip(self.lower, self.upper, strict=True))
+
+    @cached_property
     def braking_decel(self) -> tuple[float, ...]:
         """Per joint the deceleration [rad/s² | m/s²] the braking before a position limit
         plans with: the deceleration limit, or with a valve model the smaller of it and the
@@ -339,6 +346,12 @@ class StepResult(NamedTuple):
     deviated: bool = False
 
 
+#: The control periods [s] the step accepts (the time since its last call): beyond them it
+#: stops, as for any invalid input (a clock fault, a task stalled past any ramp's meaning).
+DT_MIN, DT_MAX = 1e-5, 0.1
+#: A measured position this share of its joint's travel beyond a limit is a sensor fault: the
+#: step stops (the cylinder cannot be there; a software limit a little beyond is not a fault).
+RANGE_MARGIN = 0.05
 #: Weight of the tip's motion across its line against its progress along it in the
 #: least-squares fallback of :func:`saturate` (:func:`_line_rows`).
 OFF_LINE_WEIGHT = 10.0
@@ -853,8 +866,17 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
     λ_pref = 0, p = 0 and exactly zero joint speeds (from rest; with acceleration limits the
     joints first brake to zero at their limits).
     """
+    window = ctrl.sensor_window
+    if not (DT_MIN <= ctrl.dt <= DT_MAX and window[0][0] <= q[0] <= window[0][1]
+            and window[1][0] <= q[1] <= window[1][1] and window[2][0] <= q[2] <= window[2][1]
+            and window[3][0] <= q[3] <= window[3][1]):
+        # a period outside the window or a position sensor beyond its joint's range (NaN
+        # included): stop, as the C's invalid-input path
+        if state is not None:
+            state.reset()
+        return StepResult((0.0, 0.0, 0.0, 0.0), 0.0, (False,) * 4, (False,) * 4, True, 0.0)
     ahead = BRAKING_MARGIN
-    if state is not None and ctrl.valve_model and math.isfinite(q[0] + q[1] + q[2] + q[3]):
+    if state is not None and ctrl.valve_model:
         # the law runs at the predicted joints, q + what the valves still deliver: its
         # commands then add up along the commanded path (d/dt (q + undelivered) = command),
         # and the measured joints follow that path behind the valves (a Smith predictor)
@@ -1254,11 +1276,17 @@ def control_steps(ctrl: Controller, q: np.ndarray, r_dot: np.ndarray, z_dot: np.
     couple = np.asarray(couple_slew, dtype=bool)
     count = len(q)
     speeds, scale = np.zeros((count, 4)), np.zeros(count)
+    window = np.array(ctrl.sensor_window)  # (4, 2)
+    with np.errstate(invalid="ignore"):
+        faulty = ~np.all((q >= window[:, 0]) & (q <= window[:, 1]), axis=1)
     if ctrl.mode == "exact":
         with np.errstate(all="ignore"):  # rows left to control_step may divide by zero
             slow = _batch_rows(ctrl, q, rd, zd, sr, couple, speeds, scale)
     else:
         slow = np.arange(count)
+    if faulty.any():  # a position sensor beyond its joint's range: the step stops
+        speeds[faulty] = 0.0  # (rows left to control_step stop there too)
+        scale[faulty] = 0.0
     for k in slow.tolist():
         qk = q[k].tolist()
         res = control_step(ctrl, (qk[0], qk[1], qk[2], qk[3]), float(rd[k]), float(zd[k]),

@@ -26,6 +26,8 @@ from typing import Protocol
 import numpy as np
 
 from boomtool.core.control import (
+    DT_MAX,
+    DT_MIN,
     Controller,
     SaturationMode,
     StepResult,
@@ -189,6 +191,14 @@ class ScheduleStrategy:
         return control_step(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew, self.state)
 
 
+def check_period(dt: float) -> None:
+    """SimulationError unless ``dt`` [s] is a control period the step accepts
+    (control.DT_MIN .. DT_MAX)."""
+    if not (DT_MIN <= dt <= DT_MAX):
+        raise SimulationError(f"time step dt = {dt!r} s: the control step accepts periods "
+                              f"from {DT_MIN:g} to {DT_MAX:g} s")
+
+
 def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
                    speed: float | None = None, dt: float = 1e-3,
                    schedule: Schedule | None = None,
@@ -199,8 +209,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     strategy: a factory taking the Controller (limits, pump, schedule) and returning the
     :class:`Strategy` to run; default the schedule law. dynamics: the valves (default the
     spec's own, :class:`boomtool.core.plant.ValveDynamics`)."""
-    if not (dt > 0 and math.isfinite(dt)):
-        raise SimulationError(f"time step dt must be a positive number of seconds, not {dt!r}")
+    check_period(dt)
     speed = cycle.speed if speed is None else speed
     if not (speed > 0 and math.isfinite(speed)):
         raise SimulationError(f"tip speed must be a positive number in m/s, not {speed!r}")
@@ -559,6 +568,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         schedule = make_schedule(spec.schedule)
     if trace.mode not in JOYSTICK_MODES:
         raise SimulationError(f"unknown joystick mode {trace.mode!r}")
+    check_period(dt)
     ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     substeps = timing.substeps if timing is not None else 1
     tick = dt / substeps

@@ -305,5 +305,7 @@ def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
         "valve": k.valve_model, "braking_margin": c_float(control.BRAKING_MARGIN),
         "dead_band": any(k.valve_dead_band),
         "on_line_scale": c_float(control.ON_LINE_SCALE),
+        "dt_min": c_float(control.DT_MIN), "dt_max": c_float(control.DT_MAX),
+        "range_margin": c_float(control.RANGE_MARGIN),
         "off_line_weight": c_float(control.OFF_LINE_WEIGHT),
     }

@@ -192,6 +192,10 @@ def step_context(spec: BoomSpec, tables: ScheduleTables, fixed: FixedTables,
             "box_step": row(box), "dt_q": f"{raw(DT)}LL",
             "margin_less_one": f"{raw(BRAKING_MARGIN - 1.0)}LL",
             "dead_band_q": row([raw(b) for b in given.valve_dead_band]),
+            # a measured position beyond these is a sensor fault (Controller.sensor_window;
+            # inside: the Python step's window, rounded inwards)
+            "sensor_lo": row([math.ceil(lo * ONE) for lo, _ in given.sensor_window]),
+            "sensor_hi": row([math.floor(hi * ONE) for _, hi in given.sensor_window]),
             "off_line_weight": f"{int(OFF_LINE_WEIGHT)}LL",
             "d0": raw(spec.geometry.column_height), "d1": raw(spec.geometry.boom_length),
             "d2": raw(spec.geometry.jib_length),

@@ -167,6 +167,12 @@ static const float golden_boom_parallel_eps = 9.99999997e-07f;
 static const float golden_boom_at_limit = 0.999998987f;
 static const float golden_boom_feasible_eps = 9.99999997e-07f;
 static const float golden_boom_on_line_scale = 2.0f;  /* control.ON_LINE_SCALE */
+/* the periods the step accepts [s] (control.DT_MIN, DT_MAX) and the share of a joint's travel
+ * a measured position may lie beyond its limits before it counts as a sensor fault
+ * (control.RANGE_MARGIN) */
+static const float golden_boom_dt_min = 9.99999975e-06f;
+static const float golden_boom_dt_max = 0.100000001f;
+static const float golden_boom_range_margin = 0.0500000007f;
 static const float golden_boom_off_line_weight = 10.0f;  /* control.OFF_LINE_WEIGHT */
 
 static float golden_boom_taper(float distance, float width)
@@ -259,6 +265,22 @@ static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, floa
         *lo = -golden_boom_speed_neg[i] * golden_boom_taper(q - golden_boom_lower[i], golden_boom_braking[i]);
         *hi = golden_boom_speed_pos[i] * golden_boom_taper(golden_boom_upper[i] - q, golden_boom_braking[i]);
     }
+}
+
+/* 1 when a measured position lies beyond its joint's limits by more than range_margin of
+ * the travel (control.Controller.sensor_window): a sensor fault */
+static uint8_t golden_boom_sensor_fault(const golden_boom_state_t *state)
+{
+    uint8_t fault = 0U;
+    uint32_t i;
+    for (i = 0U; i < 4U; i++) {
+        float margin = golden_boom_range_margin * (golden_boom_upper[i] - golden_boom_lower[i]);
+        if ((state->q[i] < (golden_boom_lower[i] - margin)) ||
+            (state->q[i] > (golden_boom_upper[i] + margin))) {
+            fault = 1U;
+        }
+    }
+    return fault;
 }
 
 static uint8_t golden_boom_bit(uint32_t i)
@@ -582,6 +604,8 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     if ((isfinite(q[0]) == 0) || (isfinite(q[1]) == 0) || (isfinite(q[2]) == 0) ||
         (isfinite(q[3]) == 0) || (isfinite(rd) == 0) || (isfinite(zd) == 0) ||
         (isfinite(cmd->slew_rate) == 0) || (isfinite(dt) == 0) ||
+        (dt < golden_boom_dt_min) || (dt > golden_boom_dt_max) ||  /* a clock fault, a stalled task */
+        (golden_boom_sensor_fault(state) != 0U) ||
         ((golden_boom_d2 + q[3]) < golden_boom_min_reach)) {  /* a sensor fault: the tip at the jib joint */
         for (i = 0U; i < 4U; i++) {
             out->speed[i] = 0.0f;

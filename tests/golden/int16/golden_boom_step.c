@@ -670,6 +670,22 @@ static uint8_t golden_boom_fx_outside(int64_t v, int64_t lo, int64_t hi)
     return ((v < lo) || (v > hi)) ? 1U : 0U;
 }
 
+/* 1 when a measured position lies beyond its joint's limits by more than RANGE_MARGIN of the
+ * travel (control.Controller.sensor_window): a sensor fault */
+static uint8_t golden_boom_fx_sensor_fault(const golden_boom_fx_state_t *state)
+{
+    static const int64_t sensor_lo[4] = { -61198890, 658840, -1991160, -1174405 };
+    static const int64_t sensor_hi[4] = { 61198890, 37700273, 54698338, 24662507 };
+    uint8_t fault = 0U;
+    uint32_t i;
+    for (i = 0U; i < 4U; i++) {
+        if (golden_boom_fx_outside((int64_t)state->q[i], sensor_lo[i], sensor_hi[i]) != 0U) {
+            fault = 1U;
+        }
+    }
+    return fault;
+}
+
 void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const golden_boom_fx_command_t *cmd,
                              golden_boom_fx_memory_t *mem, golden_boom_fx_output_t *out)
 {
@@ -724,7 +740,8 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
     reach = golden_boom_fx_d2 + q[3];
     out->saturated = 0U;
     out->blocked = 0U;
-    if ((golden_boom_fx_outside(q[1], -134217728, 134217728) != 0U) ||
+    if ((golden_boom_fx_sensor_fault(state) != 0U) ||
+        (golden_boom_fx_outside(q[1], -134217728, 134217728) != 0U) ||
         (golden_boom_fx_outside(q[2], -134217728, 134217728) != 0U) ||
         (golden_boom_fx_outside(reach, 16777, 536870912) != 0U) ||
         (golden_boom_fx_outside(rd, -67108864, 67108864) != 0U) ||

@@ -346,7 +346,8 @@ FUNCTION_BLOCK golden_boom_step
  * Calibratable constants are VAR_INPUT with the spec's values as initial values: the
  * application (or a calibration tool through the symbol configuration) may write them on the
  * instance; they keep their value between calls. Geometry and algorithm tolerances are
- * VAR CONSTANT. A NaN or infinite input, dt <= 0 or the tip at the jib joint gives zero speeds
+ * VAR CONSTANT. A NaN or infinite input, dt outside [DT_MIN, DT_MAX], a position beyond its
+ * joint's range by RANGE_MARGIN of the travel or the tip at the jib joint gives zero speeds
  * and flag INPUT_INVALID (and clears the memory's speeds).
  * Flags: 1 NAN, 2 CLIPPED (schedule lookup), 4 SINGULAR, 8 INPUT_INVALID, 16 ACCEL_LIMITED,
  * 32 DEVIATED; saturated, blocked: bit i for joint i, as in the C export.
@@ -396,6 +397,9 @@ VAR CONSTANT
     AT_LIMIT : REAL := 0.999998987;
     FEASIBLE_EPS : REAL := 9.99999997E-07;
     BIG : REAL := 3.0E+38; (* stands for infinity *)
+    DT_MIN : REAL := 9.99999975E-06; (* the periods the step accepts [s] *)
+    DT_MAX : REAL := 0.100000001;
+    RANGE_MARGIN : REAL := 0.0500000007; (* control.RANGE_MARGIN *)
     ON_LINE_SCALE : REAL := 2.0; (* boomtool.core.control.ON_LINE_SCALE *)
     OFF_LINE_WEIGHT : REAL := 10.0; (* control.OFF_LINE_WEIGHT *)
 END_VAR
@@ -424,6 +428,7 @@ VAR
     s_line : REAL;
     attempt : DINT;
     released : BOOL;
+    sensor_ok : BOOL;
     n : ARRAY[0..2] OF REAL;
     lo : ARRAY[0..3] OF REAL;
     hi : ARRAY[0..3] OF REAL;
@@ -517,9 +522,19 @@ flags := 0;
 FOR i := 0 TO 3 DO
     qp[i] := q[i];
 END_FOR;
+(* a measured position beyond its joint's limits by more than RANGE_MARGIN of the travel is a
+ * sensor fault (control.Controller.sensor_window) *)
+sensor_ok := TRUE;
+FOR i := 0 TO 3 DO
+    u := RANGE_MARGIN * (upper[i] - lower[i]);
+    IF NOT ((q[i] >= (lower[i] - u)) AND (q[i] <= (upper[i] + u))) THEN
+        sensor_ok := FALSE;
+    END_IF;
+END_FOR;
 IF NOT (golden_boom_finite(q[0]) AND golden_boom_finite(q[1]) AND golden_boom_finite(q[2])
         AND golden_boom_finite(q[3]) AND golden_boom_finite(r_dot) AND golden_boom_finite(z_dot)
-        AND golden_boom_finite(slew_rate) AND golden_boom_finite(dt) AND (dt > 0.0))
+        AND golden_boom_finite(slew_rate) AND golden_boom_finite(dt) AND (dt >= DT_MIN)
+        AND (dt <= DT_MAX) AND sensor_ok)
         OR ((D2 + qp[3]) < MIN_REACH) THEN
     (* a sensor fault (the tip at the jib joint) or a bad input: stop *)
     FOR i := 0 TO 3 DO
