@@ -635,8 +635,14 @@ def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str
         out.append(GateResult("robust", None, None, 0.0,
                               "not run: no other plant (--scenarios none)"))
     else:
+        hint = ""
+        if problems and not ctrl.valve_model:  # what would let the law brake ahead of them
+            hint = (" (the law brakes on the measured position: control.braking is measured)"
+                    if spec.control.braking == "measured" else
+                    " (the law has no valve model: give the joints' valve_lag_s and "
+                    "valve_delay_s so that it brakes ahead of them, docs/control.md)")
         out.append(_gate("robust", not problems, float(len(problems)), 0.0,
-                         f"{len(problems)} failure(s) on the other plants [{plants}]: "
+                         f"{len(problems)} failure(s) on the other plants [{plants}]{hint}: "
                          + "; ".join(problems[:4]) + ("; ..." if len(problems) > 4 else "")))
     for m in battery.on("spec"):
         if m.end_stop_reached is False:
