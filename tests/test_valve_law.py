@@ -153,12 +153,28 @@ def test_an_inward_push_reaches_the_stops_slowly_only_when_braking_on_the_predic
 # ---------------------------------------------------------------- the exporters
 
 
-@pytest.mark.slow  # a full float export with --verify: about 15 s
-def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
+def _verified(truck, tmp_path, **options):
+    """The truck with issue 27's valves exported with ``options`` and --verify, passed."""
     from boomtool.adapters.export.package import export_target
 
-    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", verify=True)
+    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", verify=True,
+                        **options)
     assert res.verification is not None and res.verification.passed, res.verification
+    return res
+
+
+def _harness(spec, tmp_path):
+    """The float C step of ``spec`` compiled into the verification harness."""
+    from boomtool.adapters.export.package import export_target
+    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness
+
+    res = export_target(spec, tmp_path / "c", node_values="sampled", max_bytes=3000)
+    return compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+
+
+@pytest.mark.slow  # a full float export with --verify: about 15 s
+def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
+    res = _verified(truck, tmp_path)
     source = (tmp_path / "out" / f"{res.package.prefix}.c").read_text()
     assert "_advance_valves(mem, out->speed, dt)" in source and "_valve_speed(" in source
     memory = [c for c in res.verification.checks if "with memory" in c.name]
@@ -168,11 +184,7 @@ def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
 
 @pytest.mark.slow  # the ST export with --verify (the ST interpreter): about 40 s
 def test_the_st_step_carries_the_valve_model_back_to_back(truck, tmp_path):
-    from boomtool.adapters.export.package import export_target
-
-    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", target="st",
-                        verify=True)
-    assert res.verification is not None and res.verification.passed, res.verification
+    res = _verified(truck, tmp_path, target="st")
     text = (tmp_path / "out" / f"{res.package.prefix}.st").read_text()
     assert "mem_pipe[i] := valve_delay[i] * w;" in text and "valve_dead_band :" in text
     params = (tmp_path / "out" / f"{res.package.prefix}_parameters.csv").read_text()
@@ -181,11 +193,7 @@ def test_the_st_step_carries_the_valve_model_back_to_back(truck, tmp_path):
 
 @pytest.mark.slow  # the int16 export with --verify: about 20 s
 def test_the_int16_step_carries_the_valve_model_back_to_back(truck, tmp_path):
-    from boomtool.adapters.export.package import export_target
-
-    res = export_target(with_valves(truck, 0.08, 0.03, 0.05), tmp_path / "out", storage="int16",
-                        verify=True)
-    assert res.verification is not None and res.verification.passed, res.verification
+    res = _verified(truck, tmp_path, storage="int16")
     step = (tmp_path / "out" / f"{res.package.prefix}_step.c").read_text()
     assert "_fx_advance_valves(mem, out->speed);" in step and "_fx_valve_speed(" in step
 
@@ -198,13 +206,11 @@ def test_a_period_outside_the_window_stops_the_c_and_the_python_step(truck, tmp_
     """Issue 27: the float C step refused no period; dt = -1 ms with the joystick released
     commanded full slew speed, a 1 s stall let the slew jump 0 -> 0.35 rad/s. Outside
     control.DT_MIN .. DT_MAX both steps stop, flag INPUT_INVALID and start again from rest."""
-    from boomtool.adapters.export.package import export_target
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.adapters.export.verify import run_harness
     from boomtool.core.control import DT_MAX, DT_MIN
 
     spec = with_valves(truck, 0.08, 0.03, 0.05)
-    res = export_target(spec, tmp_path / "c", node_values="sampled", max_bytes=3000)
-    exe = compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+    exe = _harness(spec, tmp_path)
     q = "0.1 0.9 1.8 0.6"
     lines = ["R"] + [f"M {q} 0 0 0.3 0 0.001"] * 300 + [f"M {q} 0 0 0 0 {dt!r}",
                                                        f"M {q} 0 0 0 0 0.001"]
@@ -234,8 +240,7 @@ def test_a_late_but_valid_period_ramps_within_the_limits(truck):
 def test_a_position_beyond_its_range_is_a_sensor_fault(truck, tmp_path, joint, beyond):
     """A measured position further than control.RANGE_MARGIN of the travel beyond a limit
     stops both steps (INPUT_INVALID in the C); within the margin the step runs."""
-    from boomtool.adapters.export.package import export_target
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.adapters.export.verify import run_harness
     from boomtool.core.control import RANGE_MARGIN
 
     ctrl = Controller.from_spec(truck)
@@ -243,8 +248,7 @@ def test_a_position_beyond_its_range_is_a_sensor_fault(truck, tmp_path, joint, b
     travel = ctrl.upper[joint] - ctrl.lower[joint]
     edge = ctrl.upper[joint] if beyond > 0 else ctrl.lower[joint]
     q[joint] = edge + beyond * travel
-    res = export_target(truck, tmp_path / "c", node_values="sampled", max_bytes=3000)
-    exe = compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
+    exe = _harness(truck, tmp_path)
     out = run_harness(exe, ["S " + " ".join(f"{v!r}" for v in q) + " 0.3 0.1 0 0 0.001"])
     python = control_step(ctrl, tuple(q), 0.3, 0.1, 0.0)
     assert abs(beyond) > RANGE_MARGIN
@@ -253,3 +257,22 @@ def test_a_position_beyond_its_range_is_a_sensor_fault(truck, tmp_path, joint, b
     q[joint] = edge + math.copysign(0.5 * RANGE_MARGIN * travel, beyond)  # inside the margin
     out = run_harness(exe, ["S " + " ".join(f"{v!r}" for v in q) + " 0.3 0.1 0 0 0.001"])
     assert not int(out[0][-1]) & 8
+
+
+@pytest.mark.parametrize("value", ["sideways", 1, None, ""])
+def test_a_bad_braking_choice_is_refused_by_name(tmp_path, value):
+    """control.braking accepts predicted or measured only; anything else is a spec error that
+    names the file, the field and the rule (exit 1), never a traceback."""
+    import yaml
+    from click.testing import CliRunner
+
+    from boomtool.app.cli import cli
+
+    data = yaml.safe_load((BOOMS / "paper-forwarder.yaml").read_text())
+    data.setdefault("control", {})["braking"] = value
+    path = tmp_path / "braking.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = CliRunner().invoke(cli, ["validate", str(path)])
+    assert result.exit_code == 1, result.output
+    assert "control.braking" in result.output and "predicted, measured" in result.output
+    assert str(path) in result.output and "Traceback" not in result.output
