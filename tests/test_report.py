@@ -386,19 +386,24 @@ def test_spec_strings_in_pdf_are_plain_text(evil_data, figures):
 # ------------------------------------------------------------------ the PDF
 
 @pytest.mark.slow  # the whole paper PDF (~4.5 s) and poppler; fast lane: the text pages
-def test_pdf_renders_with_the_expected_pages(paper_pdf, tmp_path):
+def test_pdf_renders_with_the_expected_pages(paper_data, paper_pdf, tmp_path):
     pdftoppm = _tool("pdftoppm", "poppler-utils")
     path = tmp_path / "report.pdf"
     path.write_bytes(paper_pdf)
     subprocess.run([pdftoppm, "-r", "40", "-png", str(path), str(tmp_path / "page")],
                    check=True, capture_output=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
-    # the verdict page, 2 text pages (summary; segment times, export, provenance), 8 figures
-    assert len(pages) == 11
+    # the verdict (one or two pages, by how long the gate list is), 2 text pages (summary;
+    # segment times, export, provenance) and 8 figures: every page planned is rendered
+    plan = page_plan(paper_data)
+    assert sum(not isinstance(page, list) for page in plan) == 8
+    assert 11 <= len(plan) <= 12 and len(pages) == len(plan)
     first = subprocess.run([_tool("pdftotext", "poppler-utils"), "-f", "1", "-l", "1",
                             str(path), "-"], capture_output=True, text=True, check=True).stdout
-    assert "Verdict: PASS" in first and "Headline figures" in first
-    for gate in ("capacity_path", "d3_lag", "end_stop_speed", "singularity", "pump_limited"):
+    # the paper's boom has no acceleration limits: accel_limits fails it
+    assert paper_data.verdict is False and "Verdict: FAIL" in first and "Headline figures" in first
+    for gate in ("capacity_path", "d3_lag", "end_stop_speed", "singularity", "pump_limited",
+                 "accel_limits"):
         assert gate in first
     for page in pages:
         assert page.stat().st_size > 1000

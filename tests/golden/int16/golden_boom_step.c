@@ -889,7 +889,8 @@ void golden_boom_fx_control_step(const golden_boom_fx_state_t *state, const gold
                 s_line = -s_line;
             }
         }
-        scale = (s_line < 0) ? 0 : GOLDEN_BOOM_FX_ONE;  /* the progress reported: none, or all */
+        /* the progress reported: none, or all */
+        scale = (s_line < 0) ? (int64_t)0 : (int64_t)GOLDEN_BOOM_FX_ONE;
     }
     if ((ok == 0U) && (limited != 0U)) {
         deviated = 1U;
