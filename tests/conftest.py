@@ -32,6 +32,23 @@ def with_decel(spec):
     return dataclasses.replace(spec, joints=joints)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _sil_cache(tmp_path_factory):
+    """The compiled C steps of the run in one folder shared by the xdist workers (not the
+    user's ~/.cache): boomtool.adapters.sil builds each spec's library once per run."""
+    import os
+
+    folder = tmp_path_factory.getbasetemp().parent / "sil-cache"
+    folder.mkdir(exist_ok=True)
+    before = os.environ.get("BOOMTOOL_CACHE_DIR")
+    os.environ["BOOMTOOL_CACHE_DIR"] = str(folder)
+    yield folder
+    if before is None:
+        os.environ.pop("BOOMTOOL_CACHE_DIR", None)
+    else:
+        os.environ["BOOMTOOL_CACHE_DIR"] = before
+
+
 @pytest.fixture(scope="session")
 def paper_mapping_master() -> dict:
     return yaml.safe_load(PAPER.read_text())

@@ -17,6 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from boomtool.core.backend import PYTHON_STEP, StepImplementation
 from boomtool.core.errors import BoomtoolError, CriteriaError, SpecError, printable
 from boomtool.core.gates import (
     DEFAULT_THRESHOLDS,
@@ -39,6 +40,9 @@ class Criteria:
     defaults: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_THRESHOLDS))
     variants: dict[str, dict] = field(default_factory=dict)
     scenarios: str = "full"
+    #: the control step judged (:data:`CONTROLLERS`): ``auto`` = the generated C where a C
+    #: compiler is found and the export builds, else the Python model with a warning
+    controller: str = "auto"
 
     def for_variant(self, name: str) -> tuple[dict[str, float], dict[str, bool]]:
         thresholds = dict(self.defaults)
@@ -135,6 +139,54 @@ def _thresholds(data: Mapping, where: str) -> dict[str, float]:
     return out
 
 
+#: ``check --controller`` choices.
+CONTROLLERS = ("auto", "c", "python")
+
+
+class JudgedController:
+    """The :class:`boomtool.core.backend.StepBackend` a check runs: the C step in the loop
+    (:class:`boomtool.adapters.sil.CBackend`) for ``c``, and for ``auto`` where it builds (a
+    compiler found, the export made), else the Python step; ``python``: the Python step.
+    ``judged``: the implementations used; ``notes``: why the C step was not."""
+
+    def __init__(self, choice: str):
+        from boomtool.adapters import sil
+
+        if choice not in CONTROLLERS:
+            raise ValueError(f"controller {choice!r}: must be one of {', '.join(CONTROLLERS)}")
+        self.choice = choice
+        self.judged: set[str] = set()
+        self.notes: list[str] = []
+        self._c: sil.CBackend | None = None
+        if choice == "c" or (choice == "auto" and sil.available()):
+            self._c = sil.CBackend()
+        elif choice == "auto":
+            self.notes.append("no C compiler found (cc, gcc, clang): the Python model of the "
+                              "controller was judged, not the generated C step")
+
+    @property
+    def name(self) -> str:
+        return "c" if self._c is not None else "python"
+
+    def implementation(self, spec: BoomSpec) -> StepImplementation:
+        impl = PYTHON_STEP
+        if self._c is not None:
+            try:
+                impl = self._c.implementation(spec)
+            except BoomtoolError as exc:
+                if self.choice == "c":
+                    raise
+                self._c = None
+                self.notes.append(f"the C step could not be built ({printable(str(exc))[:300]}): "
+                                  f"the Python model of the controller was judged")
+        self.judged.add(impl.name)
+        return impl
+
+    def label(self) -> str:
+        """What was judged: ``c``, ``python``, ``c+python`` (a fallback part way), ``-``."""
+        return "+".join(sorted(self.judged, reverse=True)) or "-"
+
+
 def check_variant(path: str, criteria: Criteria) -> VariantResult:
     """Run every gate on the spec at ``path`` (a module-level function: picklable for --jobs)."""
     from boomtool.adapters.io.loader import load_spec
@@ -149,13 +201,14 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
         return invalid_variant(path, str(exc))
     name = spec.name
     thresholds, enabled = criteria.for_variant(name)
+    controller = JudgedController(criteria.controller)
     evaluation = evaluate_spec(spec, thresholds, export=run_export,
-                               scenarios=criteria.scenarios)
+                               scenarios=criteria.scenarios, backend=controller)
     results = [GateResult("valid", True, None, None), *evaluation.gates]
     rows = (scenario_rows(evaluation.battery, thresholds) if evaluation.battery is not None
             else ())
-    return VariantResult(name, str(path), apply_enabled(results, enabled), evaluation.warnings,
-                         rows)
+    return VariantResult(name, str(path), apply_enabled(results, enabled),
+                         evaluation.warnings + tuple(controller.notes), rows, controller.label())
 
 
 def invalid_variant(path: str, message: str, problems: float | None = None,
@@ -165,7 +218,8 @@ def invalid_variant(path: str, message: str, problems: float | None = None,
     gates = [GateResult("valid", False, problems, None, printable(message, limit=2000))]
     gates += [GateResult(g, False, None, None, "not run: the spec is invalid")
               for g in GATES[1:]]
-    return VariantResult(printable(name or Path(path).stem), str(path), tuple(gates))
+    return VariantResult(printable(name or Path(path).stem), str(path), tuple(gates),
+                         controller="-")
 
 
 def run_export(spec: BoomSpec, thresholds: Mapping[str, float]) -> Mapping | str:
@@ -253,5 +307,6 @@ def flag_duplicate_names(results: list[VariantResult]) -> list[VariantResult]:
                    f"give each variant its own metadata.name")
         gates = [GateResult("valid", False, g.value, None, "; ".join(
             m for m in (g.message, message) if m)) if g.gate == "valid" else g for g in r.gates]
-        out.append(VariantResult(r.variant, r.path, tuple(gates), r.warnings, r.scenarios))
+        out.append(VariantResult(r.variant, r.path, tuple(gates), r.warnings, r.scenarios,
+                                 r.controller))
     return out

@@ -220,9 +220,13 @@ def convert(spec: Path, output: Path, force: bool) -> None:
 @click.option("--joystick", type=click.Path(path_type=Path), default=None,
               help="Replay recorded joystick deflections (CSV: t_s and radial, vertical, slew "
                    "or x, y, vertical) instead of the cycles, from the first cycle's start.")
+@click.option("--controller", type=click.Choice(["python", "c"]), default="python",
+              show_default=True,
+              help="The control step in the loop: the Python model, or the generated C step "
+                   "(the default export, compiled once and cached; exact saturation only).")
 def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: float,
-             mode: SaturationMode,
-             as_json: bool, output: Path | None, joystick: Path | None) -> None:
+             mode: SaturationMode, as_json: bool, output: Path | None, joystick: Path | None,
+             controller: str) -> None:
     """Run the tip-velocity control law on work cycles and report segment times."""
     from boomtool.adapters.io.files import write_atomic
     from boomtool.adapters.io.loader import load_spec
@@ -233,25 +237,45 @@ def simulate(spec: Path, cycle_names: tuple[str, ...], speed: float | None, dt: 
     boom = load_spec(spec)
     cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
               else standard_cycles(boom))
+    backend = _controller_backend(controller, mode)
     if joystick is not None:
-        _simulate_joystick(boom, joystick, cycles[0], speed, dt, mode, as_json, output)
+        _simulate_joystick(boom, joystick, cycles[0], speed, dt, mode, as_json, output,
+                           backend)
         return
     _check_steps(cycles, speed, dt)
-    result = sim.simulate(boom, cycles, mode=mode, speed=speed, dt=dt)
+    result = sim.simulate(boom, cycles, mode=mode, speed=speed, dt=dt, backend=backend)
     if output is not None:
         write_atomic(output, series_to_csv(result))
         click.echo(f"wrote {output}", err=True)
     if as_json:
         _emit_json(sim_to_json(result))
     else:
-        click.echo(f"{result.boom}: {mode} saturation, dt = {dt * 1e3:g} ms")
+        click.echo(f"{result.boom}: {mode} saturation, dt = {dt * 1e3:g} ms, "
+                   f"{controller} control step")
         for cycle in result.cycles:
             click.echo(format_cycle_table(cycle))
 
 
+def _controller_backend(controller: str, mode: str):
+    """The StepBackend of ``--controller`` (None: the Python step); usage error without a C
+    compiler for ``c``, or with the paper's saturation (the C step saturates exactly)."""
+    if controller == "python":
+        return None
+    from boomtool.adapters import sil
+
+    if mode != "exact":
+        raise click.BadParameter("the C step saturates exactly: use --mode exact",
+                                 param_hint="--controller c")
+
+    if not sil.available():
+        raise click.BadParameter("no C compiler (cc, gcc or clang) on PATH",
+                                 param_hint="--controller c")
+    return sil.CBackend()
+
+
 def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: float,
-                       mode: SaturationMode,
-                       as_json: bool, output: Path | None) -> None:
+                       mode: SaturationMode, as_json: bool, output: Path | None,
+                       backend=None) -> None:
     """``simulate --joystick``: the trace replayed from the cycle's first waypoint."""
     from boomtool.adapters.io.files import write_atomic
     from boomtool.adapters.io.joystick import read_joystick
@@ -261,7 +285,7 @@ def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: f
     trace = read_joystick(trace_path)
     slew = cycle.slew[0] if cycle.slew else 0.0
     res = sim.replay_joystick(boom, trace, cycle.waypoints[0], speed or cycle.speed, mode, dt,
-                              slew)
+                              slew, backend=backend)
     result = sim.SimResult(boom.name, mode, dt, (res.run,))
     if output is not None:
         write_atomic(output, series_to_csv(result))
@@ -494,8 +518,13 @@ def tune(spec: Path | None, output: Path, method: str, design_speed: str | None,
               help="Check the variants on a Dask cluster (tcp://host:8786) or a LocalCluster "
                    "(local:N) instead of --jobs processes.")
 @scenarios_option
+@click.option("--controller", type=click.Choice(["auto", "c", "python"]), default="auto",
+              show_default=True,
+              help="The control step the motion gates judge: the generated C step compiled "
+                   "into the loop (c), the Python model (python), or auto: c where a C "
+                   "compiler is found and the export builds, else python with a warning.")
 def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, jobs: int,
-          as_json: bool, scheduler: str | None, scenario_level: str) -> None:
+          as_json: bool, scheduler: str | None, scenario_level: str, controller: str) -> None:
     """Gate boom variants for CI: valid spec, capacity (workspace and along the cycles),
     cycles, slowdown, d3 lag, limits, the motion the crane makes in the scenario battery and
     on the cycles (end-stop speed, release distance, off-line, accelerations, chatter, on
@@ -518,7 +547,13 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
             gating.check_variant_names(rules, gating.variant_names(paths), str(criteria))
         except gating.CriteriaError as exc:  # a criteria file is part of the command: usage
             raise click.BadParameter(str(exc), param_hint="--criteria") from None
-    rules = dataclasses.replace(rules, scenarios=scenario_level)
+    if controller == "c":
+        from boomtool.adapters import sil
+
+        if not sil.available():
+            raise click.BadParameter("no C compiler (cc, gcc or clang) on PATH",
+                                     param_hint="--controller c")
+    rules = dataclasses.replace(rules, scenarios=scenario_level, controller=controller)
     if scheduler is None:
         results = gating.run_checks(paths, rules, jobs)
     else:

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from boomtool.core.backend import StepBackend
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError
 from boomtool.core.fit import CapacityMap
@@ -156,6 +157,9 @@ class VariantResult:
     gates: tuple[GateResult, ...]
     warnings: tuple[str, ...] = ()
     scenarios: tuple[dict, ...] = ()
+    #: the control step the motion gates judged: ``c`` (the generated C, compiled into the
+    #: loop), ``python`` (the reference model), ``-`` (nothing simulated)
+    controller: str = "python"
 
     @property
     def passed(self) -> bool:
@@ -203,7 +207,7 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
                   export_summary: Mapping | str | None = None,
                   export: Exporter | None = None,
                   battery: BatteryResult | None = None,
-                  scenarios: str = "full") -> Evaluation:
+                  scenarios: str = "full", backend: StepBackend | None = None) -> Evaluation:
     """Every gate of a loaded spec as data: value, threshold, pass/fail, message.
 
     thresholds: overrides of :data:`DEFAULT_THRESHOLDS`. cmap, runs: a capacity map and the
@@ -212,7 +216,8 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     makes it (an :data:`Exporter`), and without either the export gates are not run.
     battery: the scenario battery already run (else run: :func:`boomtool.core.scenarios.
     run_battery`, at ``scenarios``: one of :data:`boomtool.core.scenarios.LEVELS`); the
-    cycles are also run on its other plants for ``robust``."""
+    cycles are also run on its other plants for ``robust``. backend: the control step judged
+    (:mod:`boomtool.core.backend`; default the Python step): cycles and scenarios run it."""
     limits = {**DEFAULT_THRESHOLDS, **(thresholds or {})}
     spec, fit_note, fitted_map = _with_schedule(spec)
     cmap = cmap if cmap is not None else fitted_map
@@ -221,18 +226,18 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
 
         cmap = capacity_map(spec, MAP_GRID, MAP_GRID, MAP_ND3)
     if runs is None:
-        runs = simulate_runs(spec)
+        runs = simulate_runs(spec, backend=backend)
     gates = _capacity_gates(spec, cmap, limits, fit_note)
     gates.insert(2, _capacity_path_gate(spec, runs, limits, fit_note))
     gates += _cycle_gates(spec, runs, limits)
     notes: list[str] = []
     if spec.schedule is not None:
         if battery is None:
-            battery = run_battery(spec, level=scenarios)
+            battery = run_battery(spec, level=scenarios, backend=backend)
         plant_runs = {"spec": runs}
         for variant in battery.plants:
             if variant.name != "spec":
-                plant_runs[variant.name] = simulate_runs(spec, variant.dynamics)
+                plant_runs[variant.name] = simulate_runs(spec, variant.dynamics, backend)
         gates += motion_gates(spec, battery, plant_runs, limits, notes)
     else:
         gates += [GateResult(g, False, None, limits.get(_THRESHOLD_KEY.get(g, g)),
@@ -247,16 +252,17 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
                       battery)
 
 
-def simulate_runs(spec: BoomSpec, dynamics: ValveDynamics | None = None) -> list[CycleRun]:
+def simulate_runs(spec: BoomSpec, dynamics: ValveDynamics | None = None,
+                  backend: StepBackend | None = None) -> list[CycleRun]:
     """The standard cycles simulated (exact saturation; on ``dynamics``, default the spec's
-    valves); failures kept as errors."""
+    valves; the control step of ``backend``, default Python); failures kept as errors."""
     if spec.schedule is None:
         return []
     runs = []
     for cycle in standard_cycles(spec):
         try:
             runs.append(CycleRun(cycle, simulate_cycle(controller_spec(spec, dynamics), cycle,
-                                                       dynamics=dynamics)))
+                                                       dynamics=dynamics, backend=backend)))
         except BoomtoolError as exc:
             runs.append(CycleRun(cycle, None, str(exc)))
     return runs

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from boomtool.core.backend import StepBackend
 from boomtool.core.control import Controller, valve_commands
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError, SimulationError
@@ -435,9 +436,10 @@ def _end_stop_push(spec: BoomSpec, ws: _Workspace, speed: float, joint: str, sid
 
 def run_battery(spec: BoomSpec, scenarios: tuple[Scenario, ...] | None = None,
                 plants: tuple[PlantVariant, ...] | None = None, dt: float = 1e-3,
-                level: str = "full") -> BatteryResult:
+                level: str = "full", backend: StepBackend | None = None) -> BatteryResult:
     """Every scenario on every plant (default: :func:`battery`, :func:`plant_variants`, cut
-    to ``level``, one of :data:`LEVELS`)."""
+    to ``level``, one of :data:`LEVELS`); backend: the control step's implementation
+    (default the Python step, :mod:`boomtool.core.backend`)."""
     if level not in LEVELS:
         raise ValueError(f"scenario level {level!r}: must be one of {', '.join(LEVELS)}")
     if spec.schedule is None:
@@ -457,28 +459,31 @@ def run_battery(spec: BoomSpec, scenarios: tuple[Scenario, ...] | None = None,
     out = []
     for sc in scenarios:
         for variant in plants:
-            out.append(run_scenario(spec, sc, variant, schedule, ctrl, dt))
+            out.append(run_scenario(spec, sc, variant, schedule, ctrl, dt, backend))
     return BatteryResult(tuple(scenarios), tuple(plants), tuple(out))
 
 
 def run_scenario(spec: BoomSpec, sc: Scenario, variant: PlantVariant, schedule: Schedule,
-                 ctrl: Controller, dt: float = 1e-3) -> ScenarioMeasures:
+                 ctrl: Controller, dt: float = 1e-3, backend: StepBackend | None = None
+                 ) -> ScenarioMeasures:
     """One scenario on one plant, measured; a run that fails gives its error."""
     try:
-        series = scenario_series(spec, sc, variant, schedule, dt)
+        series = scenario_series(spec, sc, variant, schedule, dt, backend)
     except BoomtoolError as exc:
         return ScenarioMeasures(sc.name, sc.kind, variant.name, error=str(exc))
     return measure(spec, ctrl, sc, variant, series)
 
 
 def scenario_series(spec: BoomSpec, sc: Scenario, variant: PlantVariant,
-                    schedule: Schedule | None = None, dt: float = 1e-3) -> np.ndarray:
+                    schedule: Schedule | None = None, dt: float = 1e-3,
+                    backend: StepBackend | None = None) -> np.ndarray:
     """The series (``SERIES_COLUMNS``) of one scenario on one plant, until the valves are
-    empty after the release; raises SimulationError if it cannot run."""
+    empty after the release; raises SimulationError if it cannot run. backend: the control
+    step's implementation (default the Python step)."""
     return replay_joystick(controller_spec(spec, variant.dynamics), sc.trace, sc.start,
                            sc.speed, dt=dt, slew=sc.slew,
                            dynamics=variant.dynamics, timing=sc.timing, schedule=schedule,
-                           until_settled=True, path_error=False).run.series
+                           until_settled=True, path_error=False, backend=backend).run.series
 
 
 def measure(spec: BoomSpec, ctrl: Controller, sc: Scenario, variant: PlantVariant,

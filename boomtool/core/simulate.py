@@ -19,12 +19,13 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
+from boomtool.core.backend import PYTHON_STEP, StepBackend, StepFunction, step_for
 from boomtool.core.control import (
     DT_MAX,
     DT_MIN,
@@ -180,15 +181,17 @@ class ScheduleStrategy:
 
     name = "schedule"
 
-    def __init__(self, ctrl: Controller):
+    def __init__(self, ctrl: Controller, step: StepFunction = control_step):
         self.ctrl = ctrl
         self.state = StepState()
+        self.step_function = step
 
     def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
         return None
 
     def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
-        return control_step(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew, self.state)
+        return self.step_function(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew,
+                                  self.state)
 
 
 def check_period(dt: float) -> None:
@@ -203,13 +206,25 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
                    speed: float | None = None, dt: float = 1e-3,
                    schedule: Schedule | None = None,
                    strategy: Callable[[Controller], Strategy] | None = None,
-                   dynamics: ValveDynamics | None = None) -> CycleResult:
+                   dynamics: ValveDynamics | None = None,
+                   backend: StepBackend | None = None) -> CycleResult:
     """Run one cycle from its first waypoint; raises SimulationError naming a failed segment.
 
     strategy: a factory taking the Controller (limits, pump, schedule) and returning the
     :class:`Strategy` to run; default the schedule law. dynamics: the valves (default the
-    spec's own, :class:`boomtool.core.plant.ValveDynamics`)."""
+    spec's own, :class:`boomtool.core.plant.ValveDynamics`). backend: the control step's
+    implementation (default the Python step; :mod:`boomtool.core.backend`): its controller is
+    the spec's without the tip ramp (see below), on the schedule the implementation carries."""
     check_period(dt)
+    impl = PYTHON_STEP
+    if backend is not None:
+        if strategy is not None or mode != "exact":
+            raise SimulationError(f"the {backend.name} control step runs the schedule law with "
+                                  f"exact saturation only (mode {mode!r}"
+                                  f"{', another strategy' if strategy is not None else ''})")
+        impl = backend.implementation(_without_tip_ramp(spec))
+        if impl.schedule is not None:
+            schedule = impl.schedule
     speed = cycle.speed if speed is None else speed
     if not (speed > 0 and math.isfinite(speed)):
         raise SimulationError(f"tip speed must be a positive number in m/s, not {speed!r}")
@@ -222,7 +237,8 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     # the cycle's own profile is the smooth command; the step's tip ramp (for operator input)
     # would only lag the cross-track feedback
     ctrl = dataclasses.replace(ctrl, tip_accel=math.inf, tip_jerk=math.inf)
-    chooser = (strategy or ScheduleStrategy)(ctrl)
+    chooser = (strategy or ScheduleStrategy)(ctrl) if impl is PYTHON_STEP else ScheduleStrategy(
+        ctrl, impl.step)
     slews = cycle.slew or (0.0,) * len(cycle.waypoints)
     three_d = cycle.slew is not None
     r0, z0 = cycle.waypoints[0]
@@ -233,7 +249,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
-    motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt)
+    motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt, impl.valve)
     for index in range(len(cycle.waypoints) - 1):
         a = _point(spec.geometry, cycle.waypoints[index], slews[index], three_d)
         b = _point(spec.geometry, cycle.waypoints[index + 1], slews[index + 1], three_d)
@@ -247,14 +263,26 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
 
 
 def simulate(spec: BoomSpec, cycles: list[Cycle] | None = None, mode: SaturationMode = "exact",
-             speed: float | None = None, dt: float = 1e-3) -> SimResult:
-    """Simulate the given cycles (default: all of the spec's)."""
+             speed: float | None = None, dt: float = 1e-3,
+             backend: StepBackend | None = None) -> SimResult:
+    """Simulate the given cycles (default: all of the spec's); backend: as
+    :func:`simulate_cycle`."""
     cycles = list(spec.cycles) if cycles is None else cycles
     if not cycles:
         raise SimulationError(f"{spec.name}: no cycles to simulate")
     schedule = make_schedule(spec.schedule) if spec.schedule is not None else None
-    results = tuple(simulate_cycle(spec, c, mode, speed, dt, schedule) for c in cycles)
+    results = tuple(simulate_cycle(spec, c, mode, speed, dt, schedule, backend=backend)
+                    for c in cycles)
     return SimResult(spec.name, mode, dt, results)
+
+
+def _without_tip_ramp(spec: BoomSpec) -> BoomSpec:
+    """The spec whose controller drives the cycles: the cycle's own profile is the smooth
+    command, so the step's tip ramp (for operator input) is left out."""
+    if spec.control.tip_accel is None and spec.control.tip_jerk is None:
+        return spec
+    return dataclasses.replace(spec, control=dataclasses.replace(
+        spec.control, tip_accel=None, tip_jerk=None))
 
 
 def _series(rows: list[tuple]) -> np.ndarray:
@@ -288,9 +316,12 @@ class _Motion:
     speed / speed limit, commanded or achieved). Carried across segments (``new_segment``
     resets the figures)."""
 
-    def __init__(self, plant: Plant, ctrl: Controller, dt: float):
+    def __init__(self, plant: Plant, ctrl: Controller, dt: float,
+                 valve: Callable[[Controller, Sequence[float]], tuple[float, ...]]
+                 = valve_commands):
         self.plant = plant
         self.ctrl = ctrl if any(ctrl.valve_dead_band) else None  # jumps the valves' dead band
+        self.valve = valve
         self.lower, self.upper = ctrl.lower, ctrl.upper
         self.speed_pos, self.speed_neg = ctrl.speed_pos, ctrl.speed_neg
         self.dt = dt
@@ -315,7 +346,7 @@ class _Motion:
         judged by its speed."""
         dt = self.dt
         delivered = self.plant.step(command if self.ctrl is None
-                                    else valve_commands(self.ctrl, command))
+                                    else self.valve(self.ctrl, command))
         lower, upper = self.lower, self.upper
         speed, accel, cmd_speed, cmd_accel = self.speed, self.accel, self.cmd_speed, self.cmd_accel
         achieved = [0.0] * 4
@@ -396,6 +427,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
     direct = type(chooser) is ScheduleStrategy
     step_ctrl = chooser.ctrl if isinstance(chooser, ScheduleStrategy) else ctrl
     step_state = chooser.state if isinstance(chooser, ScheduleStrategy) else None
+    step_function = chooser.step_function if isinstance(chooser, ScheduleStrategy) else None
     predict = step_state is not None and step_ctrl.valve_model
     while True:
         r, z = tip_scalar(geo, q[1], q[2], q[3])
@@ -441,12 +473,14 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         cx, cy, cz = v * ux - k * px, v * uy - k * py, v * uz - k * pz
         if three_d:
             r_dot, slew_rate = cartesian_to_cylindrical(q[0], r, cx, cy, lateral=lateral)
-            res = (control_step(step_ctrl, tuple(q), r_dot, cz, slew_rate, True, step_state)
-                   if direct else chooser.step(tuple(q), r_dot, cz, slew_rate, True, along))
+            res = (step_function(step_ctrl, tuple(q), r_dot, cz, slew_rate, True, step_state)
+                   if step_function is not None and direct
+                   else chooser.step(tuple(q), r_dot, cz, slew_rate, True, along))
             command = (r_dot, cz, slew_rate, 1)
         else:
-            res = (control_step(step_ctrl, tuple(q), cx, cz, 0.0, False, step_state)
-                   if direct else chooser.step(tuple(q), cx, cz, 0.0, False, along))
+            res = (step_function(step_ctrl, tuple(q), cx, cz, 0.0, False, step_state)
+                   if step_function is not None and direct
+                   else chooser.step(tuple(q), cx, cz, 0.0, False, along))
             command = (cx, cz, 0.0, 0)
         speeds, scale, saturated, blocked, singular, d3_schedule, pump_limited, \
             accel_limited, deviated = res
@@ -548,7 +582,8 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
                     speed: float, mode: SaturationMode = "exact", dt: float = 1e-3,
                     slew: float = 0.0, *, dynamics: ValveDynamics | None = None,
                     timing: TaskTiming | None = None, schedule: Schedule | None = None,
-                    until_settled: bool = False, path_error: bool = True) -> JoystickResult:
+                    until_settled: bool = False, path_error: bool = True,
+                    backend: StepBackend | None = None) -> JoystickResult:
     """Drive the boom with recorded joystick deflections from tip position ``start`` = (r, z)
     [m] at slew angle ``slew`` [rad]. Each deflection goes through the spec's dead band and curve
     (:func:`boomtool.core.control.shape_deflection`); full deflection commands ``speed`` [m/s] along
@@ -559,8 +594,16 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     (default: the step runs every dt); until_settled: end early once the joystick has been
     released for good (no later deflection), the step commands zero and the valves are empty;
     path_error: measure the path error against the integrated command (else 0; it costs
-    about a fifth of the run)."""
+    about a fifth of the run); backend: the control step's implementation (default the
+    Python step), on the schedule it carries."""
     from boomtool.core.control import shape_deflection
+
+    impl = step_for(backend, spec)
+    if impl.schedule is not None:
+        if mode != "exact":
+            raise SimulationError(f"the {impl.name} control step runs exact saturation only "
+                                  f"(mode {mode!r})")
+        schedule = impl.schedule
 
     if schedule is None:
         if spec.schedule is None:
@@ -572,7 +615,9 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     substeps = timing.substeps if timing is not None else 1
     tick = dt / substeps
-    motion = _Motion(Plant(spec if dynamics is None else dynamics, tick), ctrl, tick)
+    motion = _Motion(Plant(spec if dynamics is None else dynamics, tick), ctrl, tick,
+                     impl.valve)
+    step_function = impl.step
     periods = _task_periods(timing, dt, float(trace.t[-1])) if timing is not None else None
     period_ctrl: dict[int, Controller] = {substeps: ctrl}
     state = StepState()
@@ -621,8 +666,8 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
             step_ctrl = period_ctrl.get(elapsed)
             if step_ctrl is None:
                 step_ctrl = period_ctrl[elapsed] = dataclasses.replace(ctrl, dt=elapsed * tick)
-            res = control_step(step_ctrl, tuple(q), command[0], command[1], command[2],
-                               bool(command[3]), state)
+            res = step_function(step_ctrl, tuple(q), command[0], command[1], command[2],
+                                bool(command[3]), state)
             last_task = step
             next_task = step + (substeps if periods is None else
                                 periods[min(tasks, len(periods) - 1)])

@@ -9,6 +9,11 @@ from xml.etree import ElementTree as ET
 from boomtool.core.errors import printable
 from boomtool.core.gates import GATES, GateResult, VariantResult
 
+#: How the table names the controller a variant's gates judged (VariantResult.controller).
+CONTROLLER_TEXT = {"c": "c (the generated C step, compiled into the loop)",
+                   "python": "python (the Python model of the controller)",
+                   "c+python": "c+python (the C step where it built, else the Python model)"}
+
 
 def format_table(results: list[VariantResult]) -> str:
     width = max([len(r.variant) for r in results] + [7])
@@ -26,6 +31,8 @@ def format_table(results: list[VariantResult]) -> str:
             cells.append(f"{text:<17}")
         lines.append(f"{r.variant:<{width}}  " + "  ".join(cells) + "  "
                      + ("PASS" if r.passed else "FAIL"))
+    lines += [f"  {r.variant}: controller judged: {CONTROLLER_TEXT.get(r.controller, r.controller)}"
+              for r in results if r.controller != "-"]
     failures = [(r.variant, g) for r in results for g in r.gates if g.passed is False]
     for variant, g in failures:
         lines.append(f"  {variant}: {g.gate}: {g.message}")
@@ -63,7 +70,7 @@ def to_json(results: list[VariantResult]) -> dict:
         return value
 
     return {"passed": all(r.passed for r in results), "variants": [
-        {"variant": r.variant, "path": r.path, "passed": r.passed,
+        {"variant": r.variant, "path": r.path, "passed": r.passed, "controller": r.controller,
          "gates": [{k: clean(v) for k, v in asdict(g).items()} for g in r.gates],
          "warnings": list(r.warnings),
          "scenarios": [{k: clean(v) for k, v in row.items()} for row in r.scenarios]}
@@ -94,7 +101,8 @@ def to_junit(results: list[VariantResult]) -> str:
                               tests=str(len(r.gates)),
                               failures=str(sum(g.passed is False for g in r.gates)),
                               skipped=str(sum(g.passed is None for g in r.gates)))
-        ET.SubElement(suite, "properties")
+        properties = ET.SubElement(suite, "properties")
+        ET.SubElement(properties, "property", name="controller", value=r.controller)
         for g in r.gates:
             case = ET.SubElement(suite, "testcase", name=g.gate, classname=printable(r.variant))
             if g.passed is False:
