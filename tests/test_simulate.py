@@ -127,12 +127,14 @@ def test_running_into_an_end_stop_is_reported(paper_spec):
     """Found by hypothesis (session 8): from (7, -1.5) to (7, -1.75) m at 0.5 m/s the boom and
     the jib turn against each other next to a stretched jib, the jib at its speed limit, until
     the jib reaches its 2 deg stop at its full speed (the paper boom has no braking zone and no
-    acceleration limits). That step is cut at the stop while the boom keeps its speed: the tip
-    jumps 5 mm and the segment ends 2 % early (0.49 s for 0.50 s). The run reports it: the jib
-    arrives at its stop at 100 % of its speed limit, which check's end_stop_speed gate (25 %)
-    fails."""
+    acceleration limits). The run reports it: the jib arrives at its stop at 100 % of its speed
+    limit (the speed of its last full step: the step that reaches the stop is cut to the rest
+    of the way), which check's end_stop_speed gate (25 %) fails. Before session 12 that last
+    step was not cut: the step ended at the stop while the boom kept its speed, the tip jumped
+    2 mm and the segment ended 2 % early; now the tip stays on its line."""
     run = simulate_cycle(paper_spec, Cycle("random", ((7.0, -1.5), (7.0, -1.75)), 0.5))
     stops = end_stop_speeds(paper_spec, run)
     assert stops["jib"] == pytest.approx(1.0)
     assert stops["jib"] > DEFAULT_THRESHOLDS["end_stop_speed"]
-    assert run.segments[0].time_s < 0.99 * run.segments[0].ideal_time_s
+    assert run.segments[0].max_path_error_m < 1e-4
+    assert run.segments[0].time_s == pytest.approx(run.segments[0].ideal_time_s, abs=2e-3)

@@ -169,7 +169,7 @@ def test_line_saturation_is_the_ordered_pair_loop():
 
 
 def _speed_box_reference(ctrl, q, index):
-    """speed_box as it was."""
+    """speed_box written out."""
     pos = q[index]
     to_upper = ctrl.upper[index] - pos
     to_lower = pos - ctrl.lower[index]
@@ -191,8 +191,14 @@ def _speed_box_reference(ctrl, q, index):
               else min(ctrl.speed_pos[index], braking_speed(to_upper, accel, step)))
         return lo, hi
     width = ctrl.braking_zone[index]
-    return (-ctrl.speed_neg[index] * taper(to_lower, width),
-            ctrl.speed_pos[index] * taper(to_upper, width))
+    # the braking zone, never more than reaches the limit in one period (session 12)
+    lo = ctrl.speed_neg[index] * taper(to_lower, width)
+    hi = ctrl.speed_pos[index] * taper(to_upper, width)
+    if to_lower < lo * ctrl.dt:
+        lo = to_lower / ctrl.dt if to_lower > 0.0 else 0.0
+    if to_upper < hi * ctrl.dt:
+        hi = to_upper / ctrl.dt if to_upper > 0.0 else 0.0
+    return -lo, hi
 
 
 @pytest.mark.parametrize("name", ["paper-forwarder", "paper-forwarder-accel"])

@@ -241,7 +241,7 @@ class Controller(ControllerConstants):
     @cached_property
     def box_params(self) -> tuple[tuple, ...]:
         """Per joint what :func:`speed_box` needs, read once: (lower, upper, speed_neg,
-        speed_pos, False, braking_zone) without an acceleration limit, (lower, upper,
+        speed_pos, False, braking_zone, dt) without an acceleration limit, (lower, upper,
         speed_neg, speed_pos, True, deceleration limit, its step b·dt, braking_reach lo, hi)
         with one [rad | m, rad/s | m/s, rad/s² | m/s²]."""
         out: list[tuple] = []
@@ -251,7 +251,7 @@ class Controller(ControllerConstants):
                 accel = self.braking_decel[i]
                 out.append((*head, True, accel, accel * self.dt, *self.braking_reach[i]))
             else:
-                out.append((*head, False, self.braking_zone[i]))
+                out.append((*head, False, self.braking_zone[i], self.dt))
         return tuple(out)
 
     @cached_property
@@ -431,7 +431,9 @@ def valve_commands(ctrl: ControllerConstants, speeds: Sequence[float]) -> tuple[
 def speed_box(ctrl: Controller, q: tuple[float, ...], index: int) -> tuple[float, float]:
     """(lo, hi) speed bounds of joint ``index`` at position q[index]: lo ≤ 0 ≤ hi. With an
     acceleration limit the bound near a position limit is the braking speed
-    (:func:`braking_speed`, at the deceleration limit), else the linear braking zone."""
+    (:func:`braking_speed`, at the deceleration limit), else the linear braking zone, and
+    never more than reaches the limit in one period (distance / dt: without a braking zone a
+    joint a hair off its stop would else be sent back into it at full speed, and chatter)."""
     return _box(ctrl.box_params[index], q[index])
 
 
@@ -446,7 +448,7 @@ def _box(params: tuple, pos: float) -> tuple[float, float]:
         hi = (top if to_upper >= reach_hi
               else min(top, braking_speed(to_upper, accel, step)))
         return lo, hi
-    lower, upper, neg, top, _, width = params
+    lower, upper, neg, top, _, width, dt = params
     to_upper = upper - pos
     to_lower = pos - lower
     # _taper of both sides, written out (this runs for every joint in every step)
@@ -462,7 +464,12 @@ def _box(params: tuple, pos: float) -> tuple[float, float]:
         t_hi = 1.0
     else:
         t_hi = max(to_upper / width, CREEP)
-    return -neg * t_lo, top * t_hi
+    lo, hi = neg * t_lo, top * t_hi
+    if to_lower < lo * dt:  # reach: at most to the limit in this period
+        lo = to_lower / dt if to_lower > 0.0 else 0.0
+    if to_upper < hi * dt:
+        hi = to_upper / dt if to_upper > 0.0 else 0.0
+    return -lo, hi
 
 
 def braking_speed(distance: float, accel: float, step: float) -> float:
@@ -1328,8 +1335,11 @@ def _speed_boxes(ctrl: Controller, q: np.ndarray) -> list[tuple[np.ndarray, np.n
                           _min(ctrl.speed_pos[i], _braking_speeds(to_upper, accel, step)))
         else:
             width = ctrl.braking_zone[i]
-            lo = -ctrl.speed_neg[i] * _tapers(to_lower, width)
-            hi = ctrl.speed_pos[i] * _tapers(to_upper, width)
+            # at most to the limit in one period (see _box)
+            lo = -_min(ctrl.speed_neg[i] * _tapers(to_lower, width),
+                       np.maximum(to_lower, 0.0) / ctrl.dt)
+            hi = _min(ctrl.speed_pos[i] * _tapers(to_upper, width),
+                      np.maximum(to_upper, 0.0) / ctrl.dt)
         out.append((lo, hi))
     return out
 

@@ -344,17 +344,22 @@ def _capacity_path_gate(spec: BoomSpec, runs: list[CycleRun], thresholds: Mappin
 
 def end_stop_speeds(spec: BoomSpec, run: CycleResult) -> dict[str, float]:
     """Per joint, the largest speed at which it arrives at a position limit, as a share of its
-    speed limit in that direction (0 if it never arrives at one)."""
+    speed limit in that direction (0 if it never arrives at one): the speed of the step that
+    reaches it or of the step before, whichever is the larger towards the stop (a joint without
+    acceleration limits may be cut to the rest of the way in its last step)."""
     q, v = run.series[:, 2:6], run.series[:, 6:10]
+    v_before = np.vstack([v[:1], v[:-1]])
     out = {}
     for i, name in enumerate(JOINT_NAMES):
         joint = spec.joints[name]
-        at_limit = np.isclose(q[:, i], joint.lower, rtol=0, atol=1e-12) | np.isclose(
-            q[:, i], joint.upper, rtol=0, atol=1e-12)
-        arrives = at_limit[1:] & ~at_limit[:-1]
-        speed = v[:-1, i][arrives]
-        limit = np.where(speed > 0, joint.speed_pos, joint.speed_neg)
-        out[name] = float(np.max(np.abs(speed) / limit)) if speed.size else 0.0
+        at_lower = np.isclose(q[:, i], joint.lower, rtol=0, atol=1e-12)
+        at_upper = np.isclose(q[:, i], joint.upper, rtol=0, atol=1e-12)
+        lower = at_lower[1:] & ~at_lower[:-1]
+        upper = at_upper[1:] & ~at_upper[:-1]
+        down = np.maximum(-v[:-1, i], -v_before[:-1, i])[lower] / joint.speed_neg
+        up = np.maximum(v[:-1, i], v_before[:-1, i])[upper] / joint.speed_pos
+        shares = np.concatenate([down, up])
+        out[name] = float(max(np.max(shares), 0.0)) if shares.size else 0.0
     return out
 
 

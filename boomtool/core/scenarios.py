@@ -607,9 +607,13 @@ def motion_figures(series: np.ndarray, ctrl: Controller, task_accel: bool = Fals
     was_lo = q <= lower + 1e-12
     was_hi = q >= upper - 1e-12
     # end-stop arrivals: the row in which a joint reaches its limit, at its delivered speed
-    arrival = (at_lo & ~was_lo) | (at_hi & ~was_hi)
-    limits = np.where(v > 0, np.array(ctrl.speed_pos), np.array(ctrl.speed_neg))
-    share = np.where(arrival, np.abs(v) / limits, 0.0)
+    # there or in the row before, whichever is the larger towards the stop (without
+    # acceleration limits the last step may be cut to the rest of the way)
+    v_before = np.vstack([v[:1], v[:-1]])
+    toward_lo = np.maximum(-v, -v_before) / np.array(ctrl.speed_neg)
+    toward_hi = np.maximum(v, v_before) / np.array(ctrl.speed_pos)
+    share = np.maximum(np.where(at_lo & ~was_lo, toward_lo, 0.0),
+                       np.where(at_hi & ~was_hi, toward_hi, 0.0))
     per_joint = []
     for j in range(4):
         k = int(np.argmax(share[:, j]))

@@ -262,8 +262,19 @@ static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, floa
         *hi = ((a2 * (dp - (vp * dt))) >= (vp * vp)) ? vp
               : golden_boom_minf(vp, golden_boom_braking_speed(dp, b, dt));
     } else {
-        *lo = -golden_boom_speed_neg[i] * golden_boom_taper(q - golden_boom_lower[i], golden_boom_braking[i]);
-        *hi = golden_boom_speed_pos[i] * golden_boom_taper(golden_boom_upper[i] - q, golden_boom_braking[i]);
+        /* the braking zone, and at most to the limit in one period (distance / dt) */
+        float dn = q - golden_boom_lower[i];
+        float dp = golden_boom_upper[i] - q;
+        float vn = golden_boom_speed_neg[i] * golden_boom_taper(dn, golden_boom_braking[i]);
+        float vp = golden_boom_speed_pos[i] * golden_boom_taper(dp, golden_boom_braking[i]);
+        if (dn < (vn * dt)) {
+            vn = ((dn > 0.0f) && (dt > 0.0f)) ? (dn / dt) : 0.0f;
+        }
+        if (dp < (vp * dt)) {
+            vp = ((dp > 0.0f) && (dt > 0.0f)) ? (dp / dt) : 0.0f;
+        }
+        *lo = -vn;
+        *hi = vp;
     }
 }
 

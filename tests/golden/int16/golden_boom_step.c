@@ -409,8 +409,13 @@ static void golden_boom_fx_speed_box(uint32_t i, int64_t q, int64_t *lo, int64_t
         *hi = (dp >= golden_boom_fx_reach_hi[i]) ? vp
               : golden_boom_fx_min(vp, golden_boom_fx_braking_speed(dp, i));
     } else {
-        *lo = -golden_boom_fx_mul(vn, golden_boom_fx_taper(dn, golden_boom_fx_braking[i]));
-        *hi = golden_boom_fx_mul(vp, golden_boom_fx_taper(dp, golden_boom_fx_braking[i]));
+        /* the braking zone, and at most to the limit in one period (distance / dt) */
+        int64_t reach_n = (dn > 0) ? golden_boom_fx_shr(dn * 256000, 8U) : 0;
+        int64_t reach_p = (dp > 0) ? golden_boom_fx_shr(dp * 256000, 8U) : 0;
+        *lo = -golden_boom_fx_min(golden_boom_fx_mul(vn, golden_boom_fx_taper(dn, golden_boom_fx_braking[i])),
+                              reach_n);
+        *hi = golden_boom_fx_min(golden_boom_fx_mul(vp, golden_boom_fx_taper(dp, golden_boom_fx_braking[i])),
+                             reach_p);
     }
 }
 

@@ -619,8 +619,19 @@ FOR i := 0 TO 3 DO
             box_hi[i] := MIN(v, golden_boom_braking_speed(distance := u, accel := bdec, dt := dt));
         END_IF;
     ELSE
-        box_lo[i] := -speed_neg[i] * golden_boom_taper(distance := q_box - lower[i], width := braking[i]);
-        box_hi[i] := speed_pos[i] * golden_boom_taper(distance := upper[i] - q_box, width := braking[i]);
+        (* the braking zone, and at most to the limit in one period (distance / dt) *)
+        u := q_box - lower[i];
+        v := speed_neg[i] * golden_boom_taper(distance := u, width := braking[i]);
+        IF u < (v * dt) THEN
+            v := MAX(u, 0.0) / dt;
+        END_IF;
+        box_lo[i] := -v;
+        u := upper[i] - q_box;
+        v := speed_pos[i] * golden_boom_taper(distance := u, width := braking[i]);
+        IF u < (v * dt) THEN
+            v := MAX(u, 0.0) / dt;
+        END_IF;
+        box_hi[i] := v;
     END_IF;
     lo[i] := box_lo[i];
     hi[i] := box_hi[i];
