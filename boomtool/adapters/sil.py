@@ -17,6 +17,7 @@ import ctypes
 import functools
 import hashlib
 import os
+import struct
 import subprocess
 import tempfile
 from collections.abc import Sequence
@@ -42,6 +43,10 @@ SIL_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wpedantic", "-Wer
 PUMP_USED = 1.0 - 1e-4
 
 _DOUBLES = ctypes.POINTER(ctypes.c_double)
+#: the shim's io array: inputs (q, command, memory flag), with the memory, the memory and outputs
+_INPUTS = struct.Struct("=10d")
+_INPUTS_MEMORY = struct.Struct("=28d")
+_OUTPUTS = struct.Struct("=27d")
 _LOADED: dict[str, StepImplementation] = {}
 
 
@@ -138,8 +143,7 @@ def _load(library: Path) -> StepImplementation:
     prefix = (library.parent / "prefix").read_text().strip()
     lib = ctypes.CDLL(str(library))
     step = getattr(lib, f"{prefix}_sil_step")
-    step.argtypes = [_DOUBLES, _DOUBLES, _DOUBLES, _DOUBLES,
-                     ctypes.POINTER(ctypes.c_uint32), ctypes.c_int32]
+    step.argtypes = None  # called with a ready pointer: no conversion per call
     step.restype = None
     schedule = getattr(lib, f"{prefix}_sil_schedule")
     schedule.argtypes = [ctypes.c_double, ctypes.c_double, _DOUBLES]
@@ -160,41 +164,39 @@ class CStep:
         self._lib = lib  # keeps the library loaded
         self._step = step
         self._valve = valve
-        self._q: Any = (ctypes.c_double * 4)()
-        self._cmd: Any = (ctypes.c_double * 5)()
-        self._mem: Any = (ctypes.c_double * 18)()
-        self._out: Any = (ctypes.c_double * 6)()
-        self._bits: Any = (ctypes.c_uint32 * 3)()
+        #: the shim's io array (templates/c/sil_shim.c.j2) and a pointer to it
+        self._io: Any = (ctypes.c_double * 37)()
+        self._io_pointer = ctypes.cast(self._io, _DOUBLES)
+        self._buffer = memoryview(self._io).cast("B")  # packed and read with struct
         self._speed: Any = (ctypes.c_double * 4)()
         self._valve_out: Any = (ctypes.c_double * 4)()
 
     def __call__(self, ctrl: Controller, q: tuple[float, ...], r_dot: float, z_dot: float,
                  slew_rate: float = 0.0, couple_slew: bool = False,
                  state: StepState | None = None) -> StepResult:
-        qa, cmd, mem, out, bits = self._q, self._cmd, self._mem, self._out, self._bits
-        qa[0], qa[1], qa[2], qa[3] = q
-        cmd[0], cmd[1], cmd[2], cmd[3], cmd[4] = r_dot, z_dot, slew_rate, float(couple_slew), \
-            ctrl.dt
+        buffer = self._buffer
+        if state is None:
+            _INPUTS.pack_into(buffer, 0, *q, r_dot, z_dot, slew_rate, float(couple_slew),
+                              ctrl.dt, 0.0)
+        else:
+            _INPUTS_MEMORY.pack_into(buffer, 0, *q, r_dot, z_dot, slew_rate,
+                                     float(couple_slew), ctrl.dt, 1.0, *state.speed,
+                                     *state.tip, *state.tip_rate, *state.pipe, *state.valve)
+        self._step(self._io_pointer)
+        got = _OUTPUTS.unpack_from(buffer, 80)
         if state is not None:
-            mem[0:4] = state.speed
-            mem[4:7] = state.tip
-            mem[7:10] = state.tip_rate
-            mem[10:14] = state.pipe
-            mem[14:18] = state.valve
-        self._step(qa, cmd, mem, out, bits, 1 if state is not None else 0)
-        if state is not None:
-            state.speed[:] = mem[0:4]
-            state.tip[:] = mem[4:7]
-            state.tip_rate[:] = mem[7:10]
-            state.pipe[:] = mem[10:14]
-            state.valve[:] = mem[14:18]
-        speeds = (out[0], out[1], out[2], out[3])
-        sat, blocked, flags = bits[0], bits[1], bits[2]
-        return StepResult(speeds, out[4],
+            state.speed[:] = got[0:4]
+            state.tip[:] = got[4:7]
+            state.tip_rate[:] = got[7:10]
+            state.pipe[:] = got[10:14]
+            state.valve[:] = got[14:18]
+        speeds = (got[18], got[19], got[20], got[21])
+        sat, blocked, flags = int(got[24]), int(got[25]), int(got[26])
+        return StepResult(speeds, got[22],
                           (bool(sat & 1), bool(sat & 2), bool(sat & 4), bool(sat & 8)),
                           (bool(blocked & 1), bool(blocked & 2), bool(blocked & 4),
                            bool(blocked & 8)),
-                          bool(flags & 4), out[5], _pump_used_up(ctrl, q, speeds),
+                          bool(flags & 4), got[23], _pump_used_up(ctrl, q, speeds),
                           bool(flags & 16), bool(flags & 32))
 
     def valve(self, ctrl: Controller, speeds: Sequence[float]) -> tuple[float, ...]:
