@@ -630,3 +630,47 @@ int main(void)
     assert np.max(np.abs(got - expected)) < 0.05  # mA (float32 against float64)
     assert np.all(got[5::11, 1] == 0.0)  # NaN speed: no command
     assert np.count_nonzero(got) > 0.8 * got.size
+
+
+def test_editing_the_urdf_a_spec_names_changes_the_package_hash(tmp_path):
+    """Issue 29: the hash covers every input (the YAML and the URDF it names), each listed
+    with its own hash in the header and the summary; `sha256sum yaml urdf | sha256sum`."""
+    import json
+
+    from click.testing import CliRunner
+
+    from boomtool.app.cli import cli
+
+    for name in ("truck-loader.yaml", "truck-loader.urdf"):
+        shutil.copy(BOOMS / name, tmp_path / name)
+    spec_file, urdf_file = tmp_path / "truck-loader.yaml", tmp_path / "truck-loader.urdf"
+
+    def export(out: str) -> dict:
+        done = CliRunner().invoke(cli, ["export", str(spec_file), "-o", str(tmp_path / out),
+                                        "--max-table-bytes", "3000", "--node-values",
+                                        "sampled", "--json"])
+        assert done.exit_code == 0, done.output
+        return json.loads(done.output)
+
+    before = export("a")
+    text = urdf_file.read_text()
+    jib = '<origin xyz="3.0 0 0" rpy="0 0 0"/>'  # the jib: 3.0 m to the extension's joint
+    assert text.count(jib) == 1
+    urdf_file.write_text(text.replace(jib, '<origin xyz="3.2 0 0" rpy="0 0 0"/>'))
+    after = export("b")
+    assert before["spec_sha256"] != after["spec_sha256"]
+    files = [(i["file"], i["sha256"]) for i in after["inputs"]]
+    assert [f for f, _ in files] == ["truck-loader.yaml", "truck-loader.urdf"]
+    assert files[0][1] == hashlib.sha256(spec_file.read_bytes()).hexdigest()  # unchanged
+    assert files[1][1] == hashlib.sha256(urdf_file.read_bytes()).hexdigest()
+    assert before["inputs"][0] == after["inputs"][0]
+    listing = "".join(f"{sha}  {name}\n" for name, sha in files)
+    assert after["spec_sha256"] == hashlib.sha256(listing.encode()).hexdigest()
+    header = (tmp_path / "b" / "truck_loader.h").read_text()
+    assert f"Spec SHA-256: {after['spec_sha256']}" in header
+    assert f"{files[1][1]}  truck-loader.urdf" in header
+    sha256sum = shutil.which("sha256sum")
+    if sha256sum:  # coreutils: the documented pipeline gives the same digest
+        listed = subprocess.run([sha256sum, "truck-loader.yaml", "truck-loader.urdf"],
+                                cwd=tmp_path, capture_output=True, text=True).stdout
+        assert listed == listing

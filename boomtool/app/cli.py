@@ -404,7 +404,7 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
            a2l: bool, node_values: str, pow2_spacing: bool) -> None:
     """Generate C for the ECU (tables, lookup, control step) from a fitted spec."""
     from boomtool.adapters.export.package import export_target
-    from boomtool.adapters.io.loader import load_spec
+    from boomtool.adapters.io.loader import load_spec, spec_inputs
     from boomtool.core.errors import BudgetError
 
     boom = load_spec(spec)
@@ -412,7 +412,8 @@ def export(spec: Path, output: Path, verify: bool, fixed: str | None, tolerance_
         options = ExportOptions(
             tolerance=tolerance_mm / 1000.0, max_bytes=max_table_bytes,
             storage=fixed or EXPORT_DEFAULTS.storage, prefix=prefix, node_values=node_values,
-            spec_bytes=spec.read_bytes(), spec_file=spec.name, pow2_spacing=pow2_spacing,
+            spec_bytes=spec.read_bytes(), spec_file=spec.name, spec_inputs=spec_inputs(spec),
+            pow2_spacing=pow2_spacing,
             target=target, a2l=a2l, verify=verify)
         result = export_target(boom, output, options)
     except BudgetError as exc:

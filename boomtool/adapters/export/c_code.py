@@ -86,9 +86,16 @@ def c_float(value: float) -> str:
     return text + "f"
 
 
-def spec_digest(spec: BoomSpec, spec_bytes: bytes | None = None) -> str:
-    """SHA-256 of the spec file's bytes (``sha256sum <file>`` gives the same); for a spec not
-    read from a file, of its canonical YAML."""
+def spec_digest(spec: BoomSpec, spec_bytes: bytes | None = None,
+                inputs: tuple[tuple[str, bytes], ...] = ()) -> str:
+    """The provenance hash. Of several input files (``inputs``: a spec and the URDF it names):
+    SHA-256 of their ``sha256sum`` listing ("<hex>  <name>" lines, in order), which
+    ``sha256sum spec.yaml boom.urdf | sha256sum`` reproduces; of one file, SHA-256 of its bytes
+    (``sha256sum <file>``); for a spec not read from a file, of its canonical YAML."""
+    if len(inputs) > 1:
+        return hashlib.sha256(input_listing(inputs).encode("utf-8")).hexdigest()
+    if inputs:
+        return hashlib.sha256(inputs[0][1]).hexdigest()
     if spec_bytes is not None:
         return hashlib.sha256(spec_bytes).hexdigest()
     from boomtool.adapters.io.loader import spec_to_yaml
@@ -96,8 +103,30 @@ def spec_digest(spec: BoomSpec, spec_bytes: bytes | None = None) -> str:
     return hashlib.sha256(spec_to_yaml(spec).encode("utf-8")).hexdigest()
 
 
+def input_listing(inputs: tuple[tuple[str, bytes], ...]) -> str:
+    """The ``sha256sum`` listing of the input files: "<hex>  <name>\\n" per file."""
+    return "".join(f"{hashlib.sha256(data).hexdigest()}  {name}\n" for name, data in inputs)
+
+
+def input_hashes(options: ExportOptions) -> list[tuple[str, str]]:
+    """(sha256, name) of every input file ``options`` names (comment-safe names)."""
+    return [(hashlib.sha256(data).hexdigest(), comment_text(name, 80))
+            for name, data in options.spec_inputs]
+
+
+def options_digest(spec: BoomSpec, options: ExportOptions) -> str:
+    """:func:`spec_digest` of what ``options`` says the spec was made from."""
+    return spec_digest(spec, options.spec_bytes, options.spec_inputs)
+
+
 def digest_how(options: ExportOptions) -> str:
     """How to reproduce the provenance hash, for headers."""
+    if len(options.spec_inputs) > 1:
+        names = " ".join(comment_text(name, 60) for name, _ in options.spec_inputs)
+        return f"= sha256sum {names} | sha256sum (every input file)"
+    if options.spec_inputs:
+        name = comment_text(options.spec_inputs[0][0], 80)
+        return f"= sha256sum {name} (the spec file's bytes)"
     if options.spec_bytes is not None and options.spec_file:
         return f"= sha256sum {comment_text(options.spec_file, 80)} (the spec file's bytes)"
     return "of the spec's canonical YAML (the spec was not read from a file)"
@@ -159,12 +188,13 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
                           "--fixed int16")
     tables = build_tables(spec, options)
     prefix = c_identifier(options.prefix or spec.name)
-    digest = spec_digest(spec, options.spec_bytes)
+    digest = options_digest(spec, options)
     fixed = fixed_tables(tables) if options.storage == "int16" else None
     header = f"{prefix}.h"
     common = {
         "version": __version__, "boom_comment": comment_text(spec.name),
         "spec_sha256": digest, "digest_how": digest_how(options),
+        "inputs": input_hashes(options),
         "r": tables.r, "z": tables.z, "cells": tables.cells,
         "bound_m": tables.error_bound_m, "bound_kind": bound_description(tables),
         "achieved_m": tables.achieved_error_m, "jump_count": tables.jump_count,

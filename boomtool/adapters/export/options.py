@@ -28,6 +28,10 @@ class ExportOptions:
     #: the spec's canonical YAML, for specs not read from a file)
     spec_bytes: bytes | None = None
     spec_file: str | None = None
+    #: every file the spec was made from, (name, bytes), the spec file first (a YAML and the
+    #: URDF it names): when given, the provenance hash covers them all
+    #: (:func:`boomtool.adapters.export.c_code.spec_digest`) and replaces spec_bytes/spec_file
+    spec_inputs: tuple[tuple[str, bytes], ...] = ()
     #: int16 variant: axis steps rounded up to a power of two millimetres (index by a shift)
     pow2_spacing: bool = False
     target: str = "c"

@@ -71,6 +71,8 @@ class ExportResult:
             **tables_summary(t, self.package.table_bytes, self.tolerance,
                              self.package.spec_sha256),
             "discontinuous_cells": t.jump_count,
+            "inputs": [{"file": name, "sha256": sha}
+                       for sha, name in self.package.context.get("inputs", [])],
         }
         if self.package.fixed is not None:
             out["q_formats"] = {n: f.name for n, f in self.package.fixed.formats.items()}

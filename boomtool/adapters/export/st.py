@@ -16,6 +16,7 @@ operations, so the ST and the C give the same bits on an IEEE 754 target.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,8 @@ from boomtool.adapters.export.c_code import (
     c_identifier,
     comment_text,
     digest_how,
-    spec_digest,
+    input_hashes,
+    options_digest,
 )
 from boomtool.adapters.export.calibration import CalParam, calibration_params
 from boomtool.adapters.templating import render
@@ -94,11 +96,12 @@ def st_real(value: float) -> str:
 def provenance_comment(file: str, boom_name: str, digest: str, tables: ScheduleTables,
                        fixed: FixedTables | None = None, fixed_bounds: dict | None = None,
                        extra_flags: str = "", delimiters: tuple[str, str] = ("/*", "*/"),
-                       digest_how: str = "") -> str:
+                       digest_how: str = "",
+                       inputs: Sequence[tuple[str, str]] = ()) -> str:
     """The C export's provenance header (``templates/c/provenance.j2``) for another file: the
     same fields, the regenerate command with ``extra_flags``, and the comment ``delimiters``
     (``("(*", "*)")`` for Structured Text). Spec strings go through :func:`st_comment_text`,
-    safe in both languages."""
+    safe in both languages. inputs: (sha256, name) of every input file."""
     if fixed is None:
         scaling = "none (IEEE 754 binary32)"
         bound_line = ""
@@ -118,7 +121,8 @@ def provenance_comment(file: str, boom_name: str, digest: str, tables: ScheduleT
                   bound_m=tables.error_bound_m, bound_kind=bound_description(tables),
                   achieved_m=tables.achieved_error_m, clip_m=tables.d3_clip,
                   jump_count=tables.jump_count, fixed_bound_line=bound_line,
-                  digest_how=digest_how)
+                  digest_how=digest_how,
+                  inputs=[(sha, st_comment_text(name)) for sha, name in inputs])
     if extra_flags:
         text = text.replace(_COMMAND_ANCHOR, f"{_COMMAND_ANCHOR} {extra_flags}", 1)
     lines = text.rstrip("\n").split("\n")
@@ -142,7 +146,7 @@ def _rows(values: np.ndarray, per_line: int = 6) -> list[str]:
 
 
 def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
-              digest_how: str = "") -> str:
+              digest_how: str = "", inputs: Sequence[tuple[str, str]] = ()) -> str:
     """The ``.st`` text for ``tables`` (float32 values of the float64 samples)."""
     for name in TABLE_NAMES:
         if not np.all(np.isfinite(tables.table(name))):
@@ -154,7 +158,8 @@ def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
     return render(
         "st/schedule.st.j2",
         provenance=provenance_comment(file, boom_name, digest, tables, extra_flags="--target st",
-                                      delimiters=("(*", "*)"), digest_how=digest_how),
+                                      delimiters=("(*", "*)"), digest_how=digest_how,
+                                      inputs=inputs),
         fb=fb_name, r=tables.r, z=tables.z, cells=tables.cells,
         r0=st_real(tables.r.start), z0=st_real(tables.z.start),
         inv_hr=st_real(1.0 / tables.r.step), inv_hz=st_real(1.0 / tables.z.step),
@@ -246,9 +251,10 @@ def build_st_package(spec: BoomSpec, options: ExportOptions | None = None) -> St
                           f"{options.storage!r} is only available for the C export")
     tables = build_tables(spec, options)
     prefix = c_identifier(options.prefix or spec.name)
-    digest = spec_digest(spec, options.spec_bytes)
+    digest = options_digest(spec, options)
     how = digest_how(options)
-    text = render_st(tables, prefix, spec.name, digest, how) + "\n" + render_step(
+    text = render_st(tables, prefix, spec.name, digest, how,
+                     [(sha, name) for sha, name in input_hashes(options)]) + "\n" + render_step(
         spec, tables, prefix)
     return StPackage({f"{prefix}.st": text}, prefix, f"{prefix}_schedule", tables, digest, how,
                      step_name=f"{prefix}_step")

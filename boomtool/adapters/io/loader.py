@@ -93,6 +93,22 @@ def load_spec_notes(path: str | Path, base_link: str | None = None,
     return spec, notes
 
 
+def spec_inputs(path: str | Path) -> tuple[tuple[str, bytes], ...]:
+    """Every file the spec at ``path`` is made from, (name, bytes): the spec file (its name),
+    then for a YAML that names a URDF in ``geometry.urdf`` that file (the name as the spec
+    writes it). The provenance hash of an export covers them all."""
+    path = Path(path)
+    out = [(path.name, path.read_bytes())]
+    if path.suffix.lower() in YAML_SUFFIXES:
+        data = read_yaml(path)
+        geometry = data.get("geometry") if isinstance(data, dict) else None
+        ref = geometry.get("urdf") if isinstance(geometry, dict) else None
+        if isinstance(ref, str) and ref:
+            urdf_path = (path.parent / ref) if not Path(ref).is_absolute() else Path(ref)
+            out.append((ref, urdf_path.read_bytes()))
+    return tuple(out)
+
+
 def spec_to_yaml(spec: BoomSpec, header: str = "") -> str:
     """The spec as YAML text, with an optional comment header."""
     lines = "".join(f"# {line}\n".replace("# \n", "#\n") for line in header.splitlines())
