@@ -73,6 +73,19 @@ PYTHON_STEP = StepImplementation("python", control_step, valve_commands)
 PYTHON = PythonBackend()
 
 
+@dataclass(frozen=True)
+class PythonOnSchedule:
+    """The Python step on a given schedule: on the exported tables' twin
+    (:class:`boomtool.core.tables.TableTwinSchedule`) the oracle the C step in the loop (and
+    the FMU) must equal."""
+
+    schedule: Schedule
+    name: str = "python"
+
+    def implementation(self, spec: BoomSpec) -> StepImplementation:
+        return StepImplementation("python", control_step, valve_commands, self.schedule)
+
+
 def step_for(backend: StepBackend | None, spec: BoomSpec) -> StepImplementation:
     """The implementation of ``backend`` (None: the Python step) for ``spec``'s controller."""
     return PYTHON_STEP if backend is None else backend.implementation(spec)

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 #: Table storage types (``--fixed int16`` selects the second).
 STORAGES: tuple[str, ...] = ("float32", "int16")
-#: Export targets: C99 or IEC 61131-3 Structured Text.
-TARGETS: tuple[str, ...] = ("c", "st")
+#: Export targets: C99, IEC 61131-3 Structured Text, or an FMI 2.0 co-simulation FMU.
+TARGETS: tuple[str, ...] = ("c", "st", "fmu")
 
 
 @dataclass(frozen=True)

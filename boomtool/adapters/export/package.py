@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -9,6 +10,7 @@ from pathlib import Path
 from boomtool.adapters.export.a2l import a2l_for_c, a2l_for_st
 from boomtool.adapters.export.c_code import CPackage, build_c_package
 from boomtool.adapters.export.fixed_step import check_supported
+from boomtool.adapters.export.fmu import FmuPackage
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.export.st import StPackage, build_st_package, parameter_list
 from boomtool.adapters.export.verify import VerifyReport, verify_package
@@ -241,7 +243,7 @@ def export_st(spec: BoomSpec, out_dir: Path, options: ExportOptions | None = Non
 
 
 def export_target(spec: BoomSpec, out_dir: Path, options: ExportOptions | None = None,
-                  **fields) -> ExportResult | StExportResult:
+                  **fields) -> ExportResult | StExportResult | FmuExportResult:
     """The ``export`` command: C (optionally verified) or Structured Text, plus the A2L, by
     ``options.target``; ``fields`` as for :func:`export_c`."""
     options = export_options(options, fields)
@@ -253,6 +255,94 @@ def export_target(spec: BoomSpec, out_dir: Path, options: ExportOptions | None =
             raise ExportError(f"--target st writes REAL (float32) tables; --fixed "
                               f"{options.storage} is only available for --target c")
         return export_st(spec, out_dir, options)
+    if options.target == "fmu":
+        if options.storage != "float32":
+            raise ExportError(f"--target fmu wraps the float C step; --fixed "
+                              f"{options.storage} is only available for --target c")
+        if options.a2l:
+            raise ExportError("--a2l describes the C or ST package; --target fmu carries its "
+                              "units and parameters in its modelDescription.xml")
+        return export_fmu(spec, out_dir, options)
     if options.target != "c":
-        raise ExportError(f"unknown export target {options.target!r}; use c or st")
+        raise ExportError(f"unknown export target {options.target!r}; use c, st or fmu")
     return export_c(spec, out_dir, options)
+
+
+@dataclass(frozen=True)
+class FmuExportResult:
+    """What :func:`export_fmu` wrote (the same summary/text interface as :class:`ExportResult`;
+    ``verification``: fmpy's validation and its simulation against the Python step)."""
+
+    fmu: FmuPackage
+    out_dir: Path
+    tolerance: float
+    verification: VerifyReport | None = None
+
+    @property
+    def package(self) -> CPackage:
+        return self.fmu.c_package
+
+    def summary(self) -> dict:
+        pkg = self.fmu.c_package
+        out = {
+            "boom": pkg.prefix, "target": "fmu", "fmi_version": "2.0",
+            "fmi_type": "CoSimulation", "guid": self.fmu.guid, "files": [self.fmu.file_name],
+            "fmu_sha256": hashlib.sha256(self.fmu.data).hexdigest(),
+            "period_s": self.fmu.period, "tip_speed_m_per_s": self.fmu.tip_speed,
+            "slew_speed_rad_per_s": self.fmu.slew_speed, "storage": "float32",
+            **tables_summary(pkg.tables, pkg.table_bytes, self.tolerance, pkg.spec_sha256),
+            "inputs": [{"file": name, "sha256": sha}
+                       for sha, name in pkg.context.get("inputs", [])],
+        }
+        if self.verification is not None:
+            out["verification"] = self.verification.summary()
+        return out
+
+    def text(self) -> str:
+        s = self.summary()
+        lines = [written_line(self.out_dir, s, self.verification,
+                              f"FMI 2.0 co-simulation FMU {self.fmu.file_name}, period "
+                              f"{self.fmu.period * 1e3:g} ms"),
+                 error_line(self.fmu.c_package.tables, self.tolerance)]
+        if self.verification is not None:
+            lines.append(f"verification (fmpy): "
+                         f"{'passed' if self.verification.passed else 'FAILED'}")
+            lines.extend("  " + c.line() for c in self.verification.checks)
+        return "\n".join(lines)
+
+
+def export_fmu(spec: BoomSpec, out_dir: Path, options: ExportOptions | None = None,
+               **fields) -> FmuExportResult:
+    """Write ``<prefix>.fmu`` (:mod:`boomtool.adapters.export.fmu`) for ``spec`` to ``out_dir``;
+    ``options.verify``: first check it with fmpy (validation; its simulation of three of the
+    scenario battery's joystick traces against the Python step on the same tables) and write
+    nothing if that fails."""
+    from boomtool.adapters.export.fmu import build_fmu, verify_fmu, write_fmu
+
+    options = bounded_options(spec, export_options(options, fields))
+    fmu = build_fmu(spec, options)
+    out_dir = Path(out_dir)
+    report = None
+    with StagedFolder(out_dir) as stage:
+        path = write_fmu(fmu, stage.path)
+        if options.verify:
+            report = VerifyReport(compiler="fmpy")
+            report.checks.extend(verify_fmu(spec, fmu, path, battery_traces(spec)))
+        if report is None or report.passed:
+            stage.commit()
+    return FmuExportResult(fmu, out_dir, options.tolerance, report)
+
+
+def battery_traces(spec: BoomSpec, kinds: tuple[str, ...] = ("line", "release", "end_stop")
+                   ) -> list[tuple]:
+    """The first cylindrical joystick trace of each of ``kinds`` in the scenario battery, as
+    (name, trace, start (r, z), slew) for :func:`boomtool.adapters.export.fmu.verify_fmu`."""
+    from boomtool.core.scenarios import battery
+
+    out = []
+    for kind in kinds:
+        for sc in battery(spec):
+            if sc.kind == kind and sc.trace.mode == "cylindrical" and sc.timing is None:
+                out.append((sc.name, sc.trace, sc.start, sc.slew))
+                break
+    return out
