@@ -1,6 +1,11 @@
 """Capacity map and circle fit speed, against a per-point Python loop in the same run.
 
-Run: python benchmarks/bench_fit.py
+Run: python benchmarks/bench_fit.py [--generations]
+
+--generations: per bundled boom with lift data, the circle fit (at the check's map grid and the
+cycles' design speed) stopping once converged (fit.DE_TOLERANCE) against the full 80
+generations (tol 1e-7, never met), in the same run: CPU seconds, generations, and the mean
+capacity ratio each finds (issue 29: the same optimum for less CPU).
 Targets (issue 4): the capacity map on a 200×200 (r, z) grid × 41 d3 values ≤ 2 s; the whole
 circle fit ≤ 10 s. The per-point loop (inverse kinematics and capacity for one configuration at a
 time, plain Python over numpy scalars) runs on a random sample of the map's points, and its full
@@ -40,7 +45,55 @@ def per_point(spec, r, z, d3) -> float:
                           d3).payload)
 
 
+def generations() -> None:
+    from scipy import optimize
+
+    import boomtool.core.fit as fit
+    from boomtool.core.cycles import standard_cycles
+    from boomtool.core.gates import MAP_GRID, MAP_ND3
+    from boomtool.core.schedule import CircleZonesSchedule
+
+    real = optimize.differential_evolution
+    used: list[int] = []
+
+    def counted(*args, **kwargs):
+        result = real(*args, **kwargs)
+        used.append(result.nit)
+        return result
+
+    optimize.differential_evolution = counted
+    saved = []
+    early_tolerance = fit.DE_TOLERANCE
+    for path in sorted((SPEC.parent).glob("*.yaml")):
+        spec = load_spec(path)
+        if spec.lift is None:
+            continue
+        cmap = fit.capacity_map(spec, MAP_GRID, MAP_GRID, MAP_ND3)
+        speed = max(c.speed for c in standard_cycles(spec))
+        row = []
+        for tol in (early_tolerance, 1e-7):
+            fit.DE_TOLERANCE = tol
+            t0 = time.process_time()
+            schedule = fit.fit_circles(spec, cmap, speed)
+            cpu = time.process_time() - t0
+            ratio = float(np.nanmean(fit.RatioEvaluator(cmap).of_schedule(
+                CircleZonesSchedule(schedule))))
+            row.append((cpu, used[-1], ratio))
+        fit.DE_TOLERANCE = early_tolerance
+        (c_early, g_early, r_early), (c_full, _, r_full) = row
+        saved.append(c_full / c_early)
+        print(f"{spec.name:<24} converged: {c_early:5.2f} s CPU, {g_early:2d} generations, "
+              f"mean ratio {r_early:.6f} | 80 generations: {c_full:5.2f} s, {r_full:.6f} | "
+              f"{c_full / c_early:.1f}x less CPU, ratio {r_early - r_full:+.1e}")
+    print(f"CPU saved: {min(saved):.1f}x .. {max(saved):.1f}x")
+
+
 def main() -> None:
+    import sys
+
+    if "--generations" in sys.argv[1:]:
+        generations()
+        return
     spec = load_spec(SPEC)
     t_map, cmap = best_of(lambda: capacity_map(spec, 200, 200, 41))
     n_points = cmap.capacity.size

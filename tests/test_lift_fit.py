@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from boomtool.adapters.io.loader import load_spec
 from boomtool.adapters.io.mapping import spec_from_mapping
 from boomtool.app.cli import cli
 from boomtool.core.fit import (
@@ -26,7 +27,7 @@ from boomtool.core.lift import actuator_torque_range, capacity, cylinder_lever
 from boomtool.core.schedule import CircleZonesSchedule, make_schedule
 from boomtool.core.spec import CircleSchedule, CircleZone, Cylinder
 
-from .conftest import PAPER
+from .conftest import BOOMS, PAPER
 
 
 def _hand_spec(paper_mapping):
@@ -252,3 +253,41 @@ def test_fast_circle_d3_equals_the_schedule(paper_spec):
             np.array([2.4, 5.0, 1.4, 3.0, 6.0, 0.0, 1.4]))):
         exact = make_schedule(schedule).evaluate(r, z).d3
         assert np.allclose(circle_d3(schedule, r, z), exact, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", [
+    "paper-forwarder",
+    *(pytest.param(n, marks=pytest.mark.slow) for n in (
+        "harvester-long-reach", "truck-loader", "truck-loader-offset"))])
+def test_the_circle_fit_stops_at_the_optimum_of_80_generations(name, monkeypatch):
+    """Issue 29: the global search stops once converged (fit.DE_TOLERANCE) and still finds the
+    optimum that 80 full generations (scipy's tol 1e-7: never met) find, to 1e-5 of the mean
+    capacity ratio. Slow for three of the four: two fits per boom (~3 s)."""
+    from scipy import optimize
+
+    import boomtool.core.fit as fit
+    from boomtool.core.cycles import standard_cycles
+    from boomtool.core.gates import MAP_GRID, MAP_ND3
+
+    spec = load_spec(BOOMS / f"{name}.yaml")
+    cmap = fit.capacity_map(spec, MAP_GRID, MAP_GRID, MAP_ND3)
+    speed = max(c.speed for c in standard_cycles(spec))
+    generations = []
+    real = optimize.differential_evolution
+
+    def counted(*args, **kwargs):
+        result = real(*args, **kwargs)
+        generations.append(result.nit)
+        return result
+
+    monkeypatch.setattr(optimize, "differential_evolution", counted)
+
+    def mean_ratio(schedule) -> float:
+        return float(np.nanmean(fit.RatioEvaluator(cmap).of_schedule(
+            CircleZonesSchedule(schedule))))
+
+    early = mean_ratio(fit.fit_circles(spec, cmap, speed))
+    monkeypatch.setattr(fit, "DE_TOLERANCE", 1e-7)
+    full = mean_ratio(fit.fit_circles(spec, cmap, speed))
+    assert generations[1] == fit.DE_GENERATIONS and generations[0] < fit.DE_GENERATIONS
+    assert early == pytest.approx(full, abs=1e-5)

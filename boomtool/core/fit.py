@@ -259,6 +259,16 @@ def min_band_width(spec: BoomSpec, design_speed: float | None, d3_span: float) -
     return max(0.05, 1.5 * abs(d3_span) * design_speed / min(ext.speed_pos, ext.speed_neg))
 
 
+#: The circle fit's global search stops once its population has gathered: the spread (standard
+#: deviation) of its mean capacity ratios within this share of their mean (scipy's ``tol``),
+#: or after DE_GENERATIONS; Nelder-Mead on the full grid then finishes. On every bundled boom
+#: this gives the optimum of 80 full generations to 1e-5 of the mean ratio in 5-46 of them
+#: (tests/test_lift_fit.py::test_the_circle_fit_stops_at_the_optimum_of_80_generations;
+#: python benchmarks/bench_fit.py --generations).
+DE_TOLERANCE = 3e-3
+DE_GENERATIONS = 80
+
+
 def fit_circles(spec: BoomSpec, cmap: CapacityMap, design_speed: float | None = None,
                 seed: int = 0) -> CircleSchedule:
     """Two-circle zones maximising the mean capacity ratio (see the module doc)."""
@@ -290,7 +300,8 @@ def fit_circles(spec: BoomSpec, cmap: CapacityMap, design_speed: float | None = 
 
     coarse = RatioEvaluator(cmap, stride=3)
     result = optimize.differential_evolution(objective(coarse), bounds, seed=seed, popsize=12,
-                                             maxiter=80, tol=1e-7, polish=False, init="sobol")
+                                             maxiter=DE_GENERATIONS, tol=DE_TOLERANCE,
+                                             polish=False, init="sobol")
     fine = RatioEvaluator(cmap, stride=1)
     polished = optimize.minimize(objective(fine), result.x, method="Nelder-Mead",
                                  options={"xatol": 1e-5, "fatol": 1e-9, "maxiter": 4000})

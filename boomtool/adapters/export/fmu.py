@@ -141,12 +141,12 @@ def _variables(spec: BoomSpec, tip_speed: float, slew_speed: float, period: floa
 
 def build_fmu(spec: BoomSpec, options: ExportOptions | None = None,
               period: float = 1e-3) -> FmuPackage:
-    """The FMU of ``spec``'s float C package (``options``: as for the C export; float32)."""
-    from boomtool.adapters.export.package import bounded_options, export_options
+    """The FMU of ``spec``'s float C package (``options``: as for the C export, float32;
+    :func:`boomtool.adapters.export.package.export_fmu` bounds its table budget first)."""
     from boomtool.adapters.export.verify import find_compiler
     from boomtool.core.scenarios import scenario_speed
 
-    options = bounded_options(spec, export_options(options, {}))
+    options = options or ExportOptions()
     if options.storage != "float32":
         raise ExportError(f"--target fmu wraps the float C step; storage {options.storage!r} "
                           f"is only available for --target c")
