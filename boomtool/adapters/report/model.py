@@ -352,7 +352,9 @@ class ReportData:
                 f"check uses.")
         return Table("Verdict", ("gate", "result", "value", "threshold", "checks", "detail"),
                      tuple(rows), "The gates of `boomtool check` with its default thresholds, "
-                     "on the cycles and capacity map of this report." + mode)
+                     "on the cycles and capacity map of this report. Controller judged: the "
+                     "Python model of the control step (`boomtool check` judges the generated "
+                     "C step in the loop where a C compiler is found)." + mode)
 
     def headline_table(self) -> Table:
         return Table("Headline figures", ("figure", "value"), self.headline)
