@@ -129,6 +129,9 @@ def test_cartesian_trace_and_cli_json(tmp_path):
     ("t_s,radial,vertical,slew\n0,0,0,0\n0,0,0,0\n", "row 3.t_s"),
     ("t_s,radial,vertical,slew\n0.5,0,0,0\n", "row 2.t_s"),
     ("t_s,radial,vertical,slew\n0,zero,0,0\n", "row 2.radial"),
+    # issue 31: a column twice (one would be used silently), an unknown column
+    ("t_s,radial,vertical,slew,radial\n0,0,0,0,1\n", "header.radial"),
+    ("t_s,radial,vertical,slew,boom\n0,0,0,0,1\n", "header.boom"),
 ])
 def test_bad_traces_name_file_row_and_column(tmp_path, text, where):
     path = tmp_path / "bad.csv"
@@ -138,3 +141,22 @@ def test_bad_traces_name_file_row_and_column(tmp_path, text, where):
     assert str(path) in str(exc.value) and where in str(exc.value)
     result = CliRunner().invoke(cli, ["simulate", str(PAPER), "--joystick", str(path)])
     assert result.exit_code == 1 and where in result.output
+
+
+def test_a_byte_order_mark_is_skipped(tmp_path):
+    """Spreadsheets write a UTF-8 BOM before the header (issue 31)."""
+    path = tmp_path / "excel.csv"
+    path.write_bytes(b"\xef\xbb\xbft_s,radial,vertical,slew\r\n0,0,0,0\r\n1,0.5,0,0\r\n")
+    trace = read_joystick(path)
+    assert trace.mode == "cylindrical" and trace.t.tolist() == [0.0, 1.0]
+
+
+@pytest.mark.parametrize("end", ["100000", "1e308"])
+def test_a_trace_beyond_the_step_budget_is_refused_before_any_work(tmp_path, end):
+    """Issue 31: a 47-byte trace with t_s = 100000 ran for minutes, 1e308 raised
+    OverflowError; both are refused up front, naming the file, with the estimate."""
+    path = tmp_path / "long.csv"
+    path.write_text(f"t_s,radial,vertical,slew\n0,0,0,0\n{end},0.5,0,0\n")
+    result = CliRunner().invoke(cli, ["simulate", str(PAPER), "--joystick", str(path)])
+    assert result.exit_code == 1 and "Traceback" not in result.output
+    assert f"{path}: t_s:" in result.output and "500,000 steps" in result.output

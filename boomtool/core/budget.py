@@ -66,6 +66,17 @@ def check_simulation(cycles: Iterable[Cycle], speed: float | None, dt: float) ->
                           what="simulation_steps", value=steps, limit=MAX_SIM_STEPS)
 
 
+def check_replay(duration: float, tick: float) -> None:
+    """BudgetError if replaying a joystick trace of ``duration`` [s] at plant ticks of ``tick``
+    [s] would take more than MAX_SIM_STEPS steps (the cycles' limit, before any work)."""
+    steps = duration / tick if tick > 0.0 else math.inf
+    if not steps <= MAX_SIM_STEPS:
+        raise BudgetError(f"the joystick trace lasts {duration:.4g} s: replaying it at a "
+                          f"{tick:g} s step would take about {steps:.3g} steps; the limit is "
+                          f"{MAX_SIM_STEPS:,} steps: shorten the trace or use a larger time step",
+                          what="simulation_steps", value=steps, limit=MAX_SIM_STEPS)
+
+
 def table_nodes_needed(curv: tuple[float, float], r_span: float, z_span: float,
                        tolerance: float, ratio: float) -> float:
     """Fewest nodes per table [1] whose a-priori bound, scaled by ``ratio`` (the minimax

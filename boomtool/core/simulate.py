@@ -26,6 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from boomtool.core.backend import PYTHON_STEP, StepBackend, StepFunction, step_for
+from boomtool.core.budget import check_replay
 from boomtool.core.control import (
     DT_MAX,
     DT_MIN,
@@ -612,9 +613,10 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     if trace.mode not in JOYSTICK_MODES:
         raise SimulationError(f"unknown joystick mode {trace.mode!r}")
     check_period(dt)
-    ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     substeps = timing.substeps if timing is not None else 1
     tick = dt / substeps
+    check_replay(float(trace.t[-1]), tick)  # before any work (a trace may say t = 1e308 s)
+    ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     motion = _Motion(Plant(spec if dynamics is None else dynamics, tick), ctrl, tick,
                      impl.valve)
     step_function = impl.step

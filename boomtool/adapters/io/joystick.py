@@ -1,6 +1,7 @@
 """Recorded joystick traces (CSV) for ``boomtool simulate --joystick``.
 
-Columns (a header row, comma-separated, any order, other columns ignored):
+Columns (a header row, comma-separated, any order; a UTF-8 byte order mark, as spreadsheets
+write one, is skipped; a column named twice or one not listed here is refused):
 
 - ``t_s``: sample time [s], starting at 0, strictly increasing; each sample is held until the
   next one, the last one for a single step.
@@ -29,11 +30,21 @@ from boomtool.core.simulate import JOYSTICK_MODES, JoystickTrace
 def read_joystick(path: Path) -> JoystickTrace:
     """The trace in ``path``; raises SpecError naming every problem."""
     source = str(path)
-    rows = list(csv.reader(io.StringIO(read_text(path))))
+    rows = list(csv.reader(io.StringIO(read_text(path).removeprefix("\ufeff"))))
     problems: list[Problem] = []
     if not rows:
         raise SpecError([Problem(source, "", NO_VALUE, "is empty: a header row is required")])
     header = [h.strip() for h in rows[0]]
+    known = {"t_s", *(c for cols in JOYSTICK_MODES.values() for c in cols)}
+    for name in dict.fromkeys(header):
+        if header.count(name) > 1:
+            problems.append(Problem(source, f"header.{name}", ",".join(header),
+                                    "a column may appear only once"))
+        elif name not in known:
+            problems.append(Problem(source, f"header.{name}", name,
+                                    f"unknown column: the columns are {', '.join(sorted(known))}"))
+    if problems:
+        raise SpecError(problems)
     modes = [m for m, cols in JOYSTICK_MODES.items() if all(c in header for c in cols)]
     if "t_s" not in header or len(modes) != 1:
         want = " or ".join(", ".join(("t_s", *c)) for c in JOYSTICK_MODES.values())
