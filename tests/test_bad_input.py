@@ -100,6 +100,9 @@ SPEC_CASES: list[Case] = [
     Case("gain-1e300", "gain.yaml", ("control.tracking_gain_per_s", "plausible range")),
     Case("denormal-speed", "denormal.yaml",
          ("joints.extension.speed_pos_m_per_s", "plausible range")),
+    # issue 31: 5e-324 deg/s² is 0 in rad/s² (it crashed simulate and export)
+    Case("denormal-accel-deg", "denormal-accel.yaml",
+         ("joints.slew.accel_deg_per_s2", "plausible range")),
     Case("cycle-speed-1e-300", "slowcycle.yaml", ("cycles[0].speed_m_per_s", "plausible")),
     Case("cycle-speed-1e300", "fastcycle.yaml", ("cycles[0].speed_m_per_s", "plausible")),
     Case("waypoints-2000", "waypoints.yaml", ("cycles[0].waypoints_m", "at most 1000")),
@@ -139,6 +142,9 @@ def make_corpus(folder: Path) -> None:
         "gain.yaml": _dump(_set(_paper(), ("control", "tracking_gain_per_s"), 1e300)),
         "denormal.yaml": _dump(_set(_paper(), ("joints", "extension", "speed_pos_m_per_s"),
                                     5e-324)),
+        "denormal-accel.yaml": _dump(_set(yaml.safe_load(
+            (BOOMS / "paper-forwarder-accel.yaml").read_text()),
+            ("joints", "slew", "accel_deg_per_s2"), 5e-324)),
         "slowcycle.yaml": _dump(_set(_paper(), ("cycles", 0, "speed_m_per_s"), 1e-300)),
         "fastcycle.yaml": _dump(_set(_paper(), ("cycles", 0, "speed_m_per_s"), 1e300)),
         "waypoints.yaml": _dump(_set(_paper(), ("cycles", 0, "waypoints_m"),

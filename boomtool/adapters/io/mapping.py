@@ -228,7 +228,10 @@ class Reader:
         """``number`` [unit] in SI, or None with a problem quoting the value as ``written`` if
         it overflows or lies outside :data:`boomtool.core.units.PLAUSIBLE`."""
         value = units.to_si(number, dimension, unit)
-        rule = units.plausibility_rule(value, dimension, unit)
+        # a nonzero number that underflows to 0 in SI (5e-324 deg/s²) is judged as the
+        # smallest nonzero magnitude, not as the 0 that every range admits
+        judged = value if value != 0.0 or number == 0.0 else math.ulp(0.0)
+        rule = units.plausibility_rule(judged, dimension, unit)
         if rule is not None:
             self.problem(path, written, rule)
             return None
