@@ -100,6 +100,33 @@ def test_expressions_evaluate_and_refuse_anything_else():
         space.parse_expression("a < 1", "t", comparison=False)
 
 
+@pytest.mark.parametrize("text, words", [
+    # issue 31: each of these raised OverflowError, RecursionError or TypeError, or wrote
+    # inf / NaN into the table; a fullwidth letter was folded into its ASCII twin
+    ("geometry.boom_length_m + " + "9" * 401, "integer of 401 digits is out of range"),
+    ("+".join(["1"] * 100_000), "199999 characters; at most 1000"),
+    ("(-8) ** (1/3)", "is not a real number"),
+    ("1e308 * 10", "is not finite"),
+    ("1e308 * 10 - 1e308 * 10", "is not finite"),
+    ("\uff47eometry.boom_length_m * 2", r"U\+FF47"),
+])
+def test_expressions_refuse_what_has_no_finite_real_value(text, words):
+    look = {"geometry.boom_length_m": 3.7}.__getitem__
+    with pytest.raises(SweepError, match=words):
+        space.derived_values([space.Derived("x", space.parse_expression(text, "derived.x",
+                                                                        comparison=False))],
+                             look)
+    with pytest.raises(SweepError, match=r"U\+FF47"):
+        space.check_key("\uff47eometry.boom_length_m", "--vary")
+
+
+@pytest.mark.parametrize("text", ["k=3:4:1000000000", "k=" + ",".join(str(i) for i in
+                                                                        range(10_001))])
+def test_a_key_takes_at_most_10000_values_checked_before_they_are_made(text):
+    with pytest.raises(SweepError, match="at most 10,000 values per key"):
+        parse_vary(text)
+
+
 def test_sweep_file_with_derived_values_and_constraints():
     d = definition_from_mapping({
         "boomtool_sweep": 1,
@@ -336,6 +363,18 @@ def test_constraints_exclude_variants(tmp_path):
     (["--vary", "geometry.boom_length_m=3,4", "--objectives", "speed"], "unknown objective"),
     (["--vary", "geometry.boom_length_m=3,4", "--scheduler", "local:x"], "local:N"),
     (["--vary", "geometry.boom_length_m=3,4", "--report", "docx"], "html, pdf"),
+    # issue 31: objectives must be numeric columns; a sweep over the budget is refused with
+    # its size before any work
+    (["--vary", "geometry.boom_length_m=3,4", "--objectives", "min:status"],
+     "min:status: not a numeric column"),
+    (["--vary", "geometry.boom_length_m=3,4", "--objectives", "max:__class__"],
+     "max:__class__: not a numeric column"),
+    (["--vary", "geometry.boom_length_m=3:4:200", "--vary", "geometry.jib_length_m=2:3:100"],
+     "20,000 variants (200 x 100); the budget is 10,000"),
+    (["--vary", "geometry.boom_length_m=3:4:5", "--max-variants", "4"],
+     "5 variants (5); the budget is 4"),
+    (["--vary", "geometry.boom_length_m=3:4:5", "--optimize", "--generations", "999",
+      "--popsize", "100"], "the budget is 10,000"),
 ])
 def test_bad_usage_exits_2_without_traceback(tmp_path, args, words):
     result = CliRunner().invoke(cli, ["sweep", str(PAPER), "-o", str(tmp_path / "o"), *args])

@@ -680,10 +680,14 @@ def _check_steps(cycles, speed: float | None, dt: float) -> None:
               help="Write the specs of this many Pareto-front variants to DIR/best/.")
 @click.option("--report", "report_formats", default="html,pdf", show_default=True,
               help="Report formats to write (html, pdf; empty for none).")
+@click.option("--max-variants", type=click.IntRange(1, 10**9), default=10_000,
+              show_default=True,
+              help="Refuse a sweep that would evaluate more variants (the grid's size, or "
+                   "--optimize's population x generations), before any work.")
 def sweep(spec: Path, vary: tuple[str, ...], sweep_file: Path | None, output: Path,
           objectives: str | None, resume: bool, optimize: bool, generations: int, popsize: int,
           seed: int, scheduler: str | None, jobs: int | None, grid: int, skip: tuple[str, ...],
-          criteria: Path | None, best: int, report_formats: str) -> None:
+          criteria: Path | None, best: int, report_formats: str, max_variants: int) -> None:
     """Evaluate boom variants over a design space: validate, fit, simulate, lower bound and
     check gates per variant; a Parquet/CSV table, the Pareto front, the best specs, a report."""
     from boomtool.adapters.io.yaml_spec import read_yaml
@@ -707,7 +711,7 @@ def sweep(spec: Path, vary: tuple[str, ...], sweep_file: Path | None, output: Pa
     options = run.SweepOptions(grid=grid, stages=tuple(s for s in run.STAGES if s not in skip),
                                criteria=rules, resume=resume, optimize=optimize, seed=seed,
                                popsize=popsize, generations=generations, best=best,
-                               report=formats)
+                               report=formats, max_variants=max_variants)
     log = lambda line: click.echo(line, err=True)  # noqa: E731
     engine = engines.make_engine(scheduler, jobs or os.cpu_count() or 1, log)
     try:

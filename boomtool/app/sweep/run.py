@@ -35,7 +35,9 @@ from boomtool.core.sweep.space import (
 
 Log = Callable[[str], None]
 Progress = Callable[[int, int], None]
-MAX_GRID_VARIANTS = 1_000_000
+#: Default budget of variants a sweep evaluates (``--max-variants`` raises it): a variant's fit,
+#: cycles, bound and check take 2-20 s of CPU, so 10,000 are a day's work on 2 cores.
+MAX_VARIANTS = 10_000
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,7 @@ class SweepOptions:
     generations: int = 8
     best: int = 5
     report: tuple[str, ...] = ("html", "pdf")
+    max_variants: int = MAX_VARIANTS
 
 
 @dataclass(frozen=True)
@@ -197,6 +200,14 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
                   criteria=options.criteria)
     for v in definition.varies:
         spec_value(ctx.mapping, v.key)  # every key exists and is a number
+    check_objectives(definition, options)
+    size = planned_variants(definition, options)
+    if size > options.max_variants:
+        how = ("max(5, popsize x keys) x (generations + 1)" if options.optimize
+               else " x ".join(str(len(v.values)) for v in definition.varies))
+        raise SweepError(f"the sweep would evaluate {size:,} variants ({how}); the budget is "
+                         f"{options.max_variants:,}: use fewer values, or raise it with "
+                         f"--max-variants")
     out_dir = Path(out_dir)
     journal = Journal(out_dir)
     previous = journal.load() if options.resume else {}
@@ -205,10 +216,6 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
     if options.optimize:
         rows = _optimise(runner, definition, options)
     else:
-        size = math.prod(len(v.values) for v in definition.varies)
-        if size > MAX_GRID_VARIANTS:
-            raise SweepError(f"the grid has {size} variants (more than {MAX_GRID_VARIANTS}); "
-                             f"use fewer values or --optimize")
         log(f"{size} variant(s) of {spec_path} on the {engine.description}")
         rows = runner.run(grid_variants(definition.varies))
     rows = sorted(rows, key=lambda r: r["variant"])
@@ -246,6 +253,28 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
 
         files += write_sweep_reports(result, definition, spec_path, options.report)
     return replace(result, files=tuple(sorted(files)))
+
+
+def planned_variants(definition: SweepDefinition, options: SweepOptions) -> int:
+    """How many variants the sweep evaluates at most: the grid's size, or the optimiser's
+    max(5, popsize x keys) x (generations + 1)."""
+    if options.optimize:
+        return max(5, options.popsize * len(definition.varies)) * (options.generations + 1)
+    return math.prod(len(v.values) for v in definition.varies)
+
+
+def check_objectives(definition: SweepDefinition, options: SweepOptions) -> None:
+    """SweepError unless every objective names a numeric column of the table (before any
+    work: ``min:status`` or ``max:__class__`` would give an empty front)."""
+    from boomtool.core.gates import GATES
+    from boomtool.core.sweep.pareto import check_objective_columns
+    from boomtool.core.sweep.rows import FIGURE_COLUMNS
+
+    numeric = [*(v.key for v in definition.varies), *(d.name for d in definition.derived),
+               *(c for c in FIGURE_COLUMNS if c != "check_passed")]
+    if "check" in options.stages:
+        numeric += [f"gate.{g}" for g in GATES]
+    check_objective_columns(definition.objectives, numeric)
 
 
 def _optimise(runner: _Runner, definition: SweepDefinition, options: SweepOptions

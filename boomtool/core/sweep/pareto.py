@@ -65,9 +65,22 @@ def parse_objectives(text: str | Sequence[str]) -> tuple[Objective, ...]:
                          f"{', '.join(KNOWN_OBJECTIVES)} or min:COLUMN / max:COLUMN")
     if not out:
         raise SweepError("--objectives: name at least one objective")
+    for o in out:
+        if not o.column.isascii() or not all(part.isidentifier() or part.isdigit()
+                                             for part in o.column.split(".")):
+            raise SweepError(f"--objectives: {o.sense}:{o.column}: not a column name")
     if len({o.column for o in out}) != len(out):
         raise SweepError("--objectives: an objective is named twice")
     return tuple(out)
+
+
+def check_objective_columns(objectives: Sequence[Objective], numeric: Sequence[str]) -> None:
+    """SweepError unless every objective's column is one of the table's numeric columns
+    ``numeric`` (``status``, ``error``, ``__class__`` are not)."""
+    for o in objectives:
+        if o.column not in numeric:
+            raise SweepError(f"--objectives: {o.sense}:{o.column}: not a numeric column of the "
+                             f"table; the numeric columns are {', '.join(numeric)}")
 
 
 def pareto_front(rows: Sequence[Mapping[str, object]], objectives: Sequence[Objective]

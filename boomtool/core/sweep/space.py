@@ -92,12 +92,23 @@ def vary_from_values(key: str, spec: object, where: str) -> Vary:
                              ) from None
         if n < 1 or (n == 1 and a != b):
             raise SweepError(f"{where}: count {n}: must be >= 2 (1 only when a == b)")
+        if n > MAX_VALUES_PER_KEY:
+            raise SweepError(f"{where}: count {n}: at most {MAX_VALUES_PER_KEY:,} values per "
+                             f"key")
         values = (a,) if n == 1 else tuple(_round(a + (b - a) * i / (n - 1)) for i in range(n))
         return Vary(key, values, discrete=False)
+    if spec.count(",") >= MAX_VALUES_PER_KEY:
+        raise SweepError(f"{where}: {spec.count(',') + 1} values: at most "
+                         f"{MAX_VALUES_PER_KEY:,} values per key")
     values = tuple(_number(v, where) for v in spec.split(","))
     if len(set(values)) != len(values):
         raise SweepError(f"{where}: the list repeats a value")
     return Vary(key, values, discrete=True)
+
+
+#: Values one varied key may take (a range's count, a list's length), checked before they are
+#: made: a 10^9 count would fill the memory first.
+MAX_VALUES_PER_KEY = 10_000
 
 
 def _round(value: float) -> float:
@@ -106,6 +117,8 @@ def _round(value: float) -> float:
 
 
 def check_key(key: str, where: str) -> None:
+    if not key.isascii():
+        raise SweepError(f"{where}: {key!r}: {_first_non_ascii(key)}: spec keys are ASCII")
     parts = key.split(".")
     if not all(p.strip() == p and p for p in parts):
         raise SweepError(f"{where}: {key!r} is not a dotted spec key such as "
@@ -157,6 +170,16 @@ class Expression:
         return _eval(self.tree, lookup, self.text)
 
 
+#: Longest expression text [characters]: deeper trees are refused before parsing (Python's
+#: parser recurses per operator: 10^5 terms raise RecursionError).
+MAX_EXPRESSION_CHARS = 1000
+
+
+def _first_non_ascii(text: str) -> str:
+    char = next(c for c in text if not c.isascii())
+    return f"the character {char!r} (U+{ord(char):04X}) is not ASCII"
+
+
 def parse_expression(text: str, where: str, comparison: bool) -> Expression:
     """Parse and check ``text``: only numbers, dotted names, arithmetic, the functions above
     and (``comparison``) one chain of < <= > >=. List indices: write ``cycles[0].speed_m_per_s``
@@ -164,10 +187,18 @@ def parse_expression(text: str, where: str, comparison: bool) -> Expression:
     if not isinstance(text, str) or not text.strip():
         raise SweepError(f"{where}: must be an expression such as "
                          f"geometry.boom_length_m + geometry.jib_length_m")
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise SweepError(f"{where}: the expression has {len(text)} characters; at most "
+                         f"{MAX_EXPRESSION_CHARS}")
+    if not text.isascii():  # Python would fold a fullwidth letter into its ASCII twin
+        raise SweepError(f"{where}: {text!r}: {_first_non_ascii(text)}: spec keys, names and "
+                         f"numbers are ASCII")
     try:
         tree = ast.parse(text.strip(), mode="eval").body
     except SyntaxError as exc:
         raise SweepError(f"{where}: {text!r}: not an expression ({exc.msg})") from None
+    except (RecursionError, MemoryError):
+        raise SweepError(f"{where}: the expression is nested too deeply") from None
     names: list[str] = []
     _check(tree, names, text, where, top=True, comparison=comparison)
     return Expression(text.strip(), tree, tuple(dict.fromkeys(names)),
@@ -190,9 +221,14 @@ def _name(node: ast.AST) -> str | None:
     return None
 
 
+def _quoted(text: str, limit: int = 80) -> str:
+    """``text`` quoted, cut to ``limit`` characters with an ellipsis (an error quotes it)."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
+
+
 def _check(node: ast.AST, names: list[str], text: str, where: str, top: bool,
            comparison: bool) -> None:
-    bad = f"{where}: {text!r}"
+    bad = f"{where}: {_quoted(text)}"
     if isinstance(node, ast.Compare):
         if not (top and comparison):
             raise SweepError(f"{bad}: a comparison is allowed only as a constraint's whole "
@@ -207,6 +243,11 @@ def _check(node: ast.AST, names: list[str], text: str, where: str, top: bool,
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, int | float):
             raise SweepError(f"{bad}: {node.value!r} is not a number")
+        if isinstance(node.value, int) and abs(node.value) > 10**300:
+            raise SweepError(f"{bad}: an integer of {len(str(abs(node.value)))} digits is out "
+                             f"of range (at most 10^300)")
+        if not math.isfinite(float(node.value)):
+            raise SweepError(f"{bad}: {node.value!r} is not a finite number")
         return
     name = _name(node)
     if name is not None:
@@ -231,6 +272,19 @@ def _check(node: ast.AST, names: list[str], text: str, where: str, top: bool,
 
 
 def _eval(node: ast.AST, lookup: Callable[[str], float], text: str) -> float | bool:
+    """The value of ``node``: every intermediate result a finite real number (SweepError
+    naming the expression otherwise: inf, NaN, or a complex power such as (-8) ** (1/3))."""
+    value = _eval_node(node, lookup, text)
+    if isinstance(value, bool):
+        return value
+    if not isinstance(value, int | float):
+        raise SweepError(f"{text!r}: {ast.unparse(node)} is not a real number ({value!r})")
+    if not math.isfinite(value):
+        raise SweepError(f"{text!r}: {ast.unparse(node)} is not finite ({value!r})")
+    return value
+
+
+def _eval_node(node: ast.AST, lookup: Callable[[str], float], text: str) -> float | bool:
     if isinstance(node, ast.Compare):
         left = _eval(node.left, lookup, text)
         for op, right_node in zip(node.ops, node.comparators, strict=True):
@@ -287,11 +341,21 @@ def derived_values(derived: Sequence[Derived], lookup: Callable[[str], float]
         return out[name] if name in out else lookup(name)
 
     for d in derived:
-        out[d.name] = float(d.expression.evaluate(look))
+        try:
+            out[d.name] = float(d.expression.evaluate(look))
+        except SweepError as exc:
+            raise SweepError(f"derived.{d.name}: {exc}") from None
     return out
 
 
 def broken_constraints(constraints: Sequence[Constraint], lookup: Callable[[str], float]
                        ) -> list[str]:
     """The texts of the constraints that the variant breaks (empty: it is admissible)."""
-    return [c.expression.text for c in constraints if not c.expression.evaluate(lookup)]
+    broken = []
+    for i, c in enumerate(constraints):
+        try:
+            if not c.expression.evaluate(lookup):
+                broken.append(c.expression.text)
+        except SweepError as exc:
+            raise SweepError(f"constraints[{i}]: {exc}") from None
+    return broken
