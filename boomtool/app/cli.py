@@ -3,6 +3,7 @@ library errors into exit codes (0 ok, 1 failed or invalid, 2 usage)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -92,6 +93,9 @@ class OutputPath(click.Path):
             self.fail("must not be empty (give a file or folder name)", param, ctx)
         path = super().convert(value, param, ctx)
         kind = "folder" if self.folder else "file"
+        if path.is_symlink() and not path.exists():
+            self.fail(f"{path}: is a dangling symbolic link (to {os.readlink(path)}); give a "
+                      f"{kind} name or remove the link", param, ctx)
         if path.exists() and path.is_dir() != self.folder:
             self.fail(f"{path}: is {'a file' if self.folder else 'a folder'}; give a {kind} "
                       f"name", param, ctx)
@@ -99,9 +103,24 @@ class OutputPath(click.Path):
         parent = target if (self.folder and target.exists()) else target.parent
         while not parent.exists():
             parent = parent.parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        if not parent.is_dir() or not _can_create_in(parent):
             self.fail(f"{path}: cannot write into {parent}", param, ctx)
         return path
+
+
+def _can_create_in(folder: Path) -> bool:
+    """Whether a file can be created in ``folder``: tried (and removed), since os.access says
+    yes to root in /proc or on a read-only mount."""
+    import tempfile
+
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".boomtool-probe-", dir=folder)
+    except OSError:
+        return False
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
+    return True
 
 
 def chain_options(command):

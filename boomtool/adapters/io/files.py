@@ -114,6 +114,10 @@ class StagedFolder:
     files boomtool wrote there before (listed in ``.boomtool-manifest.json``), removes those the
     new output no longer has (unless changed since), and never touches any other file: a file
     of the same name that boomtool did not write is an error, unless it is byte-identical.
+    It never writes or deletes through a symbolic link inside the output folder (a link there,
+    to a sub-folder or a file, is an error naming it). A stage whose run was killed (SIGKILL,
+    power) is removed by the next run into the same folder: each stage holds a lock on its
+    ``.owner`` file (with the owner's pid) while its run lives.
     """
 
     def __init__(self, out_dir: Path):
@@ -121,10 +125,18 @@ class StagedFolder:
         self.path = Path()
 
     def __enter__(self) -> StagedFolder:
+        import fcntl
+
         parent = self.out_dir.resolve().parent
+        prefix = f".{self.out_dir.name}.stage-"
         try:
             parent.mkdir(parents=True, exist_ok=True)
-            self.path = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.stage-", dir=parent))
+            _remove_dead_stages(parent, prefix)
+            self.path = Path(tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-", dir=parent))
+            self._owner: int | None = os.open(self.path / OWNER_NAME,
+                                              os.O_WRONLY | os.O_CREAT, 0o600)
+            fcntl.flock(self._owner, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            os.write(self._owner, f"{os.getpid()}\n".encode())
         except OSError as exc:
             raise BoomtoolError(f"{self.out_dir}: cannot create a staging folder next to it: "
                                 f"{exc.strerror}") from None
@@ -133,12 +145,17 @@ class StagedFolder:
     def __exit__(self, *exc: object) -> None:
         import shutil
 
+        owner = getattr(self, "_owner", None)
+        if owner is not None:
+            os.close(owner)
+            self._owner = None
         shutil.rmtree(self.path, ignore_errors=True)
 
     def staged_files(self) -> dict[str, bytes]:
-        """Every file in the staging folder: {relative path: bytes}."""
+        """Every file in the staging folder: {relative path: bytes} (its lock file aside)."""
         return {p.relative_to(self.path).as_posix(): p.read_bytes()
-                for p in sorted(self.path.rglob("*")) if p.is_file()}
+                for p in sorted(self.path.rglob("*")) if p.is_file()
+                and p.relative_to(self.path).as_posix() != OWNER_NAME}
 
     def commit(self) -> list[str]:
         """Move the staged files into the output folder (see the class); their names."""
@@ -155,6 +172,13 @@ class StagedFolder:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX)
             old = read_manifest(self.out_dir)
+            links = sorted({link for name in (*files, *old)
+                            if (link := _symlink_on_the_way(self.out_dir, name)) is not None})
+            if links:
+                raise BoomtoolError(
+                    f"{self.out_dir}: {', '.join(links[:5])} is a symbolic link inside the "
+                    f"output folder; boomtool never writes or deletes through one, and nothing "
+                    f"was written: remove the link or choose another folder")
             digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
             clashes = [name for name, data in files.items()
                        if name not in old and _differs(self.out_dir / name, data)]
@@ -179,6 +203,44 @@ class StagedFolder:
         finally:
             os.close(lock)
         return sorted(files)
+
+
+#: The lock file in a staging folder: held (flock) by the run that owns it, with its pid.
+OWNER_NAME = ".owner"
+
+
+def _remove_dead_stages(parent: Path, prefix: str) -> None:
+    """Remove the staging folders ``prefix*`` in ``parent`` whose run is gone: their
+    ``.owner`` lock can be taken (a stage without one is left alone: not ours)."""
+    import fcntl
+    import shutil
+
+    for stage in parent.glob(f"{prefix}*"):
+        owner = stage / OWNER_NAME
+        if stage.is_symlink() or not stage.is_dir() or not owner.is_file():
+            continue
+        try:
+            fd = os.open(owner, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:  # its run is alive
+            os.close(fd)
+            continue
+        shutil.rmtree(stage, ignore_errors=True)
+        os.close(fd)
+
+
+def _symlink_on_the_way(out_dir: Path, name: str) -> str | None:
+    """The first part of ``name`` (relative to ``out_dir``; the file itself included) that is a
+    symbolic link, as a path relative to ``out_dir``; None if there is none."""
+    path = Path(out_dir)
+    for part in Path(name).parts:
+        path = path / part
+        if path.is_symlink():
+            return path.relative_to(out_dir).as_posix()
+    return None
 
 
 def read_manifest(out_dir: Path) -> dict[str, str]:
