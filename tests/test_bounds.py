@@ -678,3 +678,36 @@ def test_compare_uses_the_chained_bound(paper, chained_bounds):
     c = compare_cycle(paper, cycle, strategies=())
     chained = chained_bounds(BOOMS / "paper-forwarder.yaml")["paper-abc"]
     assert c.bound_s == pytest.approx(chained.time_s, rel=1e-12)
+
+
+@pytest.mark.slow  # a compare (five strategies and three bounds) per example (~4 s each)
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(name=st.sampled_from(["paper-forwarder", "paper-forwarder-accel"]),
+       points=st.lists(st.tuples(st.floats(2.5, 6.5), st.floats(-2.5, 2.0)), min_size=3,
+                       max_size=3),
+       speed=st.floats(0.5, 1.5))
+def test_no_strategy_and_no_simulated_cycle_beats_a_figure_called_a_bound(name, points, speed):
+    """Issue 31: every figure named a bound (compare's schedule-free cycle bound, the report's,
+    the sweep's: one function; the capacity-floor bound for the strategies that hold the floor)
+    is met by every strategy and by the simulated cycle; the fixed-schedule acceleration figure
+    is a reference, which the law may beat."""
+    from boomtool.core.compare import CAPACITY_FLOOR, compare_cycle
+
+    spec = load_spec(BOOMS / f"{name}.yaml")
+    assume(all(math.dist(a, b) > 0.5 for a, b in itertools.pairwise(points)))
+    cycle = Cycle("random", tuple(points), speed)
+    result = compare_cycle(spec, cycle)
+    assume(np.isfinite(result.bound_s))
+    tol = sum(sim_tolerance(speed, math.dist(a, b) / speed)
+              for a, b in itertools.pairwise(points))
+    ran = [s for s in result.strategies if not s.failed]
+    assume(ran)
+    for s in ran:
+        assert s.time_s >= result.bound_s - tol, (s.name, s.time_s, result.bound_s)
+        if np.isfinite(result.floor_bound_s) and s.min_capacity_ratio >= CAPACITY_FLOOR:
+            assert s.time_s >= result.floor_bound_s - tol, (s.name, "floor")
+    try:
+        sim = simulate_cycle(spec, cycle)
+    except SimulationError:
+        return
+    assert sim.time_s >= result.bound_s - tol

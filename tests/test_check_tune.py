@@ -455,3 +455,22 @@ def test_fit_help_states_the_default_design_speed():
     assert "Default: the fastest cycle speed in the spec" in " ".join(text.split())
     result = CliRunner().invoke(cli, ["fit", str(PAPER), "--design-speed", "fast"])
     assert result.exit_code == 2 and "must be a tip speed in m/s" in result.output
+
+
+def test_gates_turned_off_in_the_criteria_do_no_work(monkeypatch):
+    """Issue 31: a gate switched off in a criteria file still ran its work; now the export
+    (three gates) and the scenario battery (every gate it feeds) are not run when all their
+    gates are off, and read "off"."""
+    from boomtool.app import check as gating
+
+    def no_export(spec, thresholds):
+        raise AssertionError("the export ran although its gates are off")
+
+    monkeypatch.setattr(gating, "run_export", no_export)
+    off = dict.fromkeys((*gating.EXPORT_GATES, *gating.BATTERY_GATES), False)
+    rules = gating.Criteria(variants={"paper-forwarder": {"gates": off}}, controller="python")
+    result = gating.check_variant(str(PAPER), rules)
+    assert result.scenarios == ()  # the battery did not run
+    gates = {g.gate: g for g in result.gates}
+    assert all(gates[g].passed is None for g in off)
+    assert gates["capacity_mean"].passed is not None and gates["cycles"].passed is True

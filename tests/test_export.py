@@ -425,3 +425,28 @@ def test_released_joystick_gives_exactly_zero_in_the_c(tmp_path):
     assert np.all(np.abs(np.diff(speeds, axis=0)) <= accel * 0.001 * (1 + 1e-4) + 1e-9)
     still = run_harness(exe, ["S " + " ".join(f"{v:.9g}" for v in q) + " 0 0 0 1 0.001"])
     assert [float(v) for v in still[0][:4]] == [0.0, 0.0, 0.0, 0.0]
+
+
+@pytest.mark.slow  # an export with its verification in a subprocess under a memory limit (~6 s)
+def test_verify_under_an_address_space_limit_says_what_did_not_run(tmp_path):
+    """Issue 31: under `ulimit -v` / `prlimit --as=2G` AddressSanitizer cannot reserve its
+    shadow memory and every `export --verify` failed; now that check reads "not run" with the
+    reason, the others run and decide."""
+    import resource
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (2 * 1024**3, 2 * 1024**3))
+
+    done = subprocess.run([sys.executable, "-m", "boomtool.app.cli", "export", str(PAPER),
+                           "-o", str(tmp_path / "out"), "--verify", "--json",
+                           "--max-table-bytes", "3000", "--node-values", "sampled"],
+                          capture_output=True, text=True, preexec_fn=limit, timeout=300,
+                          cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert done.returncode == 0, done.stdout + done.stderr
+    report = json.loads(done.stdout)["verification"]
+    assert report["passed"] and len(report["checks"]) >= 4
+    assert any("sanitizer" in note and "not run" in note for note in report["not_run"])

@@ -130,30 +130,30 @@ def test_compare_json_shape():
     data = json.loads(result.output)
     assert set(data) == {"boom", "cycles"}
     cycle = data["cycles"][0]
-    assert set(cycle) == {"name", "bound_s", "strategies", "accel_bound_s"}
+    assert set(cycle) == {"name", "bound_s", "strategies", "accel_reference_s"}
     assert cycle["bound_s"] == pytest.approx(13.657, abs=2e-3)
-    assert cycle["accel_bound_s"] is None  # the paper boom has no acceleration limits
+    assert cycle["accel_reference_s"] is None  # the paper boom has no acceleration limits
     names = [s["name"] for s in cycle["strategies"]]
     assert names[:2] == ["schedule-paper", "schedule-exact"]
     for s in cycle["strategies"]:
         assert set(s) == {"name", "time_s", "ratio_to_bound", "min_capacity_ratio",
-                          "ratio_to_accel_bound"}
+                          "ratio_to_accel_reference"}
         # no strategy beats the lower bound (the simulation stops within 1 mm of each end)
         assert s["time_s"] >= cycle["bound_s"] - 0.01
         assert 0.0 < s["min_capacity_ratio"] <= 1.0
 
 
 @pytest.mark.slow  # fast lane: among its most CPU-heavy tests
-def test_compare_reports_the_ratio_to_the_acceleration_bound():
-    """With acceleration limits compare adds the acceleration-aware (fixed-schedule) bound and
-    each strategy's ratio to it; the schedule law with its state stays within 1 % of it."""
+def test_compare_reports_the_ratio_to_the_acceleration_reference():
+    """With acceleration limits compare adds the acceleration-aware fixed-schedule reference
+    (not a bound: the law may beat it) and each strategy's ratio to it; the schedule law with
+    its state stays within 1 % of it."""
     from boomtool.adapters.io.loader import load_spec
     from boomtool.core.compare import compare_cycle
 
     spec = load_spec(PAPER.parent / "paper-forwarder-accel.yaml")
     res = compare_cycle(spec, spec.cycles[0], strategies=("schedule-exact",))
-    print("accel bound", res.accel_bound_s, [s.ratio_to_accel_bound for s in res.strategies])
-    assert res.accel_bound_s > res.bound_s
-    ratio = res.strategies[0].ratio_to_accel_bound
-    assert ratio == pytest.approx(res.strategies[0].time_s / res.accel_bound_s)
+    assert res.accel_reference_s > res.bound_s
+    ratio = res.strategies[0].ratio_to_accel_reference
+    assert ratio == pytest.approx(res.strategies[0].time_s / res.accel_reference_s)
     assert 0.99 < ratio < 1.01

@@ -28,7 +28,7 @@ from boomtool.core.sweep.optimize import optimise
 from boomtool.core.sweep.pareto import Objective, pareto_front, parse_objectives
 from boomtool.core.sweep.space import SweepError, Variant, grid_variants, parse_vary
 
-from .conftest import PAPER
+from .conftest import BOOMS, PAPER
 
 BORE = "lift.actuators.boom.cylinder.bore_mm"
 GAIN = "control.tracking_gain_per_s"
@@ -547,3 +547,47 @@ def test_process_engine_keeps_order_and_replaces_a_failed_item(jobs):
     assert sorted(seen) == list(range(6))
     with pytest.raises(ValueError, match="three"):
         ProcessEngine(jobs).map(_half, [(3,)])
+
+
+@pytest.mark.slow  # eight truck variants with bounds on three engines (~2 min)
+def test_a_bore_sweep_gives_one_table_on_every_engine_and_the_bounds_of_compare(tmp_path):
+    """Issue 31: variant 4's lower_bound_s was 75.323 s on the pool and 77.861 s on local:2:
+    the per-process bound cache ignored the lift section, whose cylinder bores set the joints'
+    oil displacement under the pump. Three keys (boom bore, jib bore, boom speed) on the
+    truck loader on a small pump: one process, a pool of 2 and a Dask LocalCluster of 2 give
+    the same table bytes, and each variant's bound is compare's for that variant's spec."""
+    from boomtool.adapters.io.loader import load_spec
+    from boomtool.adapters.sweep import sweepfile
+    from boomtool.adapters.sweep.engines import DaskEngine, ProcessEngine
+    from boomtool.app.sweep import run
+    from boomtool.core.compare import compare_cycle
+    from boomtool.core.cycles import standard_cycles
+
+    # the truck loader on a 20 L/min pump: the pump sets the bound, so the bores change it
+    for name in ("truck-loader.yaml", "truck-loader.urdf"):
+        (tmp_path / name).write_text((BOOMS / name).read_text().replace(
+            "pump_flow_l_per_min: 60", "pump_flow_l_per_min: 20"))
+    truck = tmp_path / "truck-loader.yaml"
+    keys = ("lift.actuators.boom.cylinder.bore_mm=120,160",
+            "lift.actuators.jib.cylinder.bore_mm=100,125",
+            "joints.boom.speed_pos_rad_per_s=0.3,0.36")
+    definition = sweepfile.merge(None, keys, "cycle_time,lower_bound")
+    options = run.SweepOptions(grid=40, stages=("bound",), report=())
+    tables = {}
+    for label, engine in (("serial", ProcessEngine(1)), ("pool", ProcessEngine(2)),
+                          ("local:2", DaskEngine("local:2"))):
+        try:
+            result = run.run_sweep(truck, definition, tmp_path / label, engine, options)
+        finally:
+            engine.close()
+        tables[label] = (tmp_path / label / "table.csv").read_bytes()
+    assert tables["serial"] == tables["pool"] == tables["local:2"]
+    rows = [r for r in result.rows if r["status"] == "ok"]
+    assert len(rows) == 8 and len({r["lower_bound_s"] for r in rows}) > 2
+    for row in rows[:3]:  # each variant's own spec (with its fitted schedule), through compare
+        path = tmp_path / f"variant-{row['variant']}.yaml"
+        path.write_text(row["_spec_yaml"])
+        spec = load_spec(path)
+        expected = sum(compare_cycle(spec, c, strategies=()).bound_s
+                       for c in standard_cycles(spec))
+        assert row["lower_bound_s"] == pytest.approx(expected, rel=1e-9), row["variant"]

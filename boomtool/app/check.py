@@ -22,6 +22,7 @@ from boomtool.core.errors import BoomtoolError, CriteriaError, SpecError, printa
 from boomtool.core.gates import (
     DEFAULT_THRESHOLDS,
     GATES,
+    MOTION_GATES,
     RETIRED_THRESHOLDS,
     GateResult,
     VariantResult,
@@ -139,6 +140,10 @@ def _thresholds(data: Mapping, where: str) -> dict[str, float]:
     return out
 
 
+#: The gates the export makes, and those the scenario battery feeds.
+EXPORT_GATES = ("export", "export_tolerance", "table_error")
+BATTERY_GATES = ("scenarios", "robust", *MOTION_GATES)
+
 #: ``check --controller`` choices.
 CONTROLLERS = ("auto", "c", "python")
 
@@ -202,8 +207,13 @@ def check_variant(path: str, criteria: Criteria) -> VariantResult:
     name = spec.name
     thresholds, enabled = criteria.for_variant(name)
     controller = JudgedController(criteria.controller)
-    evaluation = evaluate_spec(spec, thresholds, export=run_export,
-                               scenarios=criteria.scenarios, backend=controller)
+    # work for gates the criteria turn off is not done (issue 31): the export and its
+    # verification when all three export gates are off, the scenario battery when every gate
+    # it feeds is off
+    export = run_export if any(enabled[g] for g in EXPORT_GATES) else None
+    level = criteria.scenarios if any(enabled[g] for g in BATTERY_GATES) else "none"
+    evaluation = evaluate_spec(spec, thresholds, export=export, scenarios=level,
+                               backend=controller)
     results = [GateResult("valid", True, None, None), *evaluation.gates]
     rows = (scenario_rows(evaluation.battery, thresholds) if evaluation.battery is not None
             else ())

@@ -46,7 +46,7 @@ class StrategyResult:
     min_capacity_ratio: float
     travel: dict[str, float]
     failed: str = ""
-    ratio_to_accel_bound: float = float("nan")
+    ratio_to_accel_reference: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class CycleComparison:
     ideal_s: float
     strategies: tuple[StrategyResult, ...]
     floor: float = CAPACITY_FLOOR
-    accel_bound_s: float = float("nan")
+    accel_reference_s: float = float("nan")
 
 
 def capacity_along(spec: BoomSpec, run: CycleResult) -> float:
@@ -102,7 +102,7 @@ def compare_cycle(spec: BoomSpec, cycle: Cycle, speed: float | None = None,
                                                        capacity_fn=capacity_fn(spec))
     bound_s = free.time_s
     floor_s = floored.time_s if floored is not None else float("nan")
-    accel_s = accel_bound(spec, cycle, speed)
+    accel_s = accel_reference(spec, cycle, speed)
     ideal = sum(float(np.linalg.norm(np.subtract(b, a)))
                 for a, b in itertools.pairwise(points)) / speed
     results = []
@@ -130,15 +130,17 @@ def compare_cycle(spec: BoomSpec, cycle: Cycle, speed: float | None = None,
             continue
         results.append(StrategyResult(name, run.time_s, run.time_s / bound_s,
                                       capacity_along(spec, run), travel(run),
-                                      ratio_to_accel_bound=run.time_s / accel_s))
+                                      ratio_to_accel_reference=run.time_s / accel_s))
     return CycleComparison(cycle.name, bound_s, floor_s, ideal, tuple(results), floor, accel_s)
 
 
-def accel_bound(spec: BoomSpec, cycle: Cycle, speed: float) -> float:
-    """The acceleration-aware fixed-schedule bound of the cycle [s]: the sum over segments of
-    :attr:`boomtool.core.bounds.FixedScheduleBound.accel_time_s` (at rest at every waypoint, as the
-    simulator's profile with acceleration limits); NaN without acceleration limits or schedule.
-    A fixed-schedule figure: the controller lets d3 lag its schedule and may beat it."""
+def accel_reference(spec: BoomSpec, cycle: Cycle, speed: float) -> float:
+    """The acceleration-aware fixed-schedule reference time of the cycle [s]: the sum over
+    segments of :attr:`boomtool.core.bounds.FixedScheduleBound.accel_time_s` (at rest at every
+    waypoint, as the simulator's profile with acceleration limits); NaN without acceleration
+    limits or schedule. A reference, not a bound: d3 held on its schedule, which the controller
+    lets lag, so a simulated cycle may beat it (by 1-4 % against an independent time-optimal
+    solver, issue 31); "bound" is kept for what nothing beats."""
     if spec.schedule is None or all(j.accel_max is None for j in spec.joints.values()):
         return float("nan")
     schedule = make_schedule(spec.schedule)

@@ -107,6 +107,7 @@ class ExportResult:
             lines.append(f"verification ({self.verification.compiler}): "
                          f"{'passed' if self.verification.passed else 'FAILED'}")
             lines.extend("  " + c.line() for c in self.verification.checks)
+            lines.extend("  " + note for note in self.verification.not_run)
         return "\n".join(lines)
 
 
@@ -212,6 +213,7 @@ class StExportResult:
             lines.append(f"verification ({self.verification.compiler}): "
                          f"{'passed' if self.verification.passed else 'FAILED'}")
             lines.extend("  " + c.line() for c in self.verification.checks)
+            lines.extend("  " + note for note in self.verification.not_run)
         return "\n".join(lines)
 
 
@@ -308,6 +310,7 @@ class FmuExportResult:
             lines.append(f"verification (fmpy): "
                          f"{'passed' if self.verification.passed else 'FAILED'}")
             lines.extend("  " + c.line() for c in self.verification.checks)
+            lines.extend("  " + note for note in self.verification.not_run)
         return "\n".join(lines)
 
 

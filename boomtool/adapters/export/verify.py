@@ -89,8 +89,12 @@ class Check:
 
 @dataclass
 class VerifyReport:
+    """The checks that ran (the verdict: all pass) and ``not_run``: checks that could not run
+    here, each with the reason and what to do (they neither pass nor fail the verification)."""
+
     checks: list[Check] = field(default_factory=list)
     compiler: str = ""
+    not_run: list[str] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
@@ -100,7 +104,8 @@ class VerifyReport:
         return {"passed": self.passed, "compiler": self.compiler,
                 "checks": [{"name": c.name, "worst": c.worst, "tolerance": c.tolerance,
                             "unit": c.unit, "points": c.count, "passed": c.passed}
-                           for c in self.checks]}
+                           for c in self.checks],
+                "not_run": list(self.not_run)}
 
 
 def find_compiler() -> str:
@@ -563,11 +568,27 @@ def verify_package(spec: BoomSpec, pkg: CPackage, out_dir: Path,
             report.checks.extend(verify_fixed_step(exe, spec, pkg))
         if sanitize:
             exe_san = compile_harness(out_dir, pkg, build, SANITIZE_FLAGS, "harness_san")
-            checks = verify_lookup(exe_san, spec, pkg)
-            worst = max(c.worst - c.tolerance for c in checks)
-            report.checks.append(Check("sanitizer build (ASan+UBSan): lookup checks",
-                                       max(worst, 0.0), 0.0, "excess", checks[0].count))
+            try:
+                checks = verify_lookup(exe_san, spec, pkg)
+            except ExportError as exc:
+                if not _sanitizer_cannot_start(str(exc)):
+                    raise
+                report.not_run.append(
+                    "sanitizer build (ASan+UBSan): not run: AddressSanitizer cannot reserve its "
+                    "shadow memory under this process's address-space limit (ulimit -v, "
+                    "prlimit --as); run the verification without that limit to include it")
+            else:
+                worst = max(c.worst - c.tolerance for c in checks)
+                report.checks.append(Check("sanitizer build (ASan+UBSan): lookup checks",
+                                           max(worst, 0.0), 0.0, "excess", checks[0].count))
     return report
+
+
+def _sanitizer_cannot_start(message: str) -> bool:
+    """Whether a failed sanitizer run failed because ASan could not map its shadow memory
+    (an address-space limit), not because of the code."""
+    return "ReserveShadowMemoryRange failed" in message or (
+        "AddressSanitizer failed to allocate" in message and "errno: 12" in message)
 
 
 # ---------------------------------------------------------------- integer control step (int16)

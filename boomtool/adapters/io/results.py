@@ -123,8 +123,8 @@ def comparison_to_json(boom: str, cycles: list[CycleComparison]) -> dict:
         {"name": c.name, "bound_s": num(c.bound_s), "strategies": [
             {"name": s.name, "time_s": num(s.time_s), "ratio_to_bound": num(s.ratio_to_bound),
              "min_capacity_ratio": num(s.min_capacity_ratio),
-             "ratio_to_accel_bound": num(s.ratio_to_accel_bound)} for s in c.strategies],
-         "accel_bound_s": num(c.accel_bound_s)}
+             "ratio_to_accel_reference": num(s.ratio_to_accel_reference)} for s in c.strategies],
+         "accel_reference_s": num(c.accel_reference_s)}
         for c in cycles]}
 
 
@@ -132,8 +132,9 @@ def format_comparison(c: CycleComparison) -> str:
     lines = [f"cycle {c.name}: ideal {c.ideal_s:.3f} s, schedule-free bound {c.bound_s:.3f} s"
              + (f", with capacity >= {c.floor:.0%}: {c.floor_bound_s:.3f} s"
                 if np.isfinite(c.floor_bound_s) else "")
-             + (f"; with acceleration limits (fixed schedule, at rest at the waypoints) "
-                f"{c.accel_bound_s:.3f} s" if np.isfinite(c.accel_bound_s) else ""),
+             + (f"; reference with acceleration limits (d3 on its schedule, at rest at the "
+                f"waypoints; not a bound) {c.accel_reference_s:.3f} s"
+                if np.isfinite(c.accel_reference_s) else ""),
              f"  {'strategy':<18} {'time s':>8} {'/ bound':>8} {'min capacity':>12} "
              f"{'travel deg (boom+jib)':>21} {'d3 travel m':>11}"]
     for s in c.strategies:
@@ -143,8 +144,8 @@ def format_comparison(c: CycleComparison) -> str:
         rev = np.degrees(s.travel["boom"] + s.travel["jib"])
         cap = f"{s.min_capacity_ratio:12.3f}" if np.isfinite(s.min_capacity_ratio) else (
             f"{'-':>12}")
-        accel = (f" {s.ratio_to_accel_bound:7.3f} x accel bound"
-                 if np.isfinite(s.ratio_to_accel_bound) else "")
+        accel = (f" {s.ratio_to_accel_reference:7.3f} x accel reference"
+                 if np.isfinite(s.ratio_to_accel_reference) else "")
         lines.append(f"  {s.name:<18} {s.time_s:8.3f} {s.ratio_to_bound:8.3f} {cap} "
                      f"{rev:21.1f} {s.travel['extension']:11.3f}{accel}")
     return "\n".join(lines)

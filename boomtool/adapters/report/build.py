@@ -120,6 +120,19 @@ def _comparison_tables(spec: BoomSpec, views: list[CycleView]) -> tuple[Table, .
     return tuple(tables)
 
 
+def _cycle_bound(spec: BoomSpec, cycle: Cycle, speed: float) -> float | None:
+    """The cycle's schedule-free lower bound [s] as compare and sweep give it (None if there
+    is none or it cannot be set up)."""
+    from boomtool.core.bounds import cycle_schedule_free_bound
+    from boomtool.core.errors import BoundsError
+
+    try:
+        bound = cycle_schedule_free_bound(spec, cycle, speed)
+    except BoundsError:
+        return None
+    return bound.time_s if bound.feasible and np.isfinite(bound.time_s) else None
+
+
 def _segment_bounds(spec: BoomSpec, cycle: Cycle, speed: float) -> list[float | None]:
     """The schedule-free lower bound of each segment [s] (None where it has no finite value)."""
     three_d, points, slews = cycle_points(cycle, spec.geometry)
@@ -183,7 +196,8 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
             views.append(CycleView(cycle, None, "not simulated: no d3 schedule"))
             continue
         if simulations is not None and cycle.name in simulations:
-            views.append(CycleView(cycle, simulations[cycle.name]))
+            given = simulations[cycle.name]
+            views.append(CycleView(cycle, given, bound_s=_cycle_bound(used, cycle, given.speed)))
             continue
         try:
             res = simulate_cycle(used, cycle, options.mode, dt=options.dt, schedule=schedule)
@@ -191,7 +205,7 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
             views.append(CycleView(cycle, None, str(exc)))
             notes_out.append(f"Cycle {cycle.name} could not be simulated: {exc}")
             continue
-        views.append(CycleView(cycle, res))
+        views.append(CycleView(cycle, res, bound_s=_cycle_bound(used, cycle, res.speed)))
     segments = tuple(
         SegmentRow(cycle=v.name, label=label, start=seg.start, end=seg.end, time_s=seg.time_s,
                    ideal_time_s=seg.ideal_time_s, min_scale=seg.min_scale,
@@ -418,9 +432,7 @@ def _headline(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None
             rows.append((f"cycle {v.name}", f"not simulated: {v.error}"))
             continue
         ideal = sum(s.ideal_time_s for s in v.result.segments)
-        bounds = [s.lower_bound_s for s in segments if s.cycle == v.name]
-        bound = ("" if not bounds or any(b is None for b in bounds)
-                 else f", lower bound {sum(b for b in bounds if b is not None):.3f} s")
+        bound = "" if v.bound_s is None else f", lower bound {v.bound_s:.3f} s"
         rows.append((f"cycle {v.name} at {v.cycle.speed:g} m/s",
                      f"{v.result.time_s:.3f} s (ideal {ideal:.3f} s{bound})"))
     if cmap is not None and spec.lift is not None and np.any(cmap.scored):

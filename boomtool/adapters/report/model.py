@@ -250,6 +250,10 @@ class CycleView:
     cycle: Cycle
     result: CycleResult | None
     error: str | None = None
+    #: the cycle's schedule-free lower bound [s] from the simulator's start, d3 continuous
+    #: across the waypoints (boomtool.core.bounds.cycle_schedule_free_bound: the figure compare
+    #: and sweep show); None where there is none
+    bound_s: float | None = None
 
     @property
     def name(self) -> str:
@@ -379,16 +383,16 @@ class ReportData:
         for c in self.cycles:
             if c.result is not None:
                 ideal = sum(s.ideal_time_s for s in c.result.segments)
-                bounds = [s.lower_bound_s for s in self.segments if s.cycle == c.name]
-                total_bound = ("—" if not bounds or any(b is None for b in bounds)
-                               else f"{sum(b for b in bounds if b is not None):.3f}")
+                total_bound = "—" if c.bound_s is None else f"{c.bound_s:.3f}"
                 rows.append((c.name, "total", "", "", f"{c.result.time_s:.3f}", f"{ideal:.3f}",
                              total_bound, _percent(100.0 * (c.result.time_s / ideal - 1.0)), "",
                              ""))
         note = ("ideal: path length / commanded tip speed. Lower bound: the least time any "
                 "extension trajectory allows within the joint speed limits (and the pump), at "
-                "the commanded tip speed (boomtool.core.bounds, schedule-free); — where none "
-                "exists. "
+                "the commanded tip speed (boomtool.core.bounds, schedule-free): per segment "
+                "from any extension at its start, per cycle from the simulator's start with "
+                "the extension continuous across the waypoints (the figure compare and sweep "
+                "give; at least the segments' sum); — where none exists. "
                 "At speed limit: seconds each joint (or the shared pump) sets the speed.")
         return Table("Segment times", ("cycle", "segment", "from (r, z) [m]", "to (r, z) [m]",
                                        "time [s]", "ideal [s]", "lower bound [s]", "slower",

@@ -16,7 +16,7 @@ Per variant (``stages`` may leave out ``bound`` and ``check``):
 
 What is shared between variants is cached per process, keyed by the inputs it depends on: the
 capacity map and the fit (geometry, joints, lift, grid, design speed) and each cycle's bound
-(geometry, joints, hydraulics, cycle, start extension): a sweep over cylinder sizes computes
+(geometry, joints, hydraulics, lift, cycle, start extension): a sweep over cylinder sizes computes
 each geometry's bounds once. Stage timings (wall seconds) go into ``row["_timing"]``, the
 variant's CPU seconds of this process into ``row["_cpu_s"]`` (not into the table: the table is
 deterministic, timings are not).
@@ -298,7 +298,11 @@ def _bound(ctx: SweepContext, spec: BoomSpec, cycle) -> tuple[bool, float, str]:
 
     start = simulator_start_d3(spec, cycle)
     start_key = start if isinstance(start, str) else round(float(start), 9)
-    key = repr((spec.geometry, sorted(spec.joints.items()), spec.hydraulics, cycle, start_key))
+    # everything the bound reads: the lift section too, whose cylinders set the joints' oil
+    # displacement under a pump (without it a bore sweep hit another bore's bound, and the
+    # table depended on which process had evaluated what: issue 31)
+    key = repr((spec.geometry, sorted(spec.joints.items()), spec.hydraulics, spec.lift, cycle,
+                start_key))
 
     def compute() -> tuple[bool, float, str]:
         b = cycle_schedule_free_bound(spec, cycle, start_d3=start)
