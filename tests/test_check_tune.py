@@ -474,3 +474,28 @@ def test_gates_turned_off_in_the_criteria_do_no_work(monkeypatch):
     gates = {g.gate: g for g in result.gates}
     assert all(gates[g].passed is None for g in off)
     assert gates["capacity_mean"].passed is not None and gates["cycles"].passed is True
+
+
+def test_the_d3_lag_hint_does_not_ask_to_refit_a_schedule_already_fit_for_the_speed():
+    """Issue 31: the hint said "refit with --design-speed" for a spec already fitted at its
+    design speed; it does so only when the bands are narrower than that speed allows."""
+    import dataclasses
+
+    from boomtool.adapters.io.loader import load_spec
+    from boomtool.core.fit import min_band_width
+    from boomtool.core.gates import _lag_hint
+
+    spec = load_spec(PAPER)
+    sched = spec.schedule
+    need = min_band_width(spec, max(c.speed for c in spec.cycles),
+                          sched.d3_high - sched.d3_low)
+    narrow = sched.upper.rho_max - sched.upper.rho_min
+    assert narrow < need and "refit" in _lag_hint(spec)  # the paper's 1.4 m band at 1 m/s
+
+    def widened(zone):
+        return dataclasses.replace(zone, rho_max=zone.rho_min + 1.1 * need)
+
+    wide = dataclasses.replace(spec, schedule=dataclasses.replace(
+        sched, upper=widened(sched.upper), lower=widened(sched.lower)))
+    hint = _lag_hint(wide)
+    assert "refit" not in hint and "already" in hint

@@ -739,3 +739,12 @@ def test_cycle_figure_shows_accelerations_with_their_limits():
     levels = {round(abs(line.get_ydata()[0]), 6) for ax in accel_axes for line in ax.lines
               if len(line.get_ydata()) == 2}
     assert round(jib_limit, 6) in levels
+
+
+def test_the_verdict_names_the_gates_it_did_not_run(paper_data, paper_html):
+    """Issue 31: the report showed 3 failures where check showed 4 (the export gates read "not
+    run" without a word next to the verdict); now the gates not run are named beside it."""
+    assert set(paper_data.not_run) >= {"export", "export_tolerance", "table_error"}
+    text = paper_data.verdict_text()
+    assert text.startswith("FAIL (") and "export_tolerance" in text and "boomtool check" in text
+    assert "gate(s) not run: " in paper_html and "export_tolerance" in paper_html

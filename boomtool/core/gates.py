@@ -342,6 +342,27 @@ def _capacity_path_gate(spec: BoomSpec, runs: list[CycleRun], thresholds: Mappin
                  f"the threshold {limit:.3f}")
 
 
+def _lag_hint(spec: BoomSpec) -> str:
+    """Why the extension lags, as far as the schedule tells: a two-circle schedule whose bands
+    are already wide enough for the extension's speed at the fastest cycle's speed (a fit at
+    that design speed) cannot be helped by refitting."""
+    from boomtool.core.fit import min_band_width
+    from boomtool.core.spec import CircleSchedule
+
+    sched = spec.schedule
+    if isinstance(sched, CircleSchedule):
+        speed = max(c.speed for c in standard_cycles(spec))
+        width = min(sched.upper.rho_max - sched.upper.rho_min,
+                    sched.lower.rho_max - sched.lower.rho_min)
+        if width >= min_band_width(spec, speed, sched.d3_high - sched.d3_low) * (1.0 - 1e-6):
+            return ("the schedule's bands already keep its slope within the extension's speed "
+                    "at the cycle speed (it is fitted for it): the lag comes from joints at "
+                    "their speed or acceleration limits; a faster extension, gentler ramps or a "
+                    "slower cycle reduce it")
+    return ("the schedule asks for more than the extension's speed at the cycle speed (refit "
+            "with `boomtool fit --design-speed`)")
+
+
 def end_stop_speeds(spec: BoomSpec, run: CycleResult) -> dict[str, float]:
     """Per joint, the largest speed at which it arrives at a position limit, as a share of its
     speed limit in that direction (0 if it never arrives at one): the speed of the step that
@@ -413,8 +434,7 @@ def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
         out.append(GateResult("slowdown", False, None, t["slowdown"], "no segment completed"))
     out.append(_gate("d3_lag", lag[0] <= t["d3_lag_m"], lag[0], t["d3_lag_m"],
                      f"{lag[1]}: the extension lags its schedule by {lag[0]:.3f} m (threshold "
-                     f"{t['d3_lag_m']:g} m): the schedule asks for more than the extension's "
-                     f"speed at the cycle speed (refit with `boomtool fit --design-speed`)"))
+                     f"{t['d3_lag_m']:g} m): {_lag_hint(spec)}"))
     out.append(_gate("joint_limits", excess[0] <= t["joint_limits"], excess[0],
                      t["joint_limits"], f"{excess[1]}: limit exceeded by "
                      f"{excess[0]:.3g} (threshold {t['joint_limits']:.3g})"))

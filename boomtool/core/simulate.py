@@ -96,8 +96,10 @@ class SegmentResult:
     largest |Δq̇|/dt and |Δq̈|/dt per joint [rad/s², m/s² | rad/s³, m/s³] (from the first step
     of the segment on, against the speeds the previous segment ended with); accel_limited_s:
     time some joint was at its acceleration limit; deviated_s: time the step left the
-    commanded line (:attr:`boomtool.core.control.StepResult.deviated`); overshoot_m: largest
-    distance the tip passed beyond the segment's end along the segment [m]."""
+    commanded line (:attr:`boomtool.core.control.StepResult.deviated`); min_scale: the
+    smallest scale of the tip command over the steps on the line (a step off it reports no
+    progress along the line, which is not a stall: it is counted in deviated_s); overshoot_m:
+    largest distance the tip passed beyond the segment's end along the segment [m]."""
 
     index: int
     start: tuple[float, float]
@@ -494,7 +496,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         rows.append((t, index, q0, q1, q2, q3, *achieved, scale, r, z, d3_schedule,
                      path_error, *saturated, singular, *command, *acc, accel_limited, deviated,
                      *speeds, *cmd_acc))
-        if scale < min_scale:
+        if scale < min_scale and not deviated:
             min_scale = scale
         err = abs(d3_schedule - q3)
         if err > max_sched:
@@ -690,7 +692,8 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
         deviated_s += tick * res.deviated
         pump_s += tick * res.pump_limited
         singular_s += tick * res.singular
-        min_scale = min(min_scale, res.scale)
+        if not res.deviated:
+            min_scale = min(min_scale, res.scale)
         if path_error:
             tip_points.append((r, 0.0, z) if trace.mode == "cylindrical" else (x, y, z))
             velocity.append(wanted)

@@ -336,6 +336,20 @@ class ReportData:
     scenario_table: Table | None = None
 
     @property
+    def not_run(self) -> tuple[str, ...]:
+        """The gates that did not run (no export made, no battery): the verdict does not cover
+        them, and the report says so next to it (``boomtool check`` runs every gate)."""
+        return tuple(g.gate for g in self.gates if g.passed is None)
+
+    def verdict_text(self) -> str:
+        """PASS / FAIL / no gates, with the gates not run named (a PASS covers only what ran)."""
+        text = {True: "PASS", False: "FAIL", None: "no gates"}[self.verdict]
+        if self.not_run and self.verdict is not None:
+            text += (f" ({len(self.not_run)} gate(s) not run: {', '.join(self.not_run)}; "
+                     f"boomtool check runs them)")
+        return text
+
+    @property
     def verdict(self) -> bool | None:
         """True when every gate that ran passed, False when one failed, None without gates."""
         if not self.gates:

@@ -316,6 +316,9 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
     head.append(_Text([f"Verdict: {verdict}"], 14, "bold",
                       colour={"PASS": "#1b7f3b", "FAIL": "#b3261e"}.get(verdict, INK),
                       space_before=0.12))
+    if data.not_run and data.verdict is not None:
+        head.append(para(data.verdict_text().split(" (", 1)[1].rstrip(")").capitalize() + ".",
+                         9, colour=MUTED))
     for note in (*data.warnings, *data.notes):
         head.append(para(note, 9, box="#fff3d6", space_before=0.1))
     if data.gates:
