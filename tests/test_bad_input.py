@@ -621,3 +621,33 @@ def test_escapes_are_not_echoed_raw(corpus):
 
 
 # tune lists and replaces only its own files: tests/test_check_tune.py's whole tune run
+
+
+@pytest.mark.parametrize("case_id", [
+    "joystick-t-1e5", "joystick-t-1e308", "sweep-grid-20000", "sweep-count-1e9",
+    pytest.param("export-verify", marks=pytest.mark.slow)])  # slow: compiles and runs (~6 s)
+def test_budgets_and_verify_hold_under_the_corpus_limits(tmp_path, case_id):
+    """Issue 31 under the corpus's 2 GiB / 60 s: a joystick trace beyond the step budget and a
+    sweep beyond its variant budget are refused before any work; `export --verify` runs, the
+    sanitizer build reported as not run (ASan cannot reserve its shadow memory there)."""
+    if case_id.startswith("joystick"):
+        trace = tmp_path / "long.csv"
+        end = "100000" if case_id.endswith("1e5") else "1e308"
+        trace.write_text(f"t_s,radial,vertical,slew\n0,0,0,0\n{end},0.5,0,0\n")
+        code, output, _ = run_bounded(["simulate", str(PAPER), "--joystick", str(trace)],
+                                      tmp_path)
+        assert code == 1 and str(trace) in output and "500,000 steps" in output
+    elif case_id.startswith("sweep"):
+        vary = (["--vary", "geometry.boom_length_m=3:4:200", "--vary",
+                 "geometry.jib_length_m=2:3:100"] if case_id.endswith("20000")
+                else ["--vary", "geometry.boom_length_m=3:4:1000000000"])
+        code, output, _ = run_bounded(["sweep", str(PAPER), "-o", str(tmp_path / "s"), *vary],
+                                      tmp_path)
+        assert code == 2 and ("the budget is 10,000" in output or "at most 10,000" in output)
+        assert not (tmp_path / "s").exists()
+    else:
+        code, output, _ = run_bounded(["export", str(PAPER), "-o", str(tmp_path / "c"),
+                                       "--verify", "--max-table-bytes", "3000"], tmp_path)
+        assert code == 0, output
+        assert "sanitizer build (ASan+UBSan): not run" in output
+    assert "Traceback" not in output
