@@ -57,6 +57,15 @@ def written_line(out_dir: Path, summary: dict, verification: VerifyReport | None
     return f"{head}{what}, grid {nr} x {nz}, tables {summary['table_bytes']} bytes)"
 
 
+def verification_lines(report: VerifyReport | None) -> list[str]:
+    """The verification's lines of an export's text: the verdict (and what verified it), each
+    check, each check that could not run here; none without a verification."""
+    if report is None:
+        return []
+    return [f"verification ({report.compiler}): {'passed' if report.passed else 'FAILED'}",
+            *("  " + c.line() for c in report.checks), *("  " + n for n in report.not_run)]
+
+
 @dataclass(frozen=True)
 class ExportResult:
     package: CPackage
@@ -103,11 +112,7 @@ class ExportResult:
                 lines.append(f"  integer-only control step {self.package.prefix}_step.c (Q7.24, "
                              f"within {STEP_BOUND:.0e} of each speed limit of the Python step)"
                              + ("; the pump flow limit is NOT applied by it" if pump else ""))
-        if self.verification is not None:
-            lines.append(f"verification ({self.verification.compiler}): "
-                         f"{'passed' if self.verification.passed else 'FAILED'}")
-            lines.extend("  " + c.line() for c in self.verification.checks)
-            lines.extend("  " + note for note in self.verification.not_run)
+        lines += verification_lines(self.verification)
         return "\n".join(lines)
 
 
@@ -209,11 +214,7 @@ class StExportResult:
                               f"Structured Text, function blocks {self.package.fb_name} and "
                               f"{self.package.step_name}"),
                  error_line(self.package.tables, self.tolerance)]
-        if self.verification is not None:
-            lines.append(f"verification ({self.verification.compiler}): "
-                         f"{'passed' if self.verification.passed else 'FAILED'}")
-            lines.extend("  " + c.line() for c in self.verification.checks)
-            lines.extend("  " + note for note in self.verification.not_run)
+        lines += verification_lines(self.verification)
         return "\n".join(lines)
 
 
@@ -306,11 +307,7 @@ class FmuExportResult:
                               f"FMI 2.0 co-simulation FMU {self.fmu.file_name}, period "
                               f"{self.fmu.period * 1e3:g} ms"),
                  error_line(self.fmu.c_package.tables, self.tolerance)]
-        if self.verification is not None:
-            lines.append(f"verification (fmpy): "
-                         f"{'passed' if self.verification.passed else 'FAILED'}")
-            lines.extend("  " + c.line() for c in self.verification.checks)
-            lines.extend("  " + note for note in self.verification.not_run)
+        lines += verification_lines(self.verification)
         return "\n".join(lines)
 
 
