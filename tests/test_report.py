@@ -360,9 +360,11 @@ def test_html_is_self_contained(paper_html, paper_data):
     assert paper_html.startswith("<!DOCTYPE html>")
     assert not re.search(r"https?:", paper_html)
     assert not re.search(r"""\b(src|href)=(?!["']?(data:|#))""", paper_html)
-    assert "<script" not in paper_html
+    # the only scripts: the viewer's data (JSON, not run) and its code, allowed by its hash
+    assert paper_html.count("<script") == 2 and paper_html.count('class="bt-data"') == 1
     assert paper_html.count('<img src="data:image/png;base64,') == len(paper_data.figures)
-    assert "default-src 'none'" in paper_html  # the CSP that blocks any fetch or script
+    assert "default-src 'none'" in paper_html  # the CSP that blocks any fetch or other script
+    assert "script-src &#39;sha256-" in paper_html
     assert "@media print" in paper_html
 
 
@@ -372,7 +374,7 @@ def test_spec_strings_are_escaped_in_html(evil_html):
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "<b>bold</b>" not in html and "&lt;b&gt;bold&lt;/b&gt;" in html
     assert "<img src=x" not in html
-    assert "<script" not in html
+    assert html.count("<script") == 2  # the viewer's own two; none from the spec's strings
 
 
 @pytest.mark.parametrize("figures", [pytest.param(False, id="text-pages"),
@@ -583,7 +585,10 @@ def test_escaped_name_shows_as_text_in_chromium(evil_data, evil_html, tmp_path, 
     chromium.open(page.as_uri())
     assert chromium.evaluate("document.querySelector('h1').textContent") == (
         f"Tuning report: {EVIL}")
-    assert chromium.evaluate("document.scripts.length") == 0
+    # the viewer's two scripts only (data and code), both inside its section
+    assert chromium.evaluate("document.scripts.length") == 2
+    assert chromium.evaluate("Array.from(document.scripts).every(s => "
+                             "s.closest('.bt-viewer') !== null)")
     assert chromium.evaluate("document.images.length") == len(evil_data.figures)
     assert chromium.problems() == []
 

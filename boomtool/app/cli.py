@@ -596,6 +596,55 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
 @cli.command()
 @chain_options
 @click.argument("spec", type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=OutputPath(), required=True,
+              help="The viewer page to write (HTML, self-contained).")
+@click.option("--cycle", "cycle_names", multiple=True,
+              help="Cycle to show (the spec's or a built-in one); repeatable. Default: the "
+                   "standard cycles.")
+@click.option("--scenario", "scenario_names", multiple=True,
+              help="Scenario of the battery to show, on the spec's plant (docs/scenarios.md); "
+                   "repeatable.")
+@click.option("--controller", type=click.Choice(["python", "c"]), default="python",
+              show_default=True, help="The control step in the loop (as for simulate).")
+def view(spec: Path, output: Path, cycle_names: tuple[str, ...],
+         scenario_names: tuple[str, ...], controller: str) -> None:
+    """The crane animated along its cycles and chosen scenarios, with linked plots and events:
+    one self-contained HTML page (the viewer of the HTML report)."""
+    from boomtool.adapters.io.files import write_atomic
+    from boomtool.adapters.io.loader import load_spec
+    from boomtool.adapters.report.viewer import ViewerRun, render_viewer_page, viewer_payload
+    from boomtool.core import simulate as sim
+    from boomtool.core.cycles import resolve_cycle, standard_cycles
+    from boomtool.core.scenarios import battery, plant_variants, scenario_series
+
+    boom = load_spec(spec)
+    if boom.schedule is None:
+        raise click.UsageError(f"{spec}: the spec has no d3 schedule; run `boomtool fit` first")
+    backend = _controller_backend(controller, "exact")
+    cycles = ([resolve_cycle(boom, n) for n in cycle_names] if cycle_names
+              else standard_cycles(boom))
+    _check_steps(cycles, None, 1e-3)
+    runs = [ViewerRun(f"cycle {r.name}", "cycle", r.series)
+            for r in sim.simulate(boom, cycles, backend=backend).cycles]
+    if scenario_names:
+        known = {sc.name: sc for sc in battery(boom)}
+        missing = [n for n in scenario_names if n not in known]
+        if missing:
+            raise click.BadParameter(f"{missing[0]!r}: no such scenario; the battery has "
+                                     f"{', '.join(known)}", param_hint="--scenario")
+        plant = plant_variants(boom)[0]
+        runs += [ViewerRun(f"scenario {n} (spec plant)", "scenario",
+                           scenario_series(boom, known[n], plant, backend=backend))
+                 for n in scenario_names]
+    page = render_viewer_page(viewer_payload(boom, runs), f"{boom.name}: the crane moving",
+                              f"{len(runs)} run(s), {controller} control step in the loop")
+    write_atomic(output, page)
+    click.echo(f"wrote {output} ({len(runs)} run(s), {len(page) / 1e6:.2f} MB)")
+
+
+@cli.command()
+@chain_options
+@click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--cycle", "cycle_names", multiple=True,
               help="Cycle (the spec's or a built-in one); repeatable. Default: the standard ones.")
 @click.option("--speed", type=FiniteFloat(0, 100, min_open=True), default=None,

@@ -32,6 +32,7 @@ from boomtool.adapters.report.model import (
     gate_value_text,
 )
 from boomtool.adapters.report.style import FIGURE_WIDTH_IN
+from boomtool.adapters.report.viewer import ViewerRun, viewer_payload
 from boomtool.core import units
 from boomtool.core.bounds import cycle_points, schedule_free_bound
 from boomtool.core.cycles import resolve_cycle, standard_cycles
@@ -219,7 +220,12 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     tables = summary_tables(used, source, stats, cmap, views)
     evaluation = _verdict(used, cmap, views, options)
     figs += _crane_figures(used, view, cmap, views)
-    figs += _scenario_figures(used, evaluation, options)
+    scenario_figs, worst_run = _scenario_figures(used, evaluation, options)
+    figs += scenario_figs
+    viewer_runs = [ViewerRun(f"cycle {v.name}", "cycle", v.result.series)
+                   for v in views if v.result is not None]
+    if worst_run is not None:
+        viewer_runs.append(worst_run)
     digest = spec_sha256(spec_bytes) if spec_bytes is not None else spec_digest(spec)
     warnings = list(evaluation.warnings)
     exported = (options.export_summary or {}).get("spec_sha256")
@@ -243,7 +249,8 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
         headline=_headline(used, cmap, stats, views, segments, evaluation),
         headline_values=headline_values(used, cmap, stats, views, evaluation),
-        capacity_map=cmap, scenario_table=scenario_table(evaluation))
+        capacity_map=cmap, scenario_table=scenario_table(evaluation),
+        viewer=viewer_payload(used, viewer_runs) if viewer_runs else None)
 
 
 def scenario_table(evaluation: Evaluation) -> Table | None:
@@ -292,23 +299,25 @@ def scenario_table(evaluation: Evaluation) -> Table | None:
                                       "accel.", "chatter", *sway, *plants), tuple(rows), note)
 
 
-def _scenario_figures(spec: BoomSpec, evaluation: Evaluation,
-                      options: ReportOptions) -> tuple[ReportFigure, ...]:
+def _scenario_figures(spec: BoomSpec, evaluation: Evaluation, options: ReportOptions
+                      ) -> tuple[tuple[ReportFigure, ...], ViewerRun | None]:
     """The worst scenario run (furthest beyond a motion gate): commanded against achieved tip
-    path and joint speeds, rerun for its series."""
+    path and joint speeds, rerun for its series; and that run for the viewer."""
     from boomtool.core.scenarios import scenario_series
 
     battery = evaluation.battery
     found = worst_scenario(battery, {}) if battery is not None else None
     if found is None or battery is None:
-        return ()
+        return (), None
     worst, gate = found
     sc = next(s for s in battery.scenarios if s.name == worst.scenario)
     variant = next(p for p in battery.plants if p.name == worst.plant)
     try:
         series = scenario_series(spec, sc, variant, dt=options.dt)
     except SimulationError:
-        return ()
+        return (), None
+    run = ViewerRun(f"scenario {sc.name} ({variant.name} plant, worst: {gate})", "scenario",
+                    series)
     return (ReportFigure(
         "scenario-worst", f"Worst scenario: {sc.name} on the {variant.name} plant "
         f"({gate.replace('_', ' ')})",
@@ -316,7 +325,7 @@ def _scenario_figures(spec: BoomSpec, evaluation: Evaluation,
         f"(dashed) and the achieved path. Right: each joint's commanded (thin) and achieved "
         f"speed against time, with its speed limits; the release is the vertical line. "
         f"Plant: {variant.note}.", (FIGURE_WIDTH_IN, 6.4),
-        functools.partial(figures.draw_scenario, spec=spec, scenario=sc, series=series)),)
+        functools.partial(figures.draw_scenario, spec=spec, scenario=sc, series=series)),), run
 
 
 def _crane_figures(spec: BoomSpec, view: WorkspaceView, cmap: CapacityMap | None,

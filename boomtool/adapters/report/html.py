@@ -77,7 +77,16 @@ def render_html(data: ReportData) -> str:
     cycles = [(i, view, by_key.get(f"cycle-{i}-path"), by_key.get(f"cycle-{i}-joints"))
               for i, view in enumerate(data.cycles)]
     template = _environment().get_template(TEMPLATE)
+    viewer_js, script_source = "", ""
+    if data.viewer is not None:
+        from markupsafe import Markup
+
+        from boomtool.adapters.report.viewer import viewer_script
+
+        text, script_source = viewer_script()
+        viewer_js = Markup(text)  # our own file, allowed by its hash: not escaped
     return template.render(data=data, spec=data.spec, figures=by_key, cycles=cycles,
+                           viewer_js=viewer_js, script_source=script_source,
                            summary={t.title: t for t in data.summary_tables},
                            segment_table=data.segment_table(),
                            export_table=data.export_table(),

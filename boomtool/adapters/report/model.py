@@ -334,6 +334,9 @@ class ReportData:
     capacity_map: CapacityMap | None = field(default=None, repr=False, compare=False)
     #: The scenario battery per scenario and plant (None: not run), after the verdict.
     scenario_table: Table | None = None
+    #: The interactive viewer's payload (:mod:`boomtool.adapters.report.viewer`), None without
+    #: a simulated run.
+    viewer: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def not_run(self) -> tuple[str, ...]:
