@@ -704,7 +704,12 @@ def test_variant_against_variant(runner, tmp_path):
     html = (tmp_path / "cmp.html").read_text()
     assert "Variant comparison: paper-b against paper-forwarder" in html
     assert html.count('<img src="data:image/png;base64,') == 3
-    assert not re.search(r"https?:", html) and "<script" not in html
+    assert not re.search(r"https?:", html)
+    # the viewer with both cranes: B's drawn dashed over A's on the runs both have
+    assert html.count("<script") == 2 and "script-src &#39;sha256-" in html
+    data = json.loads(re.search(r'<script type="application/json" class="bt-data">(.*?)'
+                                r'</script>', html, flags=re.S).group(1))
+    assert data["ghost_name"] == "paper-b" and data["runs"][0]["ghost"]["name"] == "paper-b"
     from boomtool.adapters.report.comparison import build_comparison
     from boomtool.adapters.report.make import report_data
 

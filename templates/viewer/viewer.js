@@ -101,8 +101,29 @@
       g.beginPath(); g.arc(tp[0], tp[1], 9, 0, 2 * Math.PI); g.stroke();
     }
     g.fillStyle = TIP; g.beginPath(); g.arc(tp[0], tp[1], 3.5, 0, 2 * Math.PI); g.fill();
+    if (run.ghost) { drawGhostSide(g, run.ghost, run.t[k]); }
     g.fillStyle = "#263238"; g.font = "12px sans-serif";
-    g.fillText("side view (r, z)", 8, 14);
+    g.fillText("side view (r, z)" + (run.ghost ? "; dashed: " + run.ghost.name : ""), 8, 14);
+  }
+  function ghostFrame(ghost, t) {
+    var ts = ghost.t, lo = 0, hi = ts.length - 1;
+    if (t <= ts[0]) { return 0; }
+    if (t >= ts[hi]) { return hi; }
+    while (hi - lo > 1) { var m = (lo + hi) >> 1; if (ts[m] <= t) { lo = m; } else { hi = m; } }
+    return (t - ts[lo] <= ts[hi] - t) ? lo : hi;
+  }
+  function drawGhostSide(g, ghost, t) {
+    // the other variant's crane at the same time, dashed (report A B)
+    var k = ghostFrame(ghost, t), pts = [[0, 0], [data.column[0], 0]];
+    for (var i = 0; i < 4; i++) { pts.push([ghost.points[i][2 * k], ghost.points[i][2 * k + 1]]); }
+    pts.push([ghost.tip[0][k], ghost.tip[1][k]]);
+    g.strokeStyle = "rgba(230,81,0,0.85)"; g.lineWidth = 2.5; g.setLineDash([6, 4]);
+    g.beginPath();
+    pts.forEach(function (p, j) {
+      var q = toPixel(p[0], p[1]);
+      if (j === 0) { g.moveTo(q[0], q[1]); } else { g.lineTo(q[0], q[1]); }
+    });
+    g.stroke(); g.setLineDash([]);
   }
   function drawPlan() {
     var run = current(), k = state.frame, g = plan.getContext("2d");
@@ -119,6 +140,12 @@
     var p = toPlan(run.plan[2 * k], run.plan[2 * k + 1]);
     g.strokeStyle = (run.sat[k] & 1) ? "#c62828" : "#546e7a"; g.lineWidth = 4;
     g.beginPath(); g.moveTo(c[0], c[1]); g.lineTo(p[0], p[1]); g.stroke();
+    if (run.ghost) {
+      var kg = ghostFrame(run.ghost, run.t[k]);
+      var pg = toPlan(run.ghost.plan[2 * kg], run.ghost.plan[2 * kg + 1]);
+      g.strokeStyle = "rgba(230,81,0,0.85)"; g.lineWidth = 2.5; g.setLineDash([6, 4]);
+      g.beginPath(); g.moveTo(c[0], c[1]); g.lineTo(pg[0], pg[1]); g.stroke(); g.setLineDash([]);
+    }
     g.fillStyle = "#263238"; g.beginPath(); g.arc(c[0], c[1], 4, 0, 2 * Math.PI); g.fill();
     g.font = "12px sans-serif"; g.fillText("plan view", 8, 14);
   }

@@ -193,7 +193,17 @@ def _html(data: ComparisonData) -> str:
         png, width, height = figure_png(plan)
         rendered.append(RenderedFigure(number, plan, png, width, height))
     template = _environment().get_template("compare.html.j2")
-    return template.render(data=data, figures=rendered)
+    viewer, viewer_js, script_source = None, "", ""
+    if data.a.viewer is not None and data.b.viewer is not None:
+        from markupsafe import Markup
+
+        from boomtool.adapters.report.viewer import overlay_payload, viewer_script
+
+        viewer = overlay_payload(data.a.viewer, data.b.viewer)
+        text, script_source = viewer_script()
+        viewer_js = Markup(text)
+    return template.render(data=data, figures=rendered, viewer=viewer, viewer_js=viewer_js,
+                           script_source=script_source)
 
 
 def _pdf(data: ComparisonData) -> bytes:

@@ -187,3 +187,18 @@ def render_viewer_page(payload: dict, title: str, subtitle: str) -> str:
     return render("viewer/page.html.j2", autoescape=True, viewer=payload, viewer_id="viewer",
                   viewer_js=Markup(text), script_source=Markup(source), title=title,
                   subtitle=subtitle, version=__version__)
+
+
+def overlay_payload(a: dict, b: dict) -> dict:
+    """A's payload with B's crane as a ghost on each run both have (by label): the viewer
+    draws both cranes, B's dashed (``report A B``)."""
+    by_label = {run["label"]: run for run in b["runs"]}
+    runs = []
+    for run in a["runs"]:
+        other = by_label.get(run["label"])
+        if other is not None:
+            run = {**run, "ghost": {"name": b["name"], "t": other["t"],
+                                    "points": other["points"], "tip": other["tip"],
+                                    "plan": other["plan"]}}
+        runs.append(run)
+    return {**a, "runs": runs, "ghost_name": b["name"]}
