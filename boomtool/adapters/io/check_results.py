@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict
 from xml.etree import ElementTree as ET
 
+from boomtool.adapters.io.gate_text import gate_value_text
 from boomtool.core.errors import printable
 from boomtool.core.gates import GATES, GateResult, VariantResult
 
@@ -17,18 +18,16 @@ CONTROLLER_TEXT = {"c": "c (the generated C step, compiled into the loop)",
 
 def format_table(results: list[VariantResult]) -> str:
     width = max([len(r.variant) for r in results] + [7])
-    lines = [f"{'variant':<{width}}  " + "  ".join(f"{g:<17}" for g in GATES) + "  result"]
+    lines = [f"{'variant':<{width}}  " + "  ".join(f"{g:<20}" for g in GATES) + "  result"]
     for r in results:
         cells = []
         for g in r.gates:
             mark = {True: "ok", False: "FAIL", None: "off"}[g.passed]
-            if g.value is None:
-                text = mark
-            elif g.threshold is None:
-                text = f"{mark} {g.value:.3g}"
-            else:
-                text = f"{mark} {g.value:.3g}/{g.threshold:.3g}"
-            cells.append(f"{text:<17}")
+            # in the gate's unit, as the report prints it (not 1.38e+05/1)
+            text = mark if g.value is None else f"{mark} {gate_value_text(g.gate, g.value)}"
+            if g.value is not None and g.threshold is not None:
+                text += f"/{gate_value_text(g.gate, g.threshold)}"
+            cells.append(f"{text:<20}")
         lines.append(f"{r.variant:<{width}}  " + "  ".join(cells) + "  "
                      + ("PASS" if r.passed else "FAIL"))
     lines += [f"  {r.variant}: controller judged: {CONTROLLER_TEXT.get(r.controller, r.controller)}"
