@@ -180,3 +180,26 @@ def test_the_viewer_in_headless_chromium(tmp_path, truck_run):
     finally:
         browser.close()
     print(f"first frame after {first_frame:.2f} s")
+
+
+@pytest.mark.parametrize("name", ["truck-loader", "paper-forwarder"])
+def test_the_cylinders_drawn_have_the_length_of_the_cylinder_model(name):
+    """The pins the viewer draws, from the spec's (u, v) attachment points in the link frames,
+    are as far apart as the lift model's cylinder length at those joint angles."""
+    from boomtool.adapters.report.viewer import cylinder_pins
+    from boomtool.core.hydraulics import CylinderGeometry
+
+    spec = load_spec(BOOMS / f"{name}.yaml")
+    rng = np.random.default_rng(4)
+    boom, jib, ext = (spec.joints[n] for n in ("boom", "jib", "extension"))
+    for _ in range(50):
+        q1, q2 = rng.uniform(boom.lower, boom.upper), rng.uniform(jib.lower, jib.upper)
+        pins = cylinder_pins(spec, q1, q2, rng.uniform(ext.lower, ext.upper))
+        # the paper's jib is a torque curve (a linkage): no pins to draw
+        assert set(pins) == ({"boom", "jib"} if name == "truck-loader" else {"boom"})
+        for joint, theta in (("boom", q1), ("jib", q2)):
+            if joint not in pins:
+                continue
+            (br, bz), (rr, rz) = pins[joint]
+            model, _ = CylinderGeometry.of(spec.lift.actuators[joint]).length_lever(theta)
+            assert np.hypot(rr - br, rz - bz) == pytest.approx(model, abs=1e-9)

@@ -95,6 +95,10 @@
     segment(knuckle, rootP, (sat & 4) ? "#c62828" : "#607d8b", 3.5);
     segment(rootP, end, (sat & 8) ? "#c62828" : COLOURS[3], 3);
     segment(end, tip, "#78909c", 1.5);
+    Object.keys(run.cylinders || {}).forEach(function (name) {
+      var c = run.cylinders[name];  // base pin, rod pin per frame
+      segment([c[4 * k], c[4 * k + 1]], [c[4 * k + 2], c[4 * k + 3]], "#8d6e63", 2.5);
+    });
     var tp = toPixel(tip[0], tip[1]);
     if (run.deviated[k]) {
       g.strokeStyle = "#d81b60"; g.lineWidth = 2;

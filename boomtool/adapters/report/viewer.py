@@ -84,17 +84,49 @@ def run_events(spec: BoomSpec, series: np.ndarray) -> list[dict]:
     return out
 
 
+def _frame(phi: float, origin: tuple[float, float], uv: tuple[float, float]
+           ) -> tuple[float, float]:
+    """A point given as (u, v) in a link frame at direction angle ``phi`` (from the vertical;
+    u = (sin φ, cos φ), v = (cos φ, −sin φ): :class:`boomtool.core.spec.Cylinder`) from
+    ``origin``, in (r, z) [m]."""
+    s, c = math.sin(phi), math.cos(phi)
+    return (origin[0] + uv[0] * s + uv[1] * c, origin[1] + uv[0] * c - uv[1] * s)
+
+
+def cylinder_pins(spec: BoomSpec, theta_boom: float, theta_jib: float, d3: float
+                  ) -> dict[str, tuple[tuple[float, float], tuple[float, float]]]:
+    """(base pin, rod pin) in (r, z) [m] of the boom's and the jib's cylinders where the lift
+    data gives them: the boom's base in the column's frame and its rod in the boom's from the
+    boom joint, the jib's base in the boom's and its rod in the jib's from the jib joint."""
+    from boomtool.core.spec import Cylinder
+
+    if spec.lift is None:
+        return {}
+    pts = joint_points(spec.geometry, theta_boom, theta_jib, d3)
+    frames = {"boom": (0.0, theta_boom, pts["pivot"]),
+              "jib": (theta_boom, theta_boom + theta_jib, pts["jib_joint"])}
+    out = {}
+    for name, (parent, child, origin) in frames.items():
+        cyl = spec.lift.actuators.get(name)
+        if isinstance(cyl, Cylinder):
+            out[name] = (_frame(parent, origin, cyl.base), _frame(child, origin, cyl.rod_end))
+    return out
+
+
 def _run_payload(spec: BoomSpec, run: ViewerRun) -> dict:
     s = run.series
     idx = frame_index(len(s))
     g = spec.geometry
     points: list[list[float]] = [[] for _ in _POINTS]
     plan: list[float] = []
+    cylinders: dict[str, list[float]] = {}
     for k in idx:
         q0, q1, q2, q3 = (float(v) for v in s[k, 2:6])
         pts = joint_points(g, q1, q2, q3)
         for j, name in enumerate(_POINTS):
             points[j] += [round(pts[name][0], 5), round(pts[name][1], 5)]
+        for name, (base, rod) in cylinder_pins(spec, q1, q2, q3).items():
+            cylinders.setdefault(name, []).extend(round(v, 5) for v in (*base, *rod))
         x, y = world_scalar(g, q0, pts["tip"][0])
         plan += [round(float(x), 5), round(float(y), 5)]
     limits = np.array([max(spec.joints[n].speed_pos, spec.joints[n].speed_neg)
@@ -107,7 +139,7 @@ def _run_payload(spec: BoomSpec, run: ViewerRun) -> dict:
     return {
         "label": run.label, "kind": run.kind,
         "t": _round(s[idx, _COL["t_s"]], 4),
-        "points": points, "plan": plan,
+        "points": points, "plan": plan, "cylinders": cylinders,
         "tip": [_round(s[idx, _COL["r_m"]], 5), _round(s[idx, _COL["z_m"]], 5)],
         "speed": [_round(speed[:, i], 4) for i in range(4)],
         "cmd": [_round(cmd[:, i], 4) for i in range(4)],
