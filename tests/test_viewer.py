@@ -203,3 +203,19 @@ def test_the_cylinders_drawn_have_the_length_of_the_cylinder_model(name):
             (br, bz), (rr, rz) = pins[joint]
             model, _ = CylinderGeometry.of(spec.lift.actuators[joint]).length_lever(theta)
             assert np.hypot(rr - br, rz - bz) == pytest.approx(model, abs=1e-9)
+
+
+def test_the_worst_scenario_carries_the_worst_point_of_each_motion_gate():
+    from datetime import datetime, timezone
+
+    from boomtool.adapters.report import ReportOptions, build_report
+
+    spec = load_spec(TRUCK)
+    data = build_report(spec, ReportOptions(now=datetime(2026, 1, 1, tzinfo=timezone.utc),
+                                            scenarios="quick", grid=40))
+    runs = data.viewer["runs"]
+    (scenario,) = [r for r in runs if r["kind"] == "scenario"]
+    assert scenario["marks"], scenario["label"]
+    for mark in scenario["marks"]:
+        assert mark["label"] in ("end_stop_speed", "off_line", "accel_limits", "chatter")
+        assert 0.0 <= mark["t"] <= scenario["duration"]

@@ -194,6 +194,14 @@
         g.fillStyle = EVENT_COLOURS[kind]; g.fillRect(x0, y, x1 - x0, 9);
       });
     });
+    (run.marks || []).forEach(function (m) {
+      // the worst point of a motion gate on this run: a triangle above the plots, named
+      var mx = plotX(m.t);
+      g.fillStyle = "#b71c1c"; g.beginPath();
+      g.moveTo(mx - 5, plotBox.top - 1); g.lineTo(mx + 5, plotBox.top - 1);
+      g.lineTo(mx, plotBox.top + 8); g.fill();
+      g.fillText(m.label + (m.joint ? " (" + m.joint + ")" : ""), mx + 6, plotBox.top + 8);
+    });
     var x = plotX(run.t[state.frame]);
     g.strokeStyle = "#d32f2f"; g.lineWidth = 1;
     g.beginPath(); g.moveTo(x, plotBox.top); g.lineTo(x, plots.height - 4); g.stroke();

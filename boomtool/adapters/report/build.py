@@ -316,8 +316,12 @@ def _scenario_figures(spec: BoomSpec, evaluation: Evaluation, options: ReportOpt
         series = scenario_series(spec, sc, variant, dt=options.dt)
     except SimulationError:
         return (), None
+    extremes = {"end_stop_speed": worst.end_stop, "off_line": worst.off_line_m,
+                "accel_limits": worst.accel, "chatter": worst.chatter_per_s}
+    marks = tuple({"label": name, "t": e.t, "joint": e.joint}
+                  for name, e in extremes.items() if e.value > 0.0)
     run = ViewerRun(f"scenario {sc.name} ({variant.name} plant, worst: {gate})", "scenario",
-                    series)
+                    series, marks)
     return (ReportFigure(
         "scenario-worst", f"Worst scenario: {sc.name} on the {variant.name} plant "
         f"({gate.replace('_', ' ')})",

@@ -38,6 +38,9 @@ class ViewerRun:
     label: str
     kind: str
     series: np.ndarray
+    #: points to mark on the time axis and the crane: {"label", "t", "joint"} (the worst point
+    #: of each motion gate on this run)
+    marks: tuple[dict, ...] = ()
 
 
 def frame_index(n: int, frames: int = MAX_FRAMES) -> np.ndarray:
@@ -147,6 +150,7 @@ def _run_payload(spec: BoomSpec, run: ViewerRun) -> dict:
         "sat": sat.tolist(),
         "deviated": (s[idx, _COL["deviated"]] > 0.5).astype(int).tolist(),
         "events": run_events(spec, s),
+        "marks": [dict(m) for m in run.marks],
         "duration": float(s[-1, _COL["t_s"]]) if len(s) else 0.0,
     }
 
