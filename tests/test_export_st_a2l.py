@@ -371,3 +371,22 @@ def test_cli_export_st_and_a2l(tmp_path):
                                "st", "--fixed", "int16"])
     assert done.exit_code == 1
     assert "--target c" in done.output
+
+
+def test_float_maps_carry_physical_limits(spec, small_c):
+    """Issue 29: the float A2L's d3 map had ±1.99994 m while the extension runs 0 .. 1.4 m:
+    its limits are now the schedule's clip range (and what the table holds), the gradients'
+    about their largest magnitude."""
+    text = a2l_for_c(spec.name, small_c)
+    limits = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in re.finditer(
+        r"MAP 0x0 \S+ 0 CM_paper_forwarder_(d3\w*) (\S+) (\S+)", text)}
+    tables = small_c.tables
+    lo, hi = limits["d3"]
+    assert lo == pytest.approx(min(tables.d3_clip[0], float(tables.d3.min())), abs=1e-6)
+    assert hi == pytest.approx(max(tables.d3_clip[1], float(tables.d3.max())), abs=1e-6)
+    assert (lo, hi) != (-1.99993896484375, 1.99993896484375)  # not the Q format's range
+    for name in ("d3_dr", "d3_dz"):
+        values = tables.table(name)
+        g_lo, g_hi = limits[name]
+        assert g_lo == -g_hi and np.max(np.abs(values)) <= g_hi <= 1.3 * np.max(
+            np.abs(values)) + 0.01

@@ -180,6 +180,20 @@ def calibration_a2l_context(prefix: str, params, epk: str, cal_bytes: int,
             "cal_bytes": cal_bytes, "ram_bytes": RAM_BYTES, "curves": curve_ctx}
 
 
+def _physical_limits(name: str, values: np.ndarray, clip: tuple[float, float]
+                     ) -> tuple[float, float]:
+    """A float table's calibration limits in its physical unit: d3 [m] within the schedule's
+    clip range (the extension's) and the values it holds; a gradient [1] within ±1.25 × its
+    largest magnitude (2 significant digits, up), at least ±0.01."""
+    if name == "d3":
+        return (min(float(clip[0]), float(values.min())), max(float(clip[1]),
+                                                               float(values.max())))
+    top = max(1.25 * float(np.max(np.abs(values))), 0.01)
+    digits = 10.0 ** (math.floor(math.log10(top)) - 1)
+    top = math.ceil(top / digits) * digits
+    return -top, top
+
+
 def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
                symbols: dict[str, str], fixed: FixedTables | None = None,
                fixed_bounds: dict | None = None, extra_flags: str = "--a2l",
@@ -196,13 +210,16 @@ def render_a2l(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
             raise ExportError(f"{boom_name!r}: the {name} table has non-finite values")
         fmt: QFormat = q_format_for(values) if fixed is None else fixed.formats[name]
         limit = 32767 / fmt.scale
+        lower, upper = -limit, limit
+        if fixed is None:  # physical limits: what the table holds and, for d3, its clip range
+            lower, upper = _physical_limits(name, values, tables.d3_clip)
         text, unit = TABLE_TEXT[name]
         characteristics.append({
             "name": f"{prefix}_{name}_table", "symbol": a2l_string(symbols[name], 200),
             "text": text, "unit": unit, "compu": f"CM_{prefix}_{name}",
             "coeff": a2l_number(1.0 if fixed is None else fmt.scale),
             "q": "" if fixed is None else f", {fmt.name}",
-            "lower": a2l_number(-limit), "upper": a2l_number(limit),
+            "lower": a2l_number(lower), "upper": a2l_number(upper),
             "read_only": name != "d3"})
     return render(
         "a2l/schedule.a2l.j2",
