@@ -388,5 +388,6 @@ def test_float_maps_carry_physical_limits(spec, small_c):
     for name in ("d3_dr", "d3_dz"):
         values = tables.table(name)
         g_lo, g_hi = limits[name]
-        assert g_lo == -g_hi and np.max(np.abs(values)) <= g_hi <= 1.3 * np.max(
+        # 1.25 x, then up to 2 significant digits (at most 10 % more)
+        assert g_lo == -g_hi and np.max(np.abs(values)) <= g_hi <= 1.25 * 1.1 * np.max(
             np.abs(values)) + 0.01
