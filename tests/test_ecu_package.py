@@ -674,3 +674,57 @@ def test_editing_the_urdf_a_spec_names_changes_the_package_hash(tmp_path):
         listed = subprocess.run([sha256sum, "truck-loader.yaml", "truck-loader.urdf"],
                                 cwd=tmp_path, capture_output=True, text=True).stdout
         assert listed == listing
+
+
+@pytest.mark.slow  # compiles and links the package, reads the ELF (~3 s)
+def test_a2l_link_fills_every_address_the_epk_and_the_segments_from_the_elf(truck, tmp_path):
+    """Issue 29: after a2ltool --update the EPK and the memory segments stayed 0x0. `boomtool
+    a2l-link` fills every object's address (the same as a2ltool's), ADDR_EPK (where the ELF
+    holds the EPK string) and the calibration and RAM segments (covering every object)."""
+    from click.testing import CliRunner
+
+    from boomtool.adapters.export.a2l_link import elf_symbols
+    from boomtool.app.cli import cli
+
+    _spec, res, out = truck
+    prefix = res.package.prefix
+    elf = tmp_path / "boom.elf"
+    _compile(out, [out / "verify" / "harness.c", *_package_sources(out, prefix)], elf,
+             flags=("-std=c99", "-O0", "-g"))
+    linked = tmp_path / "linked.a2l"
+    done = CliRunner().invoke(cli, ["a2l-link", str(out / f"{prefix}.a2l"), "--elf", str(elf),
+                                    "-o", str(linked)])
+    assert done.exit_code == 0, done.output
+    text = linked.read_text()
+    assert not re.search(r"\b(MAP|VALUE|CURVE|ECU_ADDRESS|ADDR_EPK) 0x0\b", text)
+    symbols = elf_symbols(elf)
+    epk_at = int(re.search(r"ADDR_EPK 0x([0-9A-F]+)", text).group(1), 16)
+    assert epk_at == symbols[f"{prefix}_epk"][0]
+    base, rodata = _section(elf, ".rodata", tmp_path)
+    epk = re.search(r'EPK "([^"]+)"', text).group(1)
+    assert rodata[epk_at - base:epk_at - base + len(epk)].decode() == epk
+    cal = re.search(r"DATA FLASH INTERN 0x([0-9A-F]+) (\d+)", text)
+    ram = re.search(r"VARIABLES RAM INTERN 0x([0-9A-F]+) (\d+)", text)
+    cal_lo, cal_size = int(cal.group(1), 16), int(cal.group(2))
+    ram_lo, ram_size = int(ram.group(1), 16), int(ram.group(2))
+    for kind, address in re.findall(r"\b(MAP|VALUE|CURVE|ECU_ADDRESS) 0x([0-9A-F]+)", text):
+        at = int(address, 16)
+        lo, size = (ram_lo, ram_size) if kind == "ECU_ADDRESS" else (cal_lo, cal_size)
+        assert lo <= at < lo + size, (kind, address)
+    # the objects' addresses are those a2ltool reads from the ELF's debug information
+    a2ltool = console_script("a2ltool")
+    theirs = tmp_path / "theirs.a2l"
+    subprocess.run([a2ltool, "--elffile", str(elf), "--update", "ADDRESSES", "--output",
+                    str(theirs), str(out / f"{prefix}.a2l")], check=True, capture_output=True)
+    ours = re.findall(r"\b(?:MAP|VALUE|CURVE|ECU_ADDRESS) (0x[0-9A-Fa-f]+)", text)
+    others = re.findall(r"\b(?:MAP|VALUE|CURVE|ECU_ADDRESS) (0x[0-9A-Fa-f]+)",
+                        theirs.read_text())
+    assert [int(a, 16) for a in ours] == [int(a, 16) for a in others]
+    check = subprocess.run([a2ltool, "--check", "--strict", str(linked)], capture_output=True,
+                           text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+    # without binutils' nm it refuses, and writes nothing
+    stripped = CliRunner().invoke(cli, ["a2l-link", str(out / f"{prefix}.a2l"), "--elf",
+                                        str(elf), "-o", str(tmp_path / "x.a2l")],
+                                  env={"PATH": ""})
+    assert stripped.exit_code != 0 and not (tmp_path / "x.a2l").exists()

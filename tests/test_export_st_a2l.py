@@ -391,3 +391,20 @@ def test_float_maps_carry_physical_limits(spec, small_c):
         # 1.25 x, then up to 2 significant digits (at most 10 % more)
         assert g_lo == -g_hi and np.max(np.abs(values)) <= g_hi <= 1.25 * 1.1 * np.max(
             np.abs(values)) + 0.01
+
+
+def test_a2l_link_refuses_an_image_without_an_objects_symbol(spec, small_c):
+    """A half-addressed A2L would let a calibration tool write to 0x0: a missing symbol is
+    an error naming the object (the full link against a real ELF: test_ecu_package)."""
+    from boomtool.adapters.export.a2l_link import a2l_prefix, link_a2l
+    from boomtool.core.errors import ExportError
+
+    text = a2l_for_c(spec.name, small_c)
+    prefix = a2l_prefix(text)
+    names = set(re.findall(r'SYMBOL_LINK "([^"]+)"', text)) | {f"{prefix}_epk"}
+    symbols = {name: (0x1000 + 0x100 * i, 0x40) for i, name in enumerate(sorted(names))}
+    linked = link_a2l(text, symbols, prefix)
+    assert "ADDR_EPK 0x0" not in linked and " MAP 0x0 " not in linked
+    del symbols[f"{prefix}_d3_table"]
+    with pytest.raises(ExportError, match=f"{prefix}_d3_table"):
+        link_a2l(text, symbols, prefix)

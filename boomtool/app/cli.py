@@ -593,6 +593,24 @@ def check(specs: tuple[str, ...], criteria: Path | None, junit: Path | None, job
         sys.exit(1)
 
 
+@cli.command("a2l-link")
+@click.argument("a2l", type=click.Path(path_type=Path, exists=True, dir_okay=False))
+@click.option("--elf", "elf", type=click.Path(path_type=Path, exists=True, dir_okay=False),
+              required=True, help="The linked ECU image (ELF) holding the package.")
+@click.option("-o", "--output", type=OutputPath(), required=True,
+              help="The A2L to write with the addresses.")
+def a2l_link(a2l: Path, elf: Path, output: Path) -> None:
+    """Fill an exported A2L's addresses (every CHARACTERISTIC and MEASUREMENT, ADDR_EPK, the
+    calibration and RAM memory segments) from the linked ELF's symbols (needs nm)."""
+    from boomtool.adapters.export.a2l_link import a2l_prefix, elf_symbols, link_a2l
+    from boomtool.adapters.io.files import read_text, write_atomic
+
+    text = read_text(a2l)
+    linked = link_a2l(text, elf_symbols(elf), a2l_prefix(text))
+    write_atomic(output, linked)
+    click.echo(f"wrote {output}: addresses from {elf}")
+
+
 @cli.command()
 @chain_options
 @click.argument("spec", type=click.Path(path_type=Path))
