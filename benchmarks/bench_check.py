@@ -1,31 +1,42 @@
 """`boomtool check` over all of booms/ with --jobs 1 and --jobs 2 (wall time, same results).
 
-Run: python benchmarks/bench_check.py
+Run: python benchmarks/bench_check.py [--scenarios full|quick|none] [--controller auto|c|python]
+(--scenarios quick for a short run; the default is what `check` does).
 """
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import time
 from pathlib import Path
 
+from boomtool.adapters.io import check_results
 from boomtool.app import check as gating
 
 BOOMS = Path(__file__).resolve().parent.parent / "booms"
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--scenarios", default="full", choices=("full", "quick", "none"))
+    parser.add_argument("--controller", default="auto", choices=gating.CONTROLLERS)
+    args = parser.parse_args()
+    rules = dataclasses.replace(gating.Criteria(), scenarios=args.scenarios,
+                                controller=args.controller)
     paths = gating.spec_paths([str(BOOMS)])
     times, results = {}, {}
     for jobs in (1, 2):
         t0 = time.perf_counter()
-        results[jobs] = gating.run_checks(paths, gating.Criteria(), jobs=jobs)
+        results[jobs] = gating.run_checks(paths, rules, jobs=jobs)
         times[jobs] = time.perf_counter() - t0
-    same = gating.to_json(results[1]) == gating.to_json(results[2])
-    print(f"boomtool check on {len(paths)} variants in booms/")
+    same = check_results.to_json(results[1]) == check_results.to_json(results[2])
+    print(f"boomtool check on {len(paths)} variants in booms/ (--scenarios {args.scenarios}, "
+          f"--controller {args.controller})")
     for jobs, seconds in times.items():
         print(f"  --jobs {jobs}: {seconds:6.1f} s")
     print(f"  speed-up {times[1] / times[2]:.2f} x; identical results: {same}")
-    print(gating.format_table(results[1]))
+    print(check_results.format_table(results[1]))
 
 
 if __name__ == "__main__":
