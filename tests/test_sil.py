@@ -230,3 +230,58 @@ def test_simulate_cli_runs_the_c_step():
     bad = CliRunner().invoke(cli, ["simulate", str(PAPER), "--controller", "c", "--mode",
                                    "paper"])
     assert bad.exit_code == 2 and "saturates exactly" in bad.output
+
+
+@pytest.mark.slow  # five valve models, each built (~4 s), 10^5 steps in all through both steps
+def test_1e5_random_steps_through_the_c_equal_python_within_their_ramps():
+    """Issue 27's property at 10^5 states: random valve models (lag 0-150 ms, delay 0-50 ms,
+    dead band 0-10 %), random command sequences (holds, releases, reversals, both joystick
+    modes) and state jumps on the truck loader with ramps: from the same memory every step the
+    C step's speeds equal the Python step's within the back-to-back tolerance, and neither
+    changes a joint's speed by more than its acceleration and deceleration limits allow."""
+    from boomtool.core.control import StepState, control_step, reachable_speeds
+
+    rng = np.random.default_rng(27)
+    base = ramped(_load("truck-loader"), valves=False)
+    steps, worst_speed, worst_ramp = 0, 0.0, -1.0
+    for _ in range(5):
+        lag, delay, band = rng.uniform(0.0, 0.15), rng.uniform(0.0, 0.05), rng.uniform(0, 0.1)
+        joints = {n: dataclasses.replace(j, valve_lag=lag, valve_delay=delay,
+                                         valve_dead_band=band)
+                  for n, j in base.joints.items()}
+        spec = dataclasses.replace(base, joints=joints)
+        oracle = _PythonOnTables(spec).implementation(spec)
+        impl = sil.CBackend().implementation(spec)
+        ctrl = Controller.from_spec(spec, oracle.schedule)
+        assert isinstance(oracle, type(impl)) and ctrl.valve_model == (lag + delay > 0)
+        limits = _limits(spec)
+        lower, upper = np.array(ctrl.lower), np.array(ctrl.upper)
+        q = (lower + upper) / 2.0
+        state = StepState()
+        command = (0.0, 0.0, 0.0, False)
+        for k in range(20_000):
+            if k % 2000 == 0:  # a crane at rest somewhere else (a jump with the joints
+                # moving would ask for a stop no ramp allows before the nearer limit)
+                q = rng.uniform(lower + 0.02 * (upper - lower), upper - 0.02 * (upper - lower))
+                state = StepState()
+            if k % 150 == 0:  # a new command: a hold, a reversal or a release
+                speed = rng.choice([0.0, 0.3, 0.6, 1.0])
+                heading = rng.uniform(0.0, 2.0 * np.pi)
+                command = (speed * np.cos(heading), speed * np.sin(heading),
+                           rng.uniform(-0.3, 0.3) * (speed > 0), bool(rng.random() < 0.3))
+            prev = list(state.speed)
+            c_state = state.copy()
+            res_c = impl.step(ctrl, tuple(q), *command, c_state)
+            res_p = control_step(ctrl, tuple(q), *command, state)
+            diff = np.abs(np.subtract(res_c.joint_speed, res_p.joint_speed)) / limits
+            worst_speed = max(worst_speed, float(diff.max()))
+            for speeds in (res_p.joint_speed, res_c.joint_speed):
+                for i, up, down in ctrl.accel_steps:
+                    lo, hi = reachable_speeds(prev[i], up, down)
+                    worst_ramp = max(worst_ramp, (speeds[i] - hi) / max(hi - prev[i], 1e-12),
+                                     (lo - speeds[i]) / max(prev[i] - lo, 1e-12))
+            q = np.clip(q + ctrl.dt * np.array(res_p.joint_speed), lower, upper)
+            steps += 1
+    assert steps == 100_000
+    assert worst_speed <= STEP_TOL, worst_speed
+    assert worst_ramp <= 1e-3, worst_ramp  # float32 rounding of the C's speeds
