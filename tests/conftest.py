@@ -49,6 +49,17 @@ def _sil_cache(tmp_path_factory):
         os.environ["BOOMTOOL_CACHE_DIR"] = before
 
 
+@pytest.fixture
+def require_compiler() -> None:
+    """A C compiler is required, not optional (CI installs gcc): missing, a test fails with
+    the reason rather than skip and prove nothing."""
+    from boomtool.adapters import sil
+
+    if not sil.available():
+        pytest.fail("no C compiler (cc, gcc or clang) on PATH: apt-get install -y gcc",
+                    pytrace=False)
+
+
 @pytest.fixture(scope="session")
 def paper_mapping_master() -> dict:
     return yaml.safe_load(PAPER.read_text())

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from boomtool.adapters import sil
 from boomtool.adapters.export.fmu import build_fmu, fmi_platform, verify_fmu, write_fmu
 from boomtool.adapters.export.verify import STEP_TOL
 from boomtool.adapters.io.joystick import read_joystick
@@ -28,8 +27,7 @@ from boomtool.core.tables import TableTwinSchedule
 
 from .conftest import BOOMS
 
-fmpy = pytest.importorskip("fmpy", reason="fmpy is a test dependency (pip install -e '.[test]')")
-pytestmark = pytest.mark.skipif(not sil.available(), reason="needs a C compiler (cc, gcc, clang)")
+pytestmark = pytest.mark.usefixtures("require_compiler")
 TRACE = BOOMS / "paper-forwarder-joystick.csv"
 
 

@@ -122,6 +122,5 @@ def _dangling(tmp):
 def test_staged_folder_refuses_to_start_where_it_cannot(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    with pytest.raises(BoomtoolError, match="cannot create a staging folder"), \
-            StagedFolder(blocker / "out"):
-        pass
+    with pytest.raises(BoomtoolError, match="cannot create a staging folder"):
+        StagedFolder(blocker / "out").__enter__()

@@ -35,7 +35,7 @@ from boomtool.core.tables import TableTwinSchedule
 from .conftest import BOOMS, PAPER
 from .test_scenarios import ramped
 
-pytestmark = pytest.mark.skipif(not sil.available(), reason="needs a C compiler (cc, gcc, clang)")
+pytestmark = pytest.mark.usefixtures("require_compiler")
 SPECS = ["paper-forwarder", "paper-forwarder-accel", "harvester-long-reach", "truck-loader",
          "truck-loader-offset"]
 

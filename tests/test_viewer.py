@@ -143,6 +143,7 @@ def test_the_viewer_in_headless_chromium(tmp_path, truck_run):
     done = CliRunner().invoke(cli, ["report", str(TRUCK), "-o", str(out), "--scenarios",
                                     "quick"])
     assert done.exit_code in (0, 1), done.output
+    assert out.stat().st_size < 3_000_000  # the budget for a report with the viewer
     browser = Chromium(tmp_path / "profile")
     shots = Path(SHOTS) if SHOTS else tmp_path / "shots"
     shots.mkdir(parents=True, exist_ok=True)

@@ -57,6 +57,13 @@ def written_line(out_dir: Path, summary: dict, verification: VerifyReport | None
     return f"{head}{what}, grid {nr} x {nz}, tables {summary['table_bytes']} bytes)"
 
 
+def with_verification(summary: dict, report: VerifyReport | None) -> dict:
+    """An export's summary with its verification's (none without a verification)."""
+    if report is not None:
+        summary["verification"] = report.summary()
+    return summary
+
+
 def verification_lines(report: VerifyReport | None) -> list[str]:
     """The verification's lines of an export's text: the verdict (and what verified it), each
     check, each check that could not run here; none without a verification."""
@@ -88,9 +95,7 @@ class ExportResult:
         if self.package.fixed is not None:
             out["q_formats"] = {n: f.name for n, f in self.package.fixed.formats.items()}
             out["fixed_error_bound"] = self.package.fixed_bounds
-        if self.verification is not None:
-            out["verification"] = self.verification.summary()
-        return out
+        return with_verification(out, self.verification)
 
     def text(self) -> str:
         s = self.summary()
@@ -204,9 +209,7 @@ class StExportResult:
             **tables_summary(t, self.package.table_bytes, self.tolerance,
                              self.package.spec_sha256),
         }
-        if self.verification is not None:
-            out["verification"] = self.verification.summary()
-        return out
+        return with_verification(out, self.verification)
 
     def text(self) -> str:
         s = self.summary()
@@ -297,9 +300,7 @@ class FmuExportResult:
             "inputs": [{"file": name, "sha256": sha}
                        for sha, name in pkg.context.get("inputs", [])],
         }
-        if self.verification is not None:
-            out["verification"] = self.verification.summary()
-        return out
+        return with_verification(out, self.verification)
 
     def text(self) -> str:
         s = self.summary()
