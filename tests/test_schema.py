@@ -95,6 +95,24 @@ def hanging_load_mapping() -> dict:
     return data
 
 
+def requirements_mapping() -> dict:
+    """The harvester with every part of a requirements section."""
+    data = load(HARVESTER)
+    data["requirements"] = {
+        "dynamic_factor": 1.2, "height_band_m": [0.0, 2.0],
+        "load_chart": [{"reach_m": 5.0, "payload_kg": 900, "sector_deg": [-60, 60]},
+                       {"reach_m": 8.0, "moment_t_m": 12.0}],
+        "stability": {"vehicle_mass_kg": 15000, "vehicle_com_m": [0.5, 0.0],
+                      "supports_m": [[2, 1.4], [-2, 1.4], [-2, -1.4], [2, -1.4]],
+                      "slew_axis_m": [0.2, 0.0], "slew_zero_deg": 90, "margin": 1.3},
+        "structure": {"boom": {"section_modulus_cm3": 900, "yield_strength_mpa": 700},
+                      "jib": {"section_modulus_cm3": 500, "yield_strength_mpa": 690},
+                      "safety_factor": 1.6},
+        "cylinders": {"boom": {"stroke_mm": 900, "closed_length_mm": 1500},
+                      "dead_length_m": 0.2}}
+    return data
+
+
 def errors(validator, data) -> list[str]:
     return [e.message for e in validator.iter_errors(data)]
 
@@ -330,6 +348,19 @@ SECTIONS = {
     "metadata": (lambda: load(HARVESTER), ("metadata",), lambda s: s.metadata),
     "hydraulics": (hydraulics_mapping, ("hydraulics",), lambda s: s.hydraulics),
     "hanging_load": (hanging_load_mapping, ("hanging_load",), lambda s: s.hanging_load),
+    "requirements": (requirements_mapping, ("requirements",), lambda s: s.requirements),
+    "chart_point": (requirements_mapping, ("requirements", "load_chart", 0),
+                    lambda s: s.requirements.load_chart[0]),
+    "stability": (requirements_mapping, ("requirements", "stability"),
+                  lambda s: s.requirements.stability),
+    "structure": (requirements_mapping, ("requirements", "structure"),
+                  lambda s: s.requirements.structure),
+    "link_section": (requirements_mapping, ("requirements", "structure", "jib"),
+                     lambda s: s.requirements.structure.sections["jib"]),
+    "cylinders": (requirements_mapping, ("requirements", "cylinders"),
+                  lambda s: s.requirements.cylinders),
+    "cylinder_stroke": (requirements_mapping, ("requirements", "cylinders", "boom"),
+                        lambda s: s.requirements.cylinders.strokes["boom"]),
     "displacement_revolute": (hydraulics_mapping, ("hydraulics", "displacement", "jib"),
                               lambda s: s.hydraulics.displacement["jib"]),
     "displacement_prismatic": (hydraulics_mapping, ("hydraulics", "displacement", "extension"),
@@ -341,19 +372,19 @@ ATTRIBUTE = {"accel": "accel_max", "speed": "speed_pos", "torque": "torque_pos",
 PAIRS = {"speed_pos": "speed_neg", "speed_neg": "speed_pos",
          "torque_pos": "torque_neg", "torque_neg": "torque_pos", "decel": "accel"}
 #: Alternatives that exclude each other.
-GROUPS = {"speed": ("speed", "speed_pos", "speed_neg"),
+GROUPS = {"speed": ("speed", "speed_pos", "speed_neg"), "payload": ("payload", "moment"),
           "torque": ("torque", "torque_pos", "torque_neg")}
 #: SI sample values for quantities the base mapping does not contain.
 #: (A new optional field needs no entry: DEFAULT_SAMPLE fits every sign and bound of the table.)
 DEFAULT_SAMPLE = 0.25
-SAMPLES = {"gravity": 9.8, "tracking_share": 2.0, "decel": 2.5}
+SAMPLES = {"gravity": 9.8, "tracking_share": 2.0, "decel": 2.5, "moment": 2.0e4}
 
 
 def _si_value(section: dict, base: str, dimension: str):
     """SI value of ``base`` in ``section`` (any spelling), or None."""
     for key, value in section.items():
         parsed = split_key(key)
-        if parsed and parsed[0] == base:
+        if parsed and parsed[0] == base and parsed[1] == dimension:
             factor = units.DIMENSIONS[dimension][parsed[2]]
             return (np.asarray(value, dtype=float) * factor).tolist()
     return None
@@ -560,7 +591,8 @@ def test_random_specs_round_trip_in_any_unit(validator, case):
 
 #: Dataclass fields that no key of their section holds directly.
 STRUCTURAL = {"joint": {"name", "kind"}, "schedule_table": {"r_axis", "z_axis", "type"},
-              "schedule_circles": {"type"}}
+              "schedule_circles": {"type"}, "structure": {"sections"},
+              "cylinders": {"strokes"}}
 
 
 @pytest.mark.parametrize("name", [n for n, s in specformat.SECTIONS.items() if s.cls])

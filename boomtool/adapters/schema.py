@@ -42,7 +42,8 @@ _UNIT_LABELS = {
     "m3_per_s": "m³/s", "l_per_min": "L/min", "m3_per_rad": "m³/rad", "m3_per_m": "m³/m",
     "cm3_per_rad": "cm³/rad", "cm3_per_m": "cm³/m", "l_per_rad": "L/rad", "l_per_m": "L/m",
     "m_per_s2": "m/s²", "rad_per_s2": "rad/s²",
-    "deg_per_s2": "deg/s²",
+    "deg_per_s2": "deg/s²", "t_m": "t·m", "kg_m": "kg·m", "m3": "m³", "cm3": "cm³",
+    "mm3": "mm³",
 }
 
 Schema = dict[str, Any]
@@ -99,7 +100,7 @@ _SHAPE_NOTE = {
     "number": "",
     "list": " A list of at least two numbers.",
     "point": " A point [u, v].",
-    "points": " A list of at least two points [r, z].",
+    "points": " A list of at least two points.",
 }
 
 
@@ -368,6 +369,27 @@ def hanging_load() -> Schema:
     return obj(specformat.HANGING_LOAD.meaning, table_fields(specformat.HANGING_LOAD))
 
 
+def requirements() -> Schema:
+    """The ``requirements`` section and its parts (:data:`specformat.REQUIREMENTS`)."""
+    chart = {"type": "array", "items": ref("chart_point")}
+    parts = {"load_chart": chart, "stability": ref("stability"),
+             "structure": ref("structure"), "cylinders": ref("cylinders")}
+    return obj(specformat.REQUIREMENTS.meaning,
+               table_fields(specformat.REQUIREMENTS, schemas=parts))
+
+
+def chart_point() -> Schema:
+    section = specformat.CHART_POINT
+    fields = table_fields(section)
+    one = [k for f in fields for k in f.keys if k.startswith(("payload_", "moment_"))]
+    return obj(section.meaning, fields, constraints=[exactly_one(one)])
+
+
+def _parts(section: specformat.Section, part: str) -> Schema:
+    return obj(section.meaning, table_fields(section, schemas={
+        name: ref(part) for name in ("boom", "jib")}))
+
+
 def metadata() -> Schema:
     return obj(specformat.METADATA.meaning, table_fields(specformat.METADATA))
 
@@ -389,6 +411,14 @@ def definitions() -> dict[str, Schema]:
         "schedule_circles": schedule_circles(), "schedule_table": schedule_table(),
         "circle_zone": circle_zone(), "cycle": cycle(), "control": control(),
         "hydraulics": hydraulics(), "hanging_load": hanging_load(),
+        "requirements": requirements(), "chart_point": chart_point(),
+        "stability": obj(specformat.STABILITY.meaning, table_fields(specformat.STABILITY)),
+        "structure": _parts(specformat.STRUCTURE, "link_section"),
+        "link_section": obj(specformat.LINK_SECTION.meaning,
+                            table_fields(specformat.LINK_SECTION)),
+        "cylinders": _parts(specformat.CYLINDERS, "cylinder_stroke"),
+        "cylinder_stroke": obj(specformat.CYLINDER_STROKE.meaning,
+                               table_fields(specformat.CYLINDER_STROKE)),
         "displacement_revolute": displacement("revolute"),
         "displacement_prismatic": displacement("prismatic"),
     })
@@ -398,7 +428,8 @@ def definitions() -> dict[str, Schema]:
 def spec_json_schema() -> dict:
     """The JSON Schema of a boomtool YAML spec (format version 1); a fresh dict on every call."""
     sections = {name: nullable(ref(name), _sentence(specformat.TOP.key(name).meaning) + ".")
-                for name in ("lift", "schedule", "control", "hydraulics", "hanging_load")}
+                for name in ("lift", "schedule", "control", "hydraulics", "hanging_load",
+                             "requirements")}
     sections.update(
         metadata=ref("metadata"), geometry=ref("geometry"),
         joints=nullable(ref("joints"), "The four joints."),

@@ -8,6 +8,14 @@ Gates, each with a measured value and a threshold:
 ``capacity_mean``     mean capacity ratio of the variant's schedule over the workspace >= threshold
 ``capacity_p5``       its 5th percentile >= threshold
 ``capacity_path``     the smallest capacity ratio along each cycle's path >= threshold
+``rated_load``        what the actuators lift at each point of the rated load chart / its
+                      rated payload >= threshold (:mod:`boomtool.core.rating_gates`, as the
+                      four below; each judged only with its data)
+``pressure_margin``   1 − the largest actuator pressure / relief along the cycles and scenarios
+                      with the rated payload >= threshold
+``stroke``            the travel a cylinder needs / what it gives <= threshold
+``stability``         least stabilising / tipping moment about the supports >= the spec's margin
+``structure``         root bending stress × safety factor / yield <= threshold
 ``cycles``            every standard cycle completes
 ``slowdown``          each segment's time / ideal time − 1 <= threshold
 ``d3_lag``            the largest |d3 − d3_schedule| along the cycles [m] <= threshold
@@ -51,8 +59,16 @@ from boomtool.core.backend import StepBackend
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError
 from boomtool.core.fit import CapacityMap
+from boomtool.core.gate_result import GateResult
+from boomtool.core.gate_result import gate as _gate
 from boomtool.core.kinematics import elbow_angle
 from boomtool.core.plant import ValveDynamics, controller_spec
+from boomtool.core.rating_gates import (
+    DEFAULT_RATING_THRESHOLDS,
+    RATING_GATES,
+    RATING_MEANING,
+    rating_gates,
+)
 from boomtool.core.scenarios import (
     BatteryResult,
     Extreme,
@@ -66,7 +82,8 @@ from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle
 #: Makes and verifies an export of a spec at the thresholds: its ``summary()``, or the error text.
 Exporter = Callable[[BoomSpec, Mapping[str, float]], Mapping | str]
 
-GATES: tuple[str, ...] = ("valid", "capacity_mean", "capacity_p5", "capacity_path", "cycles",
+GATES: tuple[str, ...] = ("valid", "capacity_mean", "capacity_p5", "capacity_path",
+                          *RATING_GATES, "cycles",
                           "slowdown", "d3_lag", "joint_limits", "end_stop_speed", "scenarios",
                           "release_distance", "off_line", "accel_limits", "chatter", "robust",
                           "singularity", "pump_limited", "export", "export_tolerance",
@@ -92,6 +109,7 @@ DEFAULT_THRESHOLDS: dict[str, float] = {
     "pump_limited": 0.30,        # share of a cycle's time the pump sets the speed, at most
     "export_tolerance_mm": 5.0,  # d3 tolerance of the export's tables [mm] (their bound within)
     "table_error_mm": 10.0,      # d3 error bound of the exported tables (default export), at most
+    **DEFAULT_RATING_THRESHOLDS,
 }
 #: What each gate measures, one line each (reports and docs show it beside the figures).
 GATE_MEANING: dict[str, str] = {
@@ -121,6 +139,7 @@ GATE_MEANING: dict[str, str] = {
     "export": "generated C against the model, back to back (worst / tolerance), at most",
     "export_tolerance": "d3 error of the exported tables, within the export tolerance",
     "table_error": "d3 error bound of the exported tables, at most",
+    **RATING_MEANING,
 }
 #: Threshold keys of earlier versions whose meaning changed, with what replaces them.
 RETIRED_THRESHOLDS: dict[str, str] = {
@@ -132,18 +151,6 @@ MAP_GRID = 120
 MAP_ND3 = 41
 #: Capacity ratio along a path is evaluated every this many simulation steps.
 PATH_STRIDE = 25
-
-
-@dataclass(frozen=True)
-class GateResult:
-    """One gate: passed (None when turned off), measured value and threshold (None where a gate
-    is pass/fail only), and a message naming both on failure."""
-
-    gate: str
-    passed: bool | None
-    value: float | None
-    threshold: float | None
-    message: str = ""
 
 
 @dataclass(frozen=True)
@@ -164,11 +171,6 @@ class VariantResult:
     @property
     def passed(self) -> bool:
         return all(g.passed is not False for g in self.gates)
-
-
-def _gate(name: str, ok: bool, value: float | None, threshold: float | None,
-          message: str) -> GateResult:
-    return GateResult(name, bool(ok), value, threshold, "" if ok else message)
 
 
 def apply_enabled(gates: list[GateResult], enabled: Mapping[str, bool]) -> tuple[GateResult, ...]:
@@ -246,6 +248,7 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     if export_summary is None and export is not None and spec.schedule is not None:
         export_summary = export(spec, limits)
     gates += export_gates(spec, export_summary, limits)
+    gates += rating_gates(spec, runs, battery.on("spec") if battery is not None else (), limits)
     order = {g: i for i, g in enumerate(GATES)}
     gates.sort(key=lambda g: order[g.gate])
     return Evaluation(spec, tuple(gates), tuple(gate_warnings(spec, limits)) + tuple(notes),

@@ -33,6 +33,7 @@ from boomtool.core.kinematics import (
     world_xy,
 )
 from boomtool.core.plant import SETTLED_SPEED, Plant, ValveDynamics, controller_spec
+from boomtool.core.rating import run_load
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.simulate import (
     ACCEL_COLUMNS,
@@ -137,7 +138,10 @@ class ScenarioMeasures:
     acceleration sign changes per second while a joint sits on a limit; stuck_s: time the tip
     moved at under 5 % of a nonzero command; min_radius_m: the tip's smallest distance from the
     slewing axis; residual_sway_m: with a hanging load, the amplitude of its swing once the
-    crane has stopped (:mod:`boomtool.core.sway`); error: why the run failed ('' if it ran)."""
+    crane has stopped (:mod:`boomtool.core.sway`); actuator_load: with a rated load chart, the
+    hardest-working actuator inside the chart's reach and height band, carrying the rated
+    payload for the run's reach there (pressure / relief, :func:`boomtool.core.rating.run_load`;
+    None without a chart or outside it); error: why the run failed ('' if it ran)."""
 
     scenario: str
     kind: str
@@ -158,6 +162,7 @@ class ScenarioMeasures:
     stuck_s: float = 0.0
     min_radius_m: float = math.inf
     residual_sway_m: float | None = None
+    actuator_load: Extreme | None = None
     error: str = ""
 
 
@@ -564,7 +569,20 @@ def measure(spec: BoomSpec, ctrl: Controller, sc: Scenario, variant: PlantVarian
         max_accel=fig.max_accel, max_jerk=fig.max_jerk, chatter_per_s=fig.chatter, stuck_s=stuck,
         min_radius_m=float(np.min(np.hypot(r, spec.geometry.lateral_offset))),
         residual_sway_m=(None if spec.hanging_load is None else
-                         residual_sway(t, world, spec.hanging_load.length)))
+                         residual_sway(t, world, spec.hanging_load.length)),
+        actuator_load=actuator_load(spec, t, q, r, z))
+
+
+def actuator_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
+                  z: np.ndarray) -> Extreme | None:
+    """The hardest-working actuator along a run inside the load chart's envelope with the rated
+    payload (``actuator_load`` of :class:`ScenarioMeasures`, :func:`boomtool.core.rating.
+    run_load`); None without a chart or outside it."""
+    load = run_load(spec, t, q, r, z)
+    if load is None:
+        return None
+    use, j, k = load
+    return Extreme(use, ("boom", "jib", "extension")[j], float(t[k]))
 
 
 @dataclass(frozen=True)

@@ -279,6 +279,92 @@ class HangingLoad:
 
 
 @dataclass(frozen=True)
+class ChartPoint:
+    """One point of the rated load chart: the payload [kg] the crane must lift at ``reach`` [m]
+    (the tip's distance from the slew axis in the arm's plane), or instead the gross lifting
+    moment ``moment`` [kg·m] ((payload + tool) × reach); ``sector`` (from, to) [rad]: the slew
+    angles it holds for, from < to (None: every slew angle)."""
+
+    reach: float
+    payload: float | None = None
+    moment: float | None = None
+    sector: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class StabilitySpec:
+    """The vehicle the crane stands on, in the vehicle's horizontal frame (x, y) [m].
+
+    vehicle_mass [kg], vehicle_com (x, y) [m]: everything that does not move with the arm
+    (carrier, crane base, column, counterweight); supports: the wheels' or outriggers' ground
+    contacts (x, y) [m], at least three, their convex hull the support polygon; slew_axis
+    (x, y) [m]; slew_zero [rad]: the arm's heading in the vehicle frame at θ0 = 0 (from +x
+    towards +y); margin [1]: the least ratio of stabilising to tipping moment about any edge.
+    """
+
+    vehicle_mass: float
+    vehicle_com: tuple[float, float]
+    supports: tuple[tuple[float, float], ...]
+    slew_axis: tuple[float, float] = (0.0, 0.0)
+    slew_zero: float = 0.0
+    margin: float = 1.25
+
+
+@dataclass(frozen=True)
+class LinkSection:
+    """A link's cross-section at its root: elastic section modulus [m³] about the bending axis
+    (horizontal, normal to the arm's plane) and the steel's yield strength [Pa]."""
+
+    section_modulus: float
+    yield_strength: float
+
+
+@dataclass(frozen=True)
+class StructureSpec:
+    """Root sections of ``boom`` and ``jib`` (:class:`LinkSection`, either or both) and the
+    safety factor [1] on yield."""
+
+    sections: dict[str, LinkSection]
+    safety_factor: float = 1.5
+
+
+@dataclass(frozen=True)
+class CylinderStroke:
+    """A cylinder's stroke and its closed (fully retracted) pin-to-pin length [m]."""
+
+    stroke: float
+    closed_length: float
+
+
+@dataclass(frozen=True)
+class CylindersSpec:
+    """Stroke data per cylinder-driven joint (``boom``, ``jib``; optional) and, for those
+    without, the dead length [m] a single-stage cylinder's closed length needs beyond its
+    stroke (piston, guide, pin eyes)."""
+
+    strokes: dict[str, CylinderStroke] = field(default_factory=dict)
+    dead_length: float = 0.15
+
+
+@dataclass(frozen=True)
+class RequirementsSpec:
+    """What the crane's data sheet promises, judged by the gates rated_load, pressure_margin,
+    stability, structure and stroke (:mod:`boomtool.core.rating`).
+
+    load_chart: the rated loads. height_band (low, high) [m]: tip heights at which every chart
+    point must be lifted (None: the boom pivot's height only). dynamic_factor [1]: multiplies
+    the hoisted load's (payload and tool) weight and inertia in every check.
+    """
+
+    load_chart: tuple[ChartPoint, ...] = ()
+    height_band: tuple[float, float] | None = None
+    dynamic_factor: float = 1.15
+    stability: StabilitySpec | None = None
+    structure: StructureSpec | None = None
+    cylinders: CylindersSpec = field(default_factory=CylindersSpec)
+
+
+@dataclass(frozen=True)
 class Metadata:
     name: str
     manufacturer: str = ""
@@ -299,6 +385,7 @@ class BoomSpec:
     control: ControlSpec = field(default_factory=ControlSpec)
     hydraulics: HydraulicsSpec | None = None
     hanging_load: HangingLoad | None = None
+    requirements: RequirementsSpec | None = None
 
     @property
     def name(self) -> str:

@@ -21,6 +21,7 @@ from boomtool.core import budget, units
 from boomtool.core.errors import NO_VALUE
 from boomtool.core.kinematics import reachable_mask
 from boomtool.core.spec import (
+    ChartPoint,
     CircleSchedule,
     CircleZone,
     Cycle,
@@ -29,6 +30,7 @@ from boomtool.core.spec import (
     HydraulicsSpec,
     JointSpec,
     LiftSpec,
+    RequirementsSpec,
     TableSchedule,
     TorqueCurve,
 )
@@ -244,4 +246,63 @@ def hydraulics_issues(hydraulics: HydraulicsSpec, lift: LiftSpec | None,
                              f"volume per motion (pos_{unit}, neg_{unit})"
                              + ("" if name == "extension" else
                                 ", or a cylinder for it in lift.actuators")))
+    return out
+
+
+def chart_point_issues(point: ChartPoint, slew: JointSpec | None,
+                       tool_mass: float | None) -> list[Issue]:
+    """One of payload or moment; a moment at least the tool's (tool × reach); a sector
+    [from, to] with from < to, within the slew limits, at most one turn wide."""
+    out = []
+    if (point.payload is None) == (point.moment is None):
+        out.append(Issue("payload_kg", NO_VALUE, "give exactly one of payload or moment"))
+    if point.moment is not None and tool_mass is not None \
+            and point.moment < tool_mass * point.reach:
+        out.append(Issue("moment", point.moment, "is less than the tool's moment (tool × reach "
+                         f"= {tool_mass * point.reach / 1e3:.4g} t·m): it rates no payload",
+                         dim="moment"))
+    if point.sector is not None:
+        lo, hi = point.sector if len(point.sector) == 2 else (0.0, 0.0)
+        if len(point.sector) != 2 or not lo < hi:
+            out.append(Issue("sector", list(point.sector), "must be two angles [from, to] with "
+                             "from < to", dim="angle"))
+        elif hi - lo > 2.0 * math.pi + 1e-9:
+            out.append(Issue("sector", list(point.sector), "must be at most one turn wide",
+                             dim="angle"))
+        elif slew is not None and (lo < slew.lower - 1e-9 or hi > slew.upper + 1e-9):
+            out.append(Issue("sector", list(point.sector), "must lie within the slew limits "
+                             "({lower} .. {upper})", dim="angle",
+                             refs=(("lower", "lower", slew.lower),
+                                   ("upper", "upper", slew.upper))))
+    return out
+
+
+def supports_issues(supports: tuple[tuple[float, float], ...]) -> list[Issue]:
+    """At least three support points that are not all on one line (a polygon with area)."""
+    pts = np.asarray(supports, dtype=float)
+    if len(pts) >= 3:
+        rel = pts - pts[0]
+        area = np.abs(rel[1:, 0, None] * rel[None, 1:, 1] - rel[1:, 1, None] * rel[None, 1:, 0])
+        if area.max() > 1e-6:
+            return []
+    return [Issue("supports", [list(p) for p in supports], "must be at least three points "
+                  "that are not all on one line (the support polygon needs an area)",
+                  dim="length")]
+
+
+def requirements_issues(req: RequirementsSpec, lift: LiftSpec | None) -> list[Issue]:
+    """Requirements need lift data; a height band low < high; stroke data only for joints
+    driven by a cylinder."""
+    out = []
+    if lift is None:
+        out.append(Issue("", NO_VALUE, "needs a lift section (the actuators, masses and tool "
+                         "that the requirements judge)"))
+    band = req.height_band
+    if band is not None and (len(band) != 2 or not band[0] < band[1]):
+        out.append(Issue("height_band", list(band), "must be two heights [low, high] with "
+                         "low < high", dim="length"))
+    for joint in req.cylinders.strokes:
+        if lift is not None and not isinstance(lift.actuators.get(joint), Cylinder):
+            out.append(Issue(f"cylinders.{joint}", NO_VALUE, f"the {joint} has no cylinder in "
+                             "lift.actuators (a torque curve has no stroke)"))
     return out

@@ -22,11 +22,14 @@ from typing import Any
 from boomtool.core import units
 from boomtool.core.spec import (
     GEOMETRY_OFFSETS,
+    ChartPoint,
     CircleSchedule,
     CircleZone,
     ControlSpec,
     Cycle,
     Cylinder,
+    CylindersSpec,
+    CylinderStroke,
     Displacement,
     Geometry,
     HangingLoad,
@@ -34,7 +37,11 @@ from boomtool.core.spec import (
     JointSpec,
     LiftSpec,
     LinkMass,
+    LinkSection,
     Metadata,
+    RequirementsSpec,
+    StabilitySpec,
+    StructureSpec,
     TableSchedule,
     TorqueCurve,
 )
@@ -371,6 +378,85 @@ HANGING_LOAD = Section("hanging_load", "A load hanging from the tip (rope or fre
     _q("mass", "mass", "the load's mass with its tool", sign="nonnegative"),
 ), HangingLoad)
 
+#: A factor or margin (a plain number, 1 .. 100).
+FACTOR = {"type": "number", "minimum": 1, "maximum": 100}
+#: Bounds of a plain factor key (inclusive).
+FACTOR_RANGE = (1.0, 100.0)
+
+CHART_POINT = Section("chart_point", "One point of the rated load chart: the payload the crane "
+                      "must lift at a reach (or the gross lifting moment), in a slew sector.", (
+    _q("reach", "length", "the tip's distance from the slew axis (radius r in the arm's plane)",
+       sign="positive"),
+    _q("payload", "mass", "rated payload at that reach (without the tool)", sign="nonnegative",
+       optional=True, doc_default="one of two forms"),
+    _q("moment", "moment", "rated gross lifting moment (payload + tool) × reach, instead of "
+       "the payload", sign="positive", optional=True, doc_default="one of two forms",
+       rule="at least tool × reach"),
+    _q("sector", "angle", "slew angles [from, to] the point holds for", shape="list",
+       doc_default="every slew angle", rule="two angles, from < to, within the slew limits"),
+), ChartPoint)
+
+STABILITY = Section("stability", "The vehicle the crane stands on, in its horizontal frame "
+                    "(x forward, y to the left) [m].", (
+    _q("vehicle_mass", "mass", "everything that does not move with the arm: carrier, crane "
+       "base and column, counterweight", sign="positive"),
+    _q("vehicle_com", "length", "that mass's centre [x, y]", shape="point"),
+    _q("supports", "length", "ground contacts of the wheels or outriggers [[x, y], ...]; their "
+       "convex hull is the support polygon", shape="points",
+       rule="at least three, not on one line"),
+    _q("slew_axis", "length", "the slew axis [x, y]", shape="point", doc_default="[0, 0]"),
+    _q("slew_zero", "angle", "the arm's heading in the vehicle frame at slew angle 0 (from x "
+       "towards y)"),
+    _plain("margin", FACTOR, "least ratio of stabilising to tipping moment about any edge of "
+           "the support polygon (boomtool's default; EN 12999 prescribes its own test loads)"),
+), StabilitySpec)
+
+LINK_SECTION = Section("link_section", "A link's cross-section at its root (where its cylinder's "
+                       "rod end sits).", (
+    _q("section_modulus", "section_modulus", "elastic section modulus about the bending axis",
+       sign="positive"),
+    _q("yield_strength", "pressure", "yield strength of the steel", sign="positive",
+       unit="mpa"),
+), LinkSection)
+
+STRUCTURE = Section("structure", "Root sections of the boom and the jib for the bending check "
+                    "(either or both).", (
+    _plain("boom", {"type": "object"}, "the boom's root section", attr="", optional=True),
+    _plain("jib", {"type": "object"}, "the jib's root section", attr="", optional=True),
+    _plain("safety_factor", FACTOR, "safety factor on yield (boomtool's default)"),
+), StructureSpec)
+
+CYLINDER_STROKE = Section("cylinder_stroke", "A cylinder's stroke and closed length.", (
+    _q("stroke", "length", "stroke", sign="positive", unit="mm"),
+    _q("closed_length", "length", "pin-to-pin length fully retracted", sign="positive",
+       unit="mm"),
+), CylinderStroke)
+
+CYLINDERS = Section("cylinders", "Stroke data of the boom and jib cylinders; without it "
+                    "boomtool judges a single-stage cylinder with the dead length below.", (
+    _plain("boom", {"type": "object"}, "the boom cylinder's stroke", attr="", optional=True),
+    _plain("jib", {"type": "object"}, "the jib cylinder's stroke", attr="", optional=True),
+    _q("dead_length", "length", "closed length a single-stage cylinder needs beyond its stroke "
+       "(piston, guide, pin eyes; boomtool's default)", sign="nonnegative"),
+), CylindersSpec)
+
+REQUIREMENTS = Section("requirements", "What the crane's data sheet promises: the rated load "
+                       "chart, the dynamic factor, stability, structure and cylinder strokes "
+                       "(gates rated_load, pressure_margin, stability, structure, stroke).", (
+    _plain("load_chart", {"type": "array"}, "rated loads: a list of chart points",
+           optional=True, doc_default="none"),
+    _q("height_band", "length", "tip heights [low, high] at which every chart point must be "
+       "lifted", shape="list", doc_default="the boom pivot's height",
+       rule="two heights, low < high"),
+    _plain("dynamic_factor", FACTOR, "multiplies the hoisted load's (payload and tool) weight "
+           "and inertia in every check (boomtool's default; EN 12999 derives it from the "
+           "hoisting class)"),
+    _plain("stability", {"type": "object"}, "the vehicle and its supports", optional=True),
+    _plain("structure", {"type": "object"}, "root sections of boom and jib", optional=True),
+    _plain("cylinders", {"type": "object"}, "stroke data of the cylinders", optional=True,
+           doc_default="single-stage cylinders, the default dead length"),
+), RequirementsSpec)
+
 TOP = Section("top", "A boomtool spec.", (
     _plain("boomtool_spec", {"const": FORMAT_VERSION}, f"format version; must be "
            f"{FORMAT_VERSION}", optional=True, doc_default=str(FORMAT_VERSION)),
@@ -385,8 +471,11 @@ TOP = Section("top", "A boomtool spec.", (
     _plain("hydraulics", {"type": "object"}, "the shared pump's flow limit", optional=True),
     _plain("hanging_load", {"type": "object"}, "a load swinging below the tip (simulator "
            "plant)", optional=True),
+    _plain("requirements", {"type": "object"}, "what the data sheet promises: rated loads, "
+           "stability, structure, strokes", optional=True),
 ))
 
 SECTIONS: dict[str, Section] = {s.name: s for s in (
     TOP, METADATA, GEOMETRY, JOINT, LIFT, CYLINDER, TORQUE_CURVE, LINK, SCHEDULE_CIRCLES,
-    CIRCLE_ZONE, SCHEDULE_TABLE, CYCLE, CONTROL, HYDRAULICS, DISPLACEMENT, HANGING_LOAD)}
+    CIRCLE_ZONE, SCHEDULE_TABLE, CYCLE, CONTROL, HYDRAULICS, DISPLACEMENT, HANGING_LOAD,
+    REQUIREMENTS, CHART_POINT, STABILITY, STRUCTURE, LINK_SECTION, CYLINDERS, CYLINDER_STROKE)}

@@ -19,7 +19,9 @@ DIMENSIONS: dict[str, dict[str, float]] = {
     "pressure": {"pa": 1.0, "bar": 1e5, "mpa": 1e6},
     "force": {"n": 1.0, "kn": 1e3},
     "torque": {"nm": 1.0, "knm": 1e3},
-    "mass": {"kg": 1.0},
+    "mass": {"kg": 1.0, "t": 1e3},
+    "moment": {"kg_m": 1.0, "t_m": 1e3},
+    "section_modulus": {"m3": 1.0, "cm3": 1e-6, "mm3": 1e-9},
     "gain": {"per_s": 1.0},
     "fraction": {"fraction": 1.0, "percent": 0.01},
     "jerk": {"m_per_s3": 1.0},
@@ -41,6 +43,8 @@ PREFERRED: dict[str, str] = {
     "force": "n",
     "torque": "nm",
     "mass": "kg",
+    "moment": "t_m",
+    "section_modulus": "cm3",
     "gain": "per_s",
     "fraction": "fraction",
     "jerk": "m_per_s3",
@@ -67,6 +71,8 @@ PLAUSIBLE: dict[str, tuple[float, float]] = {
     "force": (1e-3, 1e10),              # N
     "torque": (1e-3, 1e11),             # N·m
     "mass": (1e-6, 1e8),                # kg
+    "moment": (1e-6, 1e9),              # kg·m (a gross lifting moment: mass × reach)
+    "section_modulus": (1e-12, 10.0),   # m³
     "gain": (1e-6, 1e5),                # 1/s
     "fraction": (1e-9, 100.0),          # dead bands, shares, expo (1 = 100 %)
     "jerk": (1e-6, 1e6),                # m/s³

@@ -628,40 +628,50 @@ def read_cycles(reader: Reader, data: object, path: str) -> tuple[Cycle, ...]:
 
 def _read_points(reader: Reader, item: Mapping,
                  path: str) -> tuple[tuple[float, float], ...] | None:
-    keys = units.keys_for("waypoints", "length")
+    return read_points(reader, item, path, "waypoints", minimum=2, apart=1e-3, form="[r, z]",
+                       split="split the cycle")
+
+
+def read_points(reader: Reader, item: Mapping, path: str, base: str, *, minimum: int,
+                apart: float, form: str, most: int = MAX_WAYPOINTS,
+                split: str = "") -> tuple[tuple[float, float], ...] | None:
+    """The list of points ``base_<length unit>`` in SI: at least ``minimum``, at most
+    ``most``, consecutive ones at least ``apart`` [m] apart; None with a problem."""
+    keys = units.keys_for(base, "length")
     present = [k for k in keys if k in item]
     if len(present) != 1:
-        reader.problem(_join(path, "waypoints_m"), NO_VALUE,
-                       "is required: a list of at least two [r, z] points")
+        reader.problem(_join(path, f"{base}_m"), NO_VALUE,
+                       f"is required: a list of at least {minimum} {form} points")
         return None
     key = present[0]
     raw = item[key]
     full = _join(path, key)
-    if not isinstance(raw, list) or len(raw) < 2:
-        reader.problem(full, raw, "must be a list of at least two [r, z] points")
+    if not isinstance(raw, list) or len(raw) < minimum:
+        reader.problem(full, raw, f"must be a list of at least {minimum} {form} points")
         return None
-    if len(raw) > MAX_WAYPOINTS:
-        reader.problem(full, quoted(f"<{len(raw)} points>"), f"must have at most {MAX_WAYPOINTS} "
-                       f"waypoints (split the cycle)")
+    if len(raw) > most:
+        hint = f" ({split})" if split else ""
+        reader.problem(full, quoted(f"<{len(raw)} points>"), f"must have at most {most} "
+                       f"points{hint}")
         return None
     points = []
     for i, pt in enumerate(raw):
         if not isinstance(pt, list) or len(pt) != 2:
-            reader.problem(f"{full}[{i}]", pt, "must be a point [r, z]")
+            reader.problem(f"{full}[{i}]", pt, f"must be a point {form}")
             return None
-        r = reader.number(pt[0], f"{full}[{i}][0]")
-        z = reader.number(pt[1], f"{full}[{i}][1]")
-        if r is None or z is None:
-            return None
-        r = reader.si(r, "length", keys[key], f"{full}[{i}][0]", pt[0])
-        z = reader.si(z, "length", keys[key], f"{full}[{i}][1]", pt[1])
-        if r is None or z is None:
-            return None
-        points.append((r, z))
+        xy = []
+        for j in (0, 1):
+            v = reader.number(pt[j], f"{full}[{i}][{j}]")
+            v = None if v is None else reader.si(v, "length", keys[key], f"{full}[{i}][{j}]",
+                                                 pt[j])
+            if v is None:
+                return None
+            xy.append(v)
+        points.append((xy[0], xy[1]))
     for i in range(1, len(points)):
-        if math.dist(points[i - 1], points[i]) < 1e-3:
+        if math.dist(points[i - 1], points[i]) < apart:
             reader.problem(f"{full}[{i}]", list(points[i]),
-                           "consecutive waypoints must be at least 1 mm apart")
+                           f"consecutive points must be at least {apart * 1e3:g} mm apart")
             return None
     return tuple(points)
 
@@ -808,6 +818,12 @@ def spec_from_mapping(
         values = reader.fields(specformat.HANGING_LOAD, hanging_data, "hanging_load")
         if all(v is not None for v in values.values()):
             hanging = HangingLoad(**_attrs(specformat.HANGING_LOAD, values))
+    requirements = None
+    req_data = reader.section(data, "requirements", "", required=False)
+    if req_data is not None:
+        from boomtool.adapters.io.requirements import read_requirements
+
+        requirements = read_requirements(reader, req_data, "requirements", lift, joints)
     if geometry is not None and len(joints) == len(JOINT_NAMES) and cycles:
         check_cycles_reachable(reader, geometry, joints, cycles, "cycles")
     if reader.problems:
@@ -815,7 +831,7 @@ def spec_from_mapping(
     assert metadata is not None and geometry is not None
     return BoomSpec(metadata=metadata, geometry=geometry, joints=joints, lift=lift,
                     schedule=schedule, cycles=cycles, control=control, hydraulics=hydraulics,
-                    hanging_load=hanging)
+                    hanging_load=hanging, requirements=requirements)
 
 
 # ----------------------------------------------------------------------------- writing
@@ -922,4 +938,8 @@ def spec_to_mapping(spec: BoomSpec) -> dict:
                          for c in spec.cycles]
     if spec.hanging_load is not None:
         out["hanging_load"] = section_to_mapping(specformat.HANGING_LOAD, spec.hanging_load)
+    if spec.requirements is not None:
+        from boomtool.adapters.io.requirements import requirements_to_mapping
+
+        out["requirements"] = requirements_to_mapping(spec.requirements)
     return out

@@ -1,0 +1,605 @@
+"""What the crane lifts, against what its data sheet promises: rated loads, stability, structure.
+
+The hoisted load is the payload m [kg] and the tool (``lift.tool_mass``) at the tip; the dynamic
+factor φ (``requirements.dynamic_factor``) multiplies its weight in every limit. Each limit is
+linear in m at a configuration, so the largest payload it admits is
+:func:`boomtool.core.lift.joint_capacity` of an effort a + b·m within a range:
+
+- **pressure** (``boom cylinder``, ``jib cylinder``, ``boom actuator`` for a torque curve,
+  ``extension``): the actuators at relief pressure hold the effort
+  τ = τ_self + φ (m + m_tool) g ∂z_tip/∂q (:mod:`boomtool.core.lift`);
+- **stability**: about every edge of the support polygon (the convex hull of the supports), the
+  weights' moments split into stabilising S (inside the edge) and tipping T (outside); the crane
+  stands while S ≥ margin·T. The load's lever d (its signed distance inside the edge) decides
+  on which side φ m g |d| adds;
+- **structure** (``boom structure``, ``jib structure``): the bending moment at the link's root
+  section M = Σ W_k (r_k − r_s) over the weights outboard of it, |M| ≤ f_y W / SF. The root
+  section lies at the station of the link's cylinder rod-end pin (at its joint if the pin sits
+  behind it, or for a torque curve); a link's own mass counts when its centre of mass lies
+  beyond the section; the next link's cylinder is taken as internal to the outboard part.
+
+A chart point (reach R, payload m_r, slew sector) is evaluated on a grid of tip heights over the
+height band, extensions d3 over the joint's range and slew angles over the sector: the payload
+at a height and slew angle is the best over d3 (the operator's choice of extension, as the
+capacity map's), and the point's figure is the worst over heights and slew angles. Reach is the
+tip's radius r in the arm's plane, as the capacity map's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from boomtool.core.hydraulics import CylinderGeometry
+from boomtool.core.kinematics import inverse_planar, workspace_envelope
+from boomtool.core.lift import actuator_torque_range, gravity_torque, joint_capacity, tip_load_arm
+from boomtool.core.loads import mass_points, utilisation_along
+from boomtool.core.spec import (
+    BoomSpec,
+    ChartPoint,
+    Cylinder,
+    RequirementsSpec,
+    StabilitySpec,
+    TorqueCurve,
+)
+
+#: Limit groups: each gate judges one (rated_load: pressure; stability; structure).
+GROUPS: tuple[str, ...] = ("pressure", "stability", "structure")
+#: Sampling of a chart point: extensions, the height band's step [m], the sector's step [rad].
+CHART_ND3 = 41
+HEIGHT_STEP_M = 0.25
+SECTOR_STEP_RAD = math.radians(5.0)
+#: Single-stage cylinders are judged on their pin-to-pin length at this many joint angles.
+STROKE_SAMPLES = 721
+#: Suggested cylinder bores are rounded up to this step [m].
+BORE_STEP_M = 0.005
+
+
+@dataclass(frozen=True)
+class Limit:
+    """One limit at a grid of configurations: its name, group (:data:`GROUPS`) and the largest
+    payload it admits [kg] (≥ 0, inf where it does not bind)."""
+
+    name: str
+    group: str
+    payload: np.ndarray
+
+
+def actuator_names(spec: BoomSpec) -> tuple[str, str, str]:
+    """The pressure limits' names in joint order (boom, jib, extension)."""
+    assert spec.lift is not None
+    out = []
+    for joint in ("boom", "jib"):
+        act = spec.lift.actuators.get(joint)
+        out.append(f"{joint} {'cylinder' if isinstance(act, Cylinder) else 'actuator'}")
+    return out[0], out[1], "extension"
+
+
+def actuator_efforts(spec: BoomSpec, factor: float, t1: np.ndarray, t2: np.ndarray,
+                     d3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(a, b), each shape (3, ...): the actuators' effort a + b·m [N·m, N] holding payload m
+    with the hoisted load's weight times ``factor``."""
+    assert spec.lift is not None
+    lift = spec.lift
+    arm = tip_load_arm(spec.geometry, lift, t1, t2, d3)
+    self_load = gravity_torque(spec.geometry, dataclasses.replace(lift, tool_mass=0.0),
+                               t1, t2, d3)
+    return self_load + factor * lift.tool_mass * arm, factor * arm
+
+
+def actuator_ranges(spec: BoomSpec, t1: np.ndarray,
+                    t2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(τ_pos, τ_neg) ≥ 0, each shape (3, ...): what the boom, jib and extension actuators
+    exert at relief pressure [N·m, N] (inf without an actuator)."""
+    assert spec.lift is not None
+    pos = np.empty((3, *np.shape(t1)))
+    neg = np.empty_like(pos)
+    for j, (joint, theta) in enumerate((("boom", t1), ("jib", t2))):
+        act = spec.lift.actuators.get(joint)
+        if act is None:
+            pos[j] = neg[j] = np.inf
+        else:
+            pos[j], neg[j] = actuator_torque_range(act, theta)
+    pos[2] = neg[2] = spec.lift.extension_force
+    return pos, neg
+
+
+# ------------------------------------------------------------------ stability
+
+def support_edges(stab: StabilitySpec) -> np.ndarray:
+    """The support polygon's edges, counter-clockwise, shape (k, 2, 2) [m]: the convex hull
+    of the supports (Andrew's monotone chain; collinear points dropped)."""
+    pts = sorted(set(stab.supports))
+
+    def half(points: list) -> list:
+        hull: list = []
+        for p in points:
+            while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) <= 0.0:
+                hull.pop()
+            hull.append(p)
+        return hull
+
+    lower, upper = half(pts), half(pts[::-1])
+    hull = lower[:-1] + upper[:-1]
+    return np.array([(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))], float)
+
+
+def _cross(o: tuple, a: tuple, b: tuple) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+@dataclass(frozen=True)
+class StabilityMoments:
+    """About each support edge (first axis, k) at each configuration and slew angle:
+    stabilising and tipping moments of everything but the payload, S0, T0 [N·m], and the
+    payload's lever d [m] (its distance inside the edge; negative outside)."""
+
+    stabilising: np.ndarray
+    tipping: np.ndarray
+    load_lever: np.ndarray
+
+    def ratio(self, payload_weight: np.ndarray | float) -> np.ndarray:
+        """S/T about each edge with a payload of this weight [N] (times the dynamic factor)
+        added (inf where nothing tips)."""
+        w = payload_weight * self.load_lever
+        s = self.stabilising + np.maximum(w, 0.0)
+        t = self.tipping + np.maximum(-w, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(t > 0.0, s / np.where(t > 0.0, t, 1.0), np.inf)
+
+
+def stability_moments(spec: BoomSpec, stab: StabilitySpec, factor: float, t1: np.ndarray,
+                      t2: np.ndarray, d3: np.ndarray, slew: np.ndarray) -> StabilityMoments:
+    """:class:`StabilityMoments` at configurations and slew angles θ0 [rad] (broadcast); the
+    tool counts ``factor`` times, the vehicle at its centre of mass."""
+    assert spec.lift is not None
+    g = spec.lift.gravity
+    t1, t2, d3, slew = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3, slew)))
+    heading = stab.slew_zero + slew
+    ch, sh = np.cos(heading), np.sin(heading)
+    ax, ay = stab.slew_axis
+    lateral = spec.geometry.lateral_offset
+    edges = support_edges(stab)
+    start = edges[:, 0]
+    along = edges[:, 1] - start
+    inward = np.stack([-along[:, 1], along[:, 0]], axis=-1) / np.hypot(*along.T)[:, None]
+    shape = (len(edges),) + (1,) * t1.ndim
+
+    def lever(x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        return ((x - start[:, 0].reshape(shape)) * inward[:, 0].reshape(shape)
+                + (y - start[:, 1].reshape(shape)) * inward[:, 1].reshape(shape))
+
+    def plan(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return ax + r * ch - lateral * sh, ay + r * sh + lateral * ch
+
+    vx, vy = stab.vehicle_com
+    moments = [stab.vehicle_mass * g * lever(vx, vy) + np.zeros((len(edges), *t1.shape))]
+    load_lever = None
+    for p in mass_points(spec.geometry, spec.lift, t1, t2, d3):
+        d = lever(*plan(p.r))
+        if p.name == "load":
+            load_lever = d
+            moments.append(factor * spec.lift.tool_mass * g * d)
+        elif p.mass:
+            moments.append(p.mass * g * d)
+    stacked = np.stack(moments)
+    assert load_lever is not None
+    return StabilityMoments(np.maximum(stacked, 0.0).sum(axis=0),
+                            np.maximum(-stacked, 0.0).sum(axis=0), load_lever)
+
+
+def stability_payload(m: StabilityMoments, margin: float, factor: float,
+                      gravity: float) -> np.ndarray:
+    """The largest payload [kg] with S ≥ margin·T about every edge (0 where the crane is not
+    stable even without one), the configurations' shape."""
+    a = margin * m.tipping - m.stabilising
+    d = m.load_lever
+    b = factor * gravity * np.where(d < 0.0, -margin * d, -d)
+    return joint_capacity(a, b, np.zeros_like(a), np.full_like(a, np.inf)).min(axis=0)
+
+
+# ------------------------------------------------------------------ structure
+
+def root_station(spec: BoomSpec, link: str) -> float:
+    """Where the link's root section lies along it from its joint [m] (module docstring)."""
+    assert spec.lift is not None
+    act = spec.lift.actuators.get(link)
+    return max(0.0, act.rod_end[0]) if isinstance(act, Cylinder) else 0.0
+
+
+def root_moments(spec: BoomSpec, link: str, factor: float, t1: np.ndarray, t2: np.ndarray,
+                 d3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M0, b): the bending moment at ``link``'s root section is M0 + b·m [N·m] with payload
+    m [kg] (broadcast configurations; positive: the outboard weight bends the link down)."""
+    assert spec.lift is not None
+    g = spec.lift.gravity
+    t1, t2, d3 = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3)))
+    s = root_station(spec, link)
+    geo = spec.geometry
+    if link == "boom":
+        r_s = geo.pivot_offset + s * np.sin(t1)
+        outboard = ("boom", "jib", "extension", "load")
+    else:
+        r_s = (geo.pivot_offset + geo.boom_length * np.sin(t1)
+               - geo.jib_joint_offset * np.cos(t1) + s * np.sin(t1 + t2))
+        outboard = ("jib", "extension", "load")
+    m0 = np.zeros_like(t1)
+    b = np.zeros_like(t1)
+    for p in mass_points(geo, spec.lift, t1, t2, d3):
+        if p.name not in outboard:
+            continue
+        arm = p.r - r_s
+        if p.name == "load":
+            m0 = m0 + factor * spec.lift.tool_mass * g * arm
+            b = factor * g * arm
+        elif p.name != link or (link in spec.lift.links and spec.lift.links[link].com > s):
+            m0 = m0 + p.mass * g * arm
+    return m0, b
+
+
+def structure_allowed(spec: BoomSpec, link: str) -> float:
+    """The root's allowed bending moment f_y W / SF [N·m]."""
+    req = spec.requirements
+    assert req is not None and req.structure is not None
+    sec = req.structure.sections[link]
+    return sec.yield_strength * sec.section_modulus / req.structure.safety_factor
+
+
+# ------------------------------------------------------------------ limits together
+
+def limits(spec: BoomSpec, t1: np.ndarray, t2: np.ndarray, d3: np.ndarray,
+           slew: np.ndarray) -> tuple[Limit, ...]:
+    """Every limit the spec has data for, at configurations and slew angles (broadcast)."""
+    assert spec.lift is not None
+    req = spec.requirements or RequirementsSpec()
+    phi = req.dynamic_factor
+    t1, t2, d3, slew = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3, slew)))
+    a, b = actuator_efforts(spec, phi, t1, t2, d3)
+    pos, neg = actuator_ranges(spec, t1, t2)
+    per_joint = joint_capacity(a, b, pos, neg)
+    out = [Limit(name, "pressure", per_joint[j]) for j, name in enumerate(actuator_names(spec))]
+    if req.stability is not None:
+        moments = stability_moments(spec, req.stability, phi, t1, t2, d3, slew)
+        out.append(Limit("stability", "stability", stability_payload(
+            moments, req.stability.margin, phi, spec.lift.gravity)))
+    if req.structure is not None:
+        for link in req.structure.sections:
+            m0, bl = root_moments(spec, link, phi, t1, t2, d3)
+            allowed = np.full_like(m0, structure_allowed(spec, link))
+            out.append(Limit(f"{link} structure", "structure",
+                             joint_capacity(m0, bl, allowed, allowed)))
+    return tuple(out)
+
+
+def rated_payload(point: ChartPoint, tool_mass: float) -> float:
+    """The payload [kg] a chart point promises (from its moment: moment / reach − tool)."""
+    if point.payload is not None:
+        return point.payload
+    assert point.moment is not None
+    return max(point.moment / point.reach - tool_mass, 0.0)
+
+
+def heights(spec: BoomSpec) -> np.ndarray:
+    """The tip heights a chart point is judged at [m]: the height band every
+    ``HEIGHT_STEP_M`` (both ends included), or the boom pivot's height."""
+    req = spec.requirements
+    if req is None or req.height_band is None:
+        return np.array([spec.geometry.column_height])
+    lo, hi = req.height_band
+    return np.linspace(lo, hi, max(2, math.ceil((hi - lo) / HEIGHT_STEP_M - 1e-9) + 1))
+
+
+def slew_angles(spec: BoomSpec, sector: tuple[float, float] | None) -> np.ndarray:
+    """The slew angles a chart point is judged at [rad]: over its sector (else the slew's
+    range, at most one turn) every ``SECTOR_STEP_RAD``; one angle when stability is not
+    judged (nothing else depends on the slew)."""
+    req = spec.requirements
+    slew = spec.joints["slew"]
+    lo, hi = sector if sector is not None else (max(slew.lower, -math.pi),
+                                                min(slew.upper, math.pi))
+    if req is None or req.stability is None:
+        return np.array([lo])
+    return np.linspace(lo, hi, max(2, math.ceil((hi - lo) / SECTOR_STEP_RAD - 1e-9) + 1))
+
+
+@dataclass(frozen=True)
+class PointGrid:
+    """A chart point's grid: heights (nz,), extensions (nd,), slew angles (na,) and the
+    configurations there, shape (nz, nd, na); ``valid`` where the tip reaches (R, z) within
+    the joint limits."""
+
+    reach: float
+    z: np.ndarray
+    d3: np.ndarray
+    slew: np.ndarray
+    theta_boom: np.ndarray
+    theta_jib: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def d3_grid(self) -> np.ndarray:
+        return np.broadcast_to(self.d3[None, :, None], self.valid.shape)
+
+    @property
+    def slew_grid(self) -> np.ndarray:
+        return np.broadcast_to(self.slew[None, None, :], self.valid.shape)
+
+
+def point_grid(spec: BoomSpec, reach: float, sector: tuple[float, float] | None) -> PointGrid:
+    ext = spec.joints["extension"]
+    z = heights(spec)
+    d3 = np.linspace(ext.lower, ext.upper, CHART_ND3)
+    slew = slew_angles(spec, sector)
+    zz, dd, _ = np.meshgrid(z, d3, slew, indexing="ij")
+    sol = inverse_planar(spec.geometry, np.full_like(zz, reach), zz, dd, spec.joints["boom"],
+                         spec.joints["jib"])
+    valid = sol.valid
+    return PointGrid(reach, z, d3, slew, np.where(valid, sol.theta_boom, 0.0),
+                     np.where(valid, sol.theta_jib, 0.0), valid)
+
+
+def _best_worst(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, float, tuple]:
+    """Best over d3 (axis 1) where valid (0 where no d3 reaches), then the worst over height
+    and slew: (best per (z, slew), the worst value, its (z, slew) index)."""
+    best = np.max(np.where(valid, values, -np.inf), axis=1)
+    best = np.where(np.isfinite(best) | (best > 0), best, 0.0)
+    idx = np.unravel_index(int(np.argmin(best)), best.shape)
+    return best, float(best[idx]), idx
+
+
+@dataclass(frozen=True)
+class ChartCheck:
+    """One chart point judged: the payload it promises, what the crane lifts there [kg] under
+    every limit together and per group and per limit alone (the worst over the height band and
+    the sector, each with the best extension), the limit that sets it, where (tip height [m],
+    slew angle [rad]); with the rated payload: the least stability ratio S/T (None without
+    stability data) and each structure's largest utilisation σ·SF/f_y."""
+
+    point: ChartPoint
+    rated: float
+    lifted: float
+    limit: str
+    height: float
+    slew: float
+    groups: dict[str, float]
+    per_limit: dict[str, float]
+    stability_ratio: float | None
+    stability_where: tuple[float, float, int] | None
+    utilisation: dict[str, float]
+
+    @property
+    def ratio(self) -> float:
+        """lifted / rated (inf for a rated payload of 0)."""
+        return self.lifted / self.rated if self.rated > 0 else math.inf
+
+    def group_ratio(self, group: str) -> float:
+        value = self.groups.get(group, math.inf)
+        return value / self.rated if self.rated > 0 else math.inf
+
+
+def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
+    """A chart point judged on its grid (module docstring)."""
+    assert spec.lift is not None
+    req = spec.requirements or RequirementsSpec()
+    grid = point_grid(spec, point.reach, point.sector)
+    all_limits = limits(spec, grid.theta_boom, grid.theta_jib, grid.d3_grid, grid.slew_grid)
+    rated = rated_payload(point, spec.lift.tool_mass)
+    stack = np.stack([lim.payload for lim in all_limits])
+    together = stack.min(axis=0)
+    _, lifted, (iz, ia) = _best_worst(together, grid.valid)
+    row = np.where(grid.valid[iz, :, ia], together[iz, :, ia], -np.inf)
+    id3 = int(np.argmax(row))
+    setter = all_limits[int(np.argmin(stack[:, iz, id3, ia]))].name \
+        if grid.valid[iz, id3, ia] else "reach"
+    groups = {}
+    for group in GROUPS:
+        members = [lim.payload for lim in all_limits if lim.group == group]
+        if members:
+            groups[group] = _best_worst(np.min(members, axis=0), grid.valid)[1]
+    per_limit = {lim.name: _best_worst(lim.payload, grid.valid)[1] for lim in all_limits}
+    ratio = where = None
+    phi = req.dynamic_factor
+    if req.stability is not None:
+        moments = stability_moments(spec, req.stability, phi, grid.theta_boom, grid.theta_jib,
+                                    grid.d3_grid, grid.slew_grid)
+        per_edge = moments.ratio(phi * rated * spec.lift.gravity)
+        edge_min = per_edge.min(axis=0)
+        _, ratio, (jz, ja) = _best_worst(edge_min, grid.valid)
+        jd = int(np.argmax(np.where(grid.valid[jz, :, ja], edge_min[jz, :, ja], -np.inf)))
+        where = (float(grid.z[jz]), float(grid.slew[ja]), int(np.argmin(per_edge[:, jz, jd, ja])))
+    utilisation = {}
+    if req.structure is not None:
+        for link in req.structure.sections:
+            m0, b = root_moments(spec, link, phi, grid.theta_boom, grid.theta_jib, grid.d3_grid)
+            u = np.abs(m0 + b * rated) / structure_allowed(spec, link)
+            utilisation[link] = -_best_worst(-u, grid.valid)[1]
+    return ChartCheck(point, rated, lifted, setter, float(grid.z[iz]), float(grid.slew[ia]),
+                      groups, per_limit, ratio, where, utilisation)
+
+
+def check_chart(spec: BoomSpec) -> tuple[ChartCheck, ...]:
+    """Every point of the spec's rated load chart judged (none without requirements)."""
+    if spec.requirements is None or spec.lift is None:
+        return ()
+    return tuple(check_point(spec, p) for p in spec.requirements.load_chart)
+
+
+def chart_curve(spec: BoomSpec, reaches: np.ndarray, sector: tuple[float, float] | None
+                ) -> tuple[np.ndarray, list[str]]:
+    """What the crane lifts [kg] at each reach [m] in a sector (every limit together, as
+    :func:`check_point`), and the limit that sets each (``reach`` where out of reach)."""
+    lifted, setters = [], []
+    for reach in reaches:
+        c = check_point(spec, ChartPoint(reach=float(reach), payload=0.0, sector=sector))
+        lifted.append(c.lifted)
+        setters.append(c.limit)
+    return np.array(lifted), setters
+
+
+def default_reaches(spec: BoomSpec, count: int = 40) -> np.ndarray:
+    """Reaches [m] spread over the workspace for a load chart drawing."""
+    env = workspace_envelope(spec.geometry, spec.joints)
+    return np.linspace(max(env.r_min, 0.5), env.r_max, count)
+
+
+# ------------------------------------------------------------------ what would fix it
+
+def actuator_fix(spec: BoomSpec, point: ChartPoint, joint: int) -> str:
+    """What the pressure limit ``joint`` (0 boom, 1 jib, 2 extension) needs for the point's
+    rated payload at every height of the band: a bore [mm], a torque or a force."""
+    assert spec.lift is not None
+    req = spec.requirements or RequirementsSpec()
+    grid = point_grid(spec, point.reach, None)
+    rated = rated_payload(point, spec.lift.tool_mass)
+    a, b = actuator_efforts(spec, req.dynamic_factor, grid.theta_boom, grid.theta_jib,
+                            grid.d3_grid)
+    efforts = np.stack([a[joint], a[joint] + b[joint] * rated])  # m = 0 and m = rated
+    name = actuator_names(spec)[joint]
+    where = f"meets the chart at {point.reach:g} m"
+    act = spec.lift.actuators.get(("boom", "jib")[joint]) if joint < 2 else None
+    if isinstance(act, Cylinder):
+        theta = grid.theta_boom if joint == 0 else grid.theta_jib
+        _, lever = CylinderGeometry.of(act).length_lever(theta)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            force = efforts / lever
+        p = act.relief_pressure
+        piston = np.maximum(force, 0.0).max(axis=0) / p
+        annulus = np.maximum(-force, 0.0).max(axis=0) / p
+        bore = np.maximum(np.sqrt(4.0 * piston / math.pi),
+                          np.sqrt(4.0 * annulus / math.pi + act.rod**2 * (annulus > 0)))
+        need = _needed(bore, grid.valid)
+        need = math.ceil(need / BORE_STEP_M - 1e-9) * BORE_STEP_M
+        return f"{name} bore ≥ {need * 1e3:.0f} mm (now {act.bore * 1e3:.0f} mm) {where}"
+    if isinstance(act, TorqueCurve):
+        need = _needed(np.abs(efforts).max(axis=0), grid.valid)
+        return f"{name} torque ≥ {need / 1e3:.1f} kN·m {where}"
+    need = _needed(np.abs(efforts).max(axis=0), grid.valid)
+    return (f"extension force ≥ {need / 1e3:.1f} kN (now {spec.lift.extension_force / 1e3:.1f}"
+            f" kN) {where}")
+
+
+def _needed(values: np.ndarray, valid: np.ndarray) -> float:
+    """The least over extensions, the largest over heights and slews, of a requirement."""
+    best = np.min(np.where(valid, values, np.inf), axis=1)
+    return float(np.max(best))
+
+
+# ------------------------------------------------------------------ cylinder stroke
+
+@dataclass(frozen=True)
+class StrokeCheck:
+    """A cylinder over its joint's range: pin-to-pin lengths [m], the stroke it needs [m], the
+    ratio longest / shortest, the stroke data given (None: derived) and the figure judged:
+    needed / available, at most 1 (single-stage: (stroke + dead length) / shortest length;
+    with data: the larger of closed / shortest and longest / (closed + stroke))."""
+
+    joint: str
+    shortest: float
+    longest: float
+    dead_length: float
+    stroke: float | None
+    closed_length: float | None
+
+    @property
+    def stroke_needed(self) -> float:
+        return self.longest - self.shortest
+
+    @property
+    def ratio(self) -> float:
+        return self.longest / self.shortest
+
+    @property
+    def value(self) -> float:
+        if self.stroke is None or self.closed_length is None:
+            return (self.stroke_needed + self.dead_length) / self.shortest
+        return max(self.closed_length / self.shortest,
+                   self.longest / (self.closed_length + self.stroke))
+
+
+def stroke_checks(spec: BoomSpec) -> tuple[StrokeCheck, ...]:
+    """Each cylinder-driven joint's :class:`StrokeCheck` (none without cylinders)."""
+    if spec.lift is None:
+        return ()
+    cyl = (spec.requirements or RequirementsSpec()).cylinders
+    out = []
+    for joint in ("boom", "jib"):
+        act = spec.lift.actuators.get(joint)
+        if not isinstance(act, Cylinder):
+            continue
+        j = spec.joints[joint]
+        length, _ = CylinderGeometry.of(act).length_lever(
+            np.linspace(j.lower, j.upper, STROKE_SAMPLES))
+        given = cyl.strokes.get(joint)
+        out.append(StrokeCheck(joint, float(length.min()), float(length.max()),
+                               cyl.dead_length, None if given is None else given.stroke,
+                               None if given is None else given.closed_length))
+    return tuple(out)
+
+
+def pin_forces(spec: BoomSpec, checks: tuple[ChartCheck, ...]) -> dict[str, float]:
+    """The largest cylinder (pin) force [N] per cylinder joint with each chart point's rated
+    payload, at the extension that carries it best, over the band and the sector."""
+    assert spec.lift is not None
+    req = spec.requirements or RequirementsSpec()
+    out: dict[str, float] = {}
+    for check in checks:
+        grid = point_grid(spec, check.point.reach, None)
+        a, b = actuator_efforts(spec, req.dynamic_factor, grid.theta_boom, grid.theta_jib,
+                                grid.d3_grid)
+        for j, joint in enumerate(("boom", "jib")):
+            act = spec.lift.actuators.get(joint)
+            if not isinstance(act, Cylinder):
+                continue
+            theta = grid.theta_boom if j == 0 else grid.theta_jib
+            _, lever = CylinderGeometry.of(act).length_lever(theta)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                force = np.abs((a[j] + b[j] * check.rated) / lever)
+            out[joint] = max(out.get(joint, 0.0), _needed(force, grid.valid))
+    return out
+
+
+def chart_envelope(spec: BoomSpec, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Where the rated load chart speaks [bool, r's shape]: reach within its points' and the
+    tip height within its band (the pivot's height ± ``HEIGHT_STEP_M`` without one)."""
+    req = spec.requirements
+    if req is None or not req.load_chart:
+        return np.zeros(np.shape(r), dtype=bool)
+    reaches = [p.reach for p in req.load_chart]
+    lo, hi = (req.height_band if req.height_band is not None else
+              (spec.geometry.column_height - HEIGHT_STEP_M,
+               spec.geometry.column_height + HEIGHT_STEP_M))
+    return (r >= min(reaches)) & (r <= max(reaches)) & (z >= lo) & (z <= hi)
+
+
+def rated_along(spec: BoomSpec, reach: float) -> float:
+    """The payload [kg] a motion reaching out to ``reach`` [m] carries: the chart's rated
+    payload there (linear between points, the smallest where points share a reach, held
+    beyond the ends); 0 without a chart."""
+    req = spec.requirements
+    if req is None or not req.load_chart or spec.lift is None:
+        return 0.0
+    by_reach: dict[float, float] = {}
+    for p in req.load_chart:
+        m = rated_payload(p, spec.lift.tool_mass)
+        by_reach[p.reach] = min(m, by_reach.get(p.reach, math.inf))
+    reaches = sorted(by_reach)
+    return float(np.interp(reach, reaches, [by_reach[r] for r in reaches]))
+
+
+def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
+             z: np.ndarray) -> tuple[float, int, int] | None:
+    """The hardest-working actuator along a run inside the chart's envelope
+    (:func:`chart_envelope`), carrying the rated payload for the largest reach it has there
+    (weight and inertia ×dynamic factor): (utilisation, joint index, row), or None where the
+    run never enters the envelope (or there is no chart)."""
+    req = spec.requirements
+    inside = chart_envelope(spec, r, z)
+    if req is None or spec.lift is None or not np.any(inside):
+        return None
+    payload = rated_along(spec, float(np.max(r[inside])))
+    u = np.where(inside, utilisation_along(spec, t, q, payload, req.dynamic_factor), -np.inf)
+    j, k = np.unravel_index(int(np.argmax(u)), u.shape)
+    return float(u[j, k]), int(j), int(k)
