@@ -9,6 +9,15 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from boomtool.adapters.io.reader import (
+    Reader,
+    _attrs,
+    _build,
+    _join,
+    read_points,
+    report,
+    section_to_mapping,
+)
 from boomtool.core import spec_rules, specformat
 from boomtool.core.errors import NO_VALUE
 from boomtool.core.spec import (
@@ -26,10 +35,8 @@ MAX_CHART_POINTS = 200
 MAX_SUPPORTS = 64
 
 
-def read_factor(reader: Any, data: Mapping, key: str, path: str, default: float) -> float | None:
+def read_factor(reader: Reader, data: Mapping, key: str, path: str, default: float) -> float | None:
     """A plain factor key (1 .. 100); absent: ``default``."""
-    from boomtool.adapters.io.mapping import _join
-
     if key not in data or data[key] is None:
         return default
     full = _join(path, key)
@@ -43,11 +50,9 @@ def read_factor(reader: Any, data: Mapping, key: str, path: str, default: float)
     return value
 
 
-def read_requirements(reader: Any, data: Mapping, path: str, lift: LiftSpec | None,
+def read_requirements(reader: Reader, data: Mapping, path: str, lift: LiftSpec | None,
                       joints: Mapping[str, JointSpec]) -> RequirementsSpec | None:
     """The ``requirements`` section, every problem recorded in ``reader``."""
-    from boomtool.adapters.io.mapping import _join, report
-
     section = specformat.REQUIREMENTS
     reader.check_keys(data, path, section.file_keys())
     n_before = len(reader.problems)
@@ -79,10 +84,8 @@ def read_requirements(reader: Any, data: Mapping, path: str, lift: LiftSpec | No
     return None if report(reader, path, data, spec_rules.requirements_issues(req, lift)) else req
 
 
-def _read_chart(reader: Any, data: object, path: str, lift: LiftSpec | None,
+def _read_chart(reader: Reader, data: object, path: str, lift: LiftSpec | None,
                 slew: JointSpec | None) -> tuple[ChartPoint, ...]:
-    from boomtool.adapters.io.mapping import _attrs, report
-
     if data is None:
         return ()
     if not isinstance(data, list):
@@ -113,9 +116,7 @@ def _read_chart(reader: Any, data: object, path: str, lift: LiftSpec | None,
     return tuple(out)
 
 
-def _read_stability(reader: Any, data: Mapping, path: str) -> StabilitySpec | None:
-    from boomtool.adapters.io.mapping import _attrs, _join, read_points, report
-
+def _read_stability(reader: Reader, data: Mapping, path: str) -> StabilitySpec | None:
     section = specformat.STABILITY
     reader.check_keys(data, path, section.file_keys())
     n_before = len(reader.problems)
@@ -140,12 +141,10 @@ def _read_stability(reader: Any, data: Mapping, path: str) -> StabilitySpec | No
         else stab
 
 
-def _read_parts(reader: Any, data: Mapping, path: str, section: specformat.Section,
+def _read_parts(reader: Reader, data: Mapping, path: str, section: specformat.Section,
                 part: specformat.Section) -> Any:
     """``structure`` (boom and jib :class:`LinkSection` s) or ``cylinders`` (boom and jib
     :class:`CylinderStroke` s) with the section's own quantities and factors."""
-    from boomtool.adapters.io.mapping import _attrs, _build, _join
-
     reader.check_keys(data, path, section.file_keys())
     n_before = len(reader.problems)
     parts = {}
@@ -173,8 +172,6 @@ def _read_parts(reader: Any, data: Mapping, path: str, section: specformat.Secti
 
 def requirements_to_mapping(req: RequirementsSpec) -> dict[str, Any]:
     """The section in preferred units (defaults written, for a self-explaining file)."""
-    from boomtool.adapters.io.mapping import section_to_mapping
-
     out: dict[str, Any] = {"dynamic_factor": req.dynamic_factor}
     if req.load_chart:
         out["load_chart"] = [section_to_mapping(specformat.CHART_POINT, p)

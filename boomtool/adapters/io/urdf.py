@@ -89,7 +89,8 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from boomtool.adapters.io.files import read_text
-from boomtool.adapters.io.mapping import Reader, check_joint_ranges, text_rule
+from boomtool.adapters.io.mapping import check_joint_ranges
+from boomtool.adapters.io.reader import Reader, text_rule
 from boomtool.core.errors import NO_VALUE, Problem, SpecError
 from boomtool.core.spec import (
     JOINT_NAMES,
