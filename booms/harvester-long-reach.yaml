@@ -136,3 +136,27 @@ cycles:
     speed_m_per_s: 1.0
     waypoints_m: [[3.0, -1.2], [6.0, 0.8], [9.0, -0.9], [9.0, -0.1], [3.5, -0.4], [3.0, -1.2]]
     slew_deg: [0, 10, 15, 15, 60, 0]
+requirements:
+  # What a 10.8 m harvester crane of this class promises (illustrative, like the rest of this
+  # file), judged by check's rated_load, pressure_margin, stability, structure and stroke gates.
+  dynamic_factor: 1.15        # boomtool's default (ISO 11850 / EN 12999 set their own)
+  height_band_m: [-1.0, 1.0]  # felling and processing heights of the tip
+  load_chart:                 # payload (a stem) without the 1050 kg head
+    - {reach_m: 3.0, payload_kg: 3600}
+    - {reach_m: 4.0, payload_kg: 3400}
+    - {reach_m: 5.0, payload_kg: 3000}
+    - {reach_m: 6.0, payload_kg: 2500}
+    - {reach_m: 7.0, payload_kg: 2000}
+    - {reach_m: 8.0, payload_kg: 1400}
+    - {reach_m: 9.0, payload_kg: 1050}
+    - {reach_m: 10.0, payload_kg: 800}
+  stability:
+    # the harvester's frame: x forward, y to the left; the crane sits behind the cab
+    vehicle_mass_kg: 22000    # six-wheel harvester with the crane's base and column
+    vehicle_com_m: [-0.6, 0.0]
+    slew_zero_deg: 0          # slew 0 points forward, ±125 deg to either side
+    supports_m: [[2.2, 1.5], [0.8, 1.5], [-3.0, 1.45], [-3.0, -1.45], [0.8, -1.5], [2.2, -1.5]]
+    margin: 1.25              # boomtool's default
+  structure:
+    boom: {section_modulus_cm3: 1400, yield_strength_mpa: 700}
+    safety_factor: 1.5        # boomtool's default

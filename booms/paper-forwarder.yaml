@@ -46,6 +46,9 @@ schedule:                   # the paper's simulation: one circle, r1 = r2 = r_c
 lift:
   actuators:
     boom:
+      # The paper's 115 deg boom range is more than one direct cylinder can give: these pins
+      # need a 4.67:1 pin-to-pin travel, so check's stroke gate fails on purpose (a real crane
+      # drives such a range through a linkage, a torque_curve; the paper's figures use this).
       cylinder:             # under the main boom, base low on the column
         base_m: [-0.95, 0.30]     # column frame (u up, v outward), from the boom joint
         rod_end_m: [0.95, 0.28]   # boom frame (u along the boom, v its underside), from the joint
@@ -71,3 +74,28 @@ cycles:
   - name: paper-abc
     speed_m_per_s: 1.0
     waypoints_m: [[1.5, 1.0], [5.5, 1.0], [5.5, -3.0], [1.5, 1.0]]
+requirements:
+  # What a forwarder crane of this class promises (typical figures, not the paper's), judged by
+  # check's rated_load, pressure_margin, stability, structure and stroke gates.
+  dynamic_factor: 1.15        # boomtool's default (ISO 11850 / EN 12999 set their own)
+  height_band_m: [0.0, 2.0]   # loading the bunk: every chart point holds at tip heights 0-2 m
+  load_chart:                 # payload without the 180 kg grapple and rotator
+    - {reach_m: 3.0, payload_kg: 1100}
+    - {reach_m: 4.0, payload_kg: 1150}
+    - {reach_m: 5.0, payload_kg: 1250}
+    - {reach_m: 6.0, payload_kg: 1250}
+    - {reach_m: 7.0, payload_kg: 1150}
+    - {reach_m: 8.0, payload_kg: 800}
+  stability:
+    # the forwarder's frame: x forward, y to the left; the crane sits behind the cab
+    vehicle_mass_kg: 13000    # machine with the crane's base and column, empty bunk
+    vehicle_com_m: [-0.8, 0.0]
+    slew_zero_deg: 180        # slew 0 points rearward over the bunk
+    # the two bogies' wheel contacts (2.5 m track)
+    supports_m: [[1.9, 1.25], [0.5, 1.25], [-2.8, 1.25], [-4.2, 1.25],
+                 [-4.2, -1.25], [-2.8, -1.25], [0.5, -1.25], [1.9, -1.25]]
+    margin: 1.25              # boomtool's default
+  structure:
+    boom: {section_modulus_cm3: 500, yield_strength_mpa: 700}
+    jib: {section_modulus_cm3: 300, yield_strength_mpa: 700}
+    safety_factor: 1.5        # boomtool's default

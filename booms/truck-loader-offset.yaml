@@ -116,3 +116,28 @@ cycles:
     speed_m_per_s: 0.5
     waypoints_m: [[5.0, -1.5], [5.0, 1.2], [3.2, 1.2], [3.2, -0.2]]
     slew_deg: [-90, -90, -30, 0]
+requirements:
+  # The truck loader's data sheet (truck-loader.yaml), re-rated for this geometry: judged by
+  # check's rated_load, pressure_margin, stability, structure and stroke gates.
+  dynamic_factor: 1.15        # boomtool's default (EN 12999 derives it from the hoisting class)
+  height_band_m: [0.0, 2.0]   # every chart point holds at tip heights 0-2 m
+  load_chart:                 # payload without the 150 kg fork
+    - {reach_m: 3.0, payload_kg: 2650}
+    - {reach_m: 4.0, payload_kg: 2300}
+    - {reach_m: 5.0, payload_kg: 1950}
+    - {reach_m: 6.0, payload_kg: 1700}
+    - {reach_m: 7.0, payload_kg: 1500}
+    - {reach_m: 7.5, payload_kg: 1400}
+    - {reach_m: 8.0, payload_kg: 1250}
+  stability:
+    # the truck's frame: x forward, y to the left, the crane behind the cab
+    vehicle_mass_kg: 11000    # chassis, subframe, crane base and column
+    vehicle_com_m: [-1.4, 0.0]
+    slew_zero_deg: 180        # slew 0 points rearward over the bed
+    # front wheels, outriggers (extended, 4.4 m spread), rear wheels
+    supports_m: [[1.6, 1.0], [1.6, -1.0], [-0.3, -2.2], [-3.9, -1.0], [-3.9, 1.0], [-0.3, 2.2]]
+    margin: 1.25              # boomtool's default
+  structure:
+    boom: {section_modulus_cm3: 450, yield_strength_mpa: 700}
+    jib: {section_modulus_cm3: 260, yield_strength_mpa: 700}
+    safety_factor: 1.5        # boomtool's default

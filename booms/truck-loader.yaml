@@ -114,6 +114,7 @@ requirements:
     - {reach_m: 5.0, payload_kg: 1800}
     - {reach_m: 6.0, payload_kg: 1600}
     - {reach_m: 7.0, payload_kg: 1450}
+    - {reach_m: 7.5, payload_kg: 1300}
     - {reach_m: 8.0, payload_kg: 1100}
   stability:
     # the truck's frame: x forward, y to the left, the crane behind the cab

@@ -100,7 +100,7 @@ def static_effort(points: tuple[MassPoint, ...], gravity: float,
 
 #: Accelerations are averaged over this window [s]: the oil's compliance spreads a speed step
 #: (the ideal plant's, or a late control task's) over at least this long.
-ACCEL_WINDOW_S = 0.01
+ACCEL_WINDOW_S = 0.05
 
 
 def smoothed_accel(t: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -574,32 +574,31 @@ def chart_envelope(spec: BoomSpec, r: np.ndarray, z: np.ndarray) -> np.ndarray:
     return (r >= min(reaches)) & (r <= max(reaches)) & (z >= lo) & (z <= hi)
 
 
-def rated_along(spec: BoomSpec, reach: float) -> float:
-    """The payload [kg] a motion reaching out to ``reach`` [m] carries: the chart's rated
-    payload there (linear between points, the smallest where points share a reach, held
-    beyond the ends); 0 without a chart."""
+def rated_along(spec: BoomSpec, reach: np.ndarray | float) -> np.ndarray:
+    """The chart's rated payload [kg] at ``reach`` [m] (linear between points, the smallest
+    where points share a reach, held beyond the ends); 0 without a chart."""
     req = spec.requirements
     if req is None or not req.load_chart or spec.lift is None:
-        return 0.0
+        return np.zeros(np.shape(reach))
     by_reach: dict[float, float] = {}
     for p in req.load_chart:
         m = rated_payload(p, spec.lift.tool_mass)
         by_reach[p.reach] = min(m, by_reach.get(p.reach, math.inf))
     reaches = sorted(by_reach)
-    return float(np.interp(reach, reaches, [by_reach[r] for r in reaches]))
+    return np.interp(reach, reaches, [by_reach[r] for r in reaches])
 
 
 def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
              z: np.ndarray) -> tuple[float, int, int] | None:
     """The hardest-working actuator along a run inside the chart's envelope
-    (:func:`chart_envelope`), carrying the rated payload for the largest reach it has there
-    (weight and inertia ×dynamic factor): (utilisation, joint index, row), or None where the
-    run never enters the envelope (or there is no chart)."""
+    (:func:`chart_envelope`), carrying the largest payload the chart rates at every reach the
+    run has there (weight and inertia ×dynamic factor): (utilisation, joint index, row), or
+    None where the run never enters the envelope (or there is no chart)."""
     req = spec.requirements
     inside = chart_envelope(spec, r, z)
     if req is None or spec.lift is None or not np.any(inside):
         return None
-    payload = rated_along(spec, float(np.max(r[inside])))
+    payload = float(np.min(rated_along(spec, r[inside])))
     u = np.where(inside, utilisation_along(spec, t, q, payload, req.dynamic_factor), -np.inf)
     j, k = np.unravel_index(int(np.argmax(u)), u.shape)
     return float(u[j, k]), int(j), int(k)

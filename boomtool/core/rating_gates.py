@@ -175,10 +175,14 @@ def pressure_margin_gate(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Se
     what = (f"the {joint} cylinder reaches {use * act.relief_pressure / 1e5:.0f} bar of its "
             f"{act.relief_pressure / 1e5:.0f} bar relief" if isinstance(act, Cylinder) else
             f"the {joint} actuator works at {use:.0%} of its limit")
+    unramped = [n for n in _JOINT_NAMES if spec.joints[n].accel_max is None]
+    why = (f" (the {', '.join(unramped)} without acceleration limits: an unramped speed step's "
+           f"inertia)" if unramped else "")
     return gate("pressure_margin", False, value, limit,
                 f"{what} ({use:.0%}) on {where} at t = {t:.2f} s, carrying the rated payload "
-                f"for its reach ×{req.dynamic_factor:g} with its inertia: the load cannot be "
-                f"moved there; a larger cylinder, a higher relief or a lower rating")
+                f"for its reach ×{req.dynamic_factor:g} with its inertia{why}: the load cannot "
+                f"be moved there; a larger cylinder, a higher relief, gentler ramps or a lower "
+                f"rating")
 
 
 def rating_gates(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Sequence[Any],
