@@ -591,3 +591,46 @@ def test_a_bore_sweep_gives_one_table_on_every_engine_and_the_bounds_of_compare(
         expected = sum(compare_cycle(spec, c, strategies=()).bound_s
                        for c in standard_cycles(spec))
         assert row["lower_bound_s"] == pytest.approx(expected, rel=1e-9), row["variant"]
+
+
+@pytest.mark.slow  # three truck variants fitted and simulated (~10 s)
+def test_a_jib_bore_sweep_ranks_by_payload_at_reach_when_asked(tmp_path):
+    """Issue 28: payload at the chart's reaches, gross lifting moment, stability and pressure
+    margins and the stroke are columns; ``max:payload_7_5m`` ranks the jib bore that lifts the
+    most at 7.5 m best, and the payload there grows with the bore while the jib cylinder sets
+    it (cycle time alone ranked the smallest bore best)."""
+    from boomtool.adapters.sweep import sweepfile
+    from boomtool.adapters.sweep.engines import ProcessEngine
+    from boomtool.app.sweep import run
+    from boomtool.core import rating
+
+    definition = sweepfile.merge(None, ("lift.actuators.jib.cylinder.bore_mm=100,125,150",),
+                                 "max:payload_7_5m")
+    options = run.SweepOptions(grid=40, stages=(), report=())
+    engine = ProcessEngine(1)
+    try:
+        result = run.run_sweep(BOOMS / "truck-loader.yaml", definition, tmp_path / "s", engine,
+                               options)
+    finally:
+        engine.close()
+    rows = sorted((r for r in result.rows if r["status"] == "ok"),
+                  key=lambda r: r["lift.actuators.jib.cylinder.bore_mm"])
+    assert len(rows) == 3
+    payloads = [r["payload_7_5m"] for r in rows]
+    assert payloads[0] < payloads[1] < payloads[2], payloads
+    for column in rating.DATASHEET_COLUMNS:
+        assert all(math.isfinite(r[column]) for r in rows), column
+    front = (tmp_path / "s" / "front.csv").read_text().splitlines()
+    assert len(front) == 2 and ",150.0," in front[1]
+    best = sorted((tmp_path / "s" / "best").iterdir())
+    assert [p.name for p in best] == [f"variant-{rows[2]['variant']:04d}.yaml"]
+
+
+def test_an_objective_on_a_reach_the_chart_lacks_is_refused_before_work(tmp_path):
+    result = CliRunner().invoke(cli, ["sweep", str(BOOMS / "truck-loader.yaml"), "--vary",
+                                      "lift.actuators.jib.cylinder.bore_mm=100,125",
+                                      "--objectives", "max:payload_9m", "-o",
+                                      str(tmp_path / "o")])
+    assert result.exit_code != 0 and "payload_9m" in result.output
+    assert "payload_7_5m" in result.output  # the columns it could have named
+    assert not (tmp_path / "o").exists()

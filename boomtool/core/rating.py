@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -602,3 +603,52 @@ def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
     u = np.where(inside, utilisation_along(spec, t, q, payload, req.dynamic_factor), -np.inf)
     j, k = np.unravel_index(int(np.argmax(u)), u.shape)
     return float(u[j, k]), int(j), int(k)
+
+
+# ------------------------------------------------------------------ figures for a sweep
+
+def payload_column(reach: float) -> str:
+    """The sweep column of what the crane lifts at a chart reach [m]: ``payload_7_5m``."""
+    return "payload_" + f"{reach:g}".replace(".", "_").replace("-", "m") + "m"
+
+
+#: The data-sheet figures every sweep row has (NaN where the spec lacks their data).
+DATASHEET_COLUMNS: tuple[str, ...] = ("gross_moment_t_m", "stability_ratio", "pressure_margin",
+                                      "stroke_ratio", "stroke_needed_m")
+
+
+def datasheet_columns(spec: BoomSpec) -> tuple[str, ...]:
+    """The payload columns of the spec's chart reaches, then :data:`DATASHEET_COLUMNS`."""
+    req = spec.requirements
+    reaches = sorted({p.reach for p in req.load_chart}) if req is not None else []
+    return (*(payload_column(r) for r in reaches), *DATASHEET_COLUMNS)
+
+
+def datasheet_figures(spec: BoomSpec, runs: Sequence[np.ndarray]) -> dict[str, float]:
+    """A variant's data-sheet figures: what it lifts at each chart reach [kg] (every limit,
+    the smallest over points sharing a reach), the largest gross lifting moment at the chart
+    points [t·m], the least stability ratio with the rated loads, 1 − the largest actuator
+    utilisation along ``runs`` (simulation series, :func:`run_load`), the largest stroke
+    figure and the longest stroke a cylinder needs [m]."""
+    out = dict.fromkeys(datasheet_columns(spec), math.nan)
+    if spec.lift is None:
+        return out
+    checks = check_chart(spec)
+    for c in checks:
+        key = payload_column(c.point.reach)
+        out[key] = c.lifted if math.isnan(out[key]) else min(out[key], c.lifted)
+    if checks:
+        out["gross_moment_t_m"] = max((c.lifted + spec.lift.tool_mass) * c.point.reach / 1e3
+                                      for c in checks if math.isfinite(c.lifted))
+        ratios = [c.stability_ratio for c in checks if c.stability_ratio is not None]
+        if ratios:
+            out["stability_ratio"] = min(ratios)
+    loads = [run_load(spec, s[:, 0], s[:, 2:6], s[:, 11], s[:, 12]) for s in runs]
+    used = [load[0] for load in loads if load is not None]
+    if used:
+        out["pressure_margin"] = 1.0 - max(used)
+    strokes = stroke_checks(spec)
+    if strokes:
+        out["stroke_ratio"] = max(s.value for s in strokes)
+        out["stroke_needed_m"] = max(s.stroke_needed for s in strokes)
+    return out

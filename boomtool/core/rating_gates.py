@@ -55,6 +55,8 @@ def _where(check: rating.ChartCheck) -> str:
 def rated_load_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck],
                     limit: float) -> GateResult:
     req = spec.requirements or RequirementsSpec()
+    if spec.lift is None:
+        return not_judged("rated_load", limit, "no lift section (actuators and masses)")
     if not checks:
         return not_judged("rated_load", limit, "no requirements.load_chart in the spec")
     worst = min(checks, key=lambda c: c.group_ratio("pressure"))

@@ -291,12 +291,9 @@ def supports_issues(supports: tuple[tuple[float, float], ...]) -> list[Issue]:
 
 
 def requirements_issues(req: RequirementsSpec, lift: LiftSpec | None) -> list[Issue]:
-    """Requirements need lift data; a height band low < high; stroke data only for joints
-    driven by a cylinder."""
+    """A height band low < high; stroke data only for joints driven by a cylinder (without
+    lift data nothing is judged: the gates say so)."""
     out = []
-    if lift is None:
-        out.append(Issue("", NO_VALUE, "needs a lift section (the actuators, masses and tool "
-                         "that the requirements judge)"))
     band = req.height_band
     if band is not None and (len(band) != 2 or not band[0] < band[1]):
         out.append(Issue("height_band", list(band), "must be two heights [low, high] with "

@@ -235,15 +235,23 @@ def _evaluate(ctx: SweepContext, spec: BoomSpec, row: dict, timing: dict[str, fl
     t0 = time.perf_counter()
     errors = []
     total = 0.0
+    from boomtool.core.rating import datasheet_figures
     from boomtool.core.simulate import simulate_cycle
 
+    series = []
     for cycle in cycles:
         try:
-            total += simulate_cycle(spec, cycle).time_s
+            run = simulate_cycle(spec, cycle)
+            total += run.time_s
+            series.append(run.series)
         except BoomtoolError as exc:
             errors.append(f"simulate {cycle.name}: {exc}")
     timing["simulate"] = time.perf_counter() - t0
     row["cycle_time_s"] = math.nan if errors else total
+    stage["name"] = "datasheet"
+    t0 = time.perf_counter()
+    row.update(datasheet_figures(spec, series))
+    timing["datasheet"] = time.perf_counter() - t0
     if "bound" in ctx.stages:
         stage["name"] = "bound"
         t0 = time.perf_counter()

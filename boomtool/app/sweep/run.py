@@ -200,7 +200,7 @@ def run_sweep(spec_path: Path, definition: SweepDefinition, out_dir: Path, engin
                   criteria=options.criteria)
     for v in definition.varies:
         spec_value(ctx.mapping, v.key)  # every key exists and is a number
-    check_objectives(definition, options)
+    check_objectives(definition, options, base_datasheet_columns(ctx))
     size = planned_variants(definition, options)
     if size > options.max_variants:
         how = ("max(5, popsize x keys) x (generations + 1)" if options.optimize
@@ -263,15 +263,28 @@ def planned_variants(definition: SweepDefinition, options: SweepOptions) -> int:
     return math.prod(len(v.values) for v in definition.varies)
 
 
-def check_objectives(definition: SweepDefinition, options: SweepOptions) -> None:
+def base_datasheet_columns(ctx: SweepContext) -> tuple[str, ...]:
+    """The data-sheet columns of the base spec (:func:`boomtool.core.rating.datasheet_columns`:
+    its chart's reaches), as every variant's row has them."""
+    from boomtool.adapters.io.mapping import spec_from_mapping
+    from boomtool.core.rating import datasheet_columns
+
+    base = spec_from_mapping(ctx.mapping, ctx.source, base_geometry=ctx.base_geometry,
+                             base_joints=ctx.base_joints)
+    return datasheet_columns(base)
+
+
+def check_objectives(definition: SweepDefinition, options: SweepOptions,
+                     datasheet: Sequence[str] = ()) -> None:
     """SweepError unless every objective names a numeric column of the table (before any
-    work: ``min:status`` or ``max:__class__`` would give an empty front)."""
+    work: ``min:status`` or ``max:__class__`` would give an empty front); ``datasheet``: the
+    base spec's data-sheet columns."""
     from boomtool.core.gates import GATES
     from boomtool.core.sweep.pareto import check_objective_columns
     from boomtool.core.sweep.rows import FIGURE_COLUMNS
 
     numeric = [*(v.key for v in definition.varies), *(d.name for d in definition.derived),
-               *(c for c in FIGURE_COLUMNS if c != "check_passed")]
+               *(c for c in FIGURE_COLUMNS if c != "check_passed"), *datasheet]
     if "check" in options.stages:
         numeric += [f"gate.{g}" for g in GATES]
     check_objective_columns(definition.objectives, numeric)

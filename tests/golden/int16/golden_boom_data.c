@@ -3,7 +3,7 @@
  *   boomtool export <spec> -o <dir> --fixed int16
  *
  * Boom:        golden-boom
- * Spec SHA-256: b50557e211bf0e4d0790b141dbad421c821c2cfd2bb912847c3fe2710f820e9d
+ * Spec SHA-256: 6774c62ec992a5ccc6b80b1c23fd3d65608e076ff671ddd01cf3271fe4b6ee72
  *              of the spec's canonical YAML (the spec was not read from a file)
  * Grid:        r = 0 .. 8.34 m, step 0.834 m, 11 nodes;
  *              z = -5.055 .. 9.841 m, step 1.064 m, 15 nodes
@@ -119,4 +119,4 @@ const int16_t golden_boom_d3_dz_table[GOLDEN_BOOM_CELLS] = {
     0, 0, 0
 };
 
-const char golden_boom_epk[50] = "golden_boom boomtool 0.1.0 b50557e211bf0e4d 11x15";
+const char golden_boom_epk[50] = "golden_boom boomtool 0.1.0 6774c62ec992a5cc 11x15";
