@@ -340,3 +340,57 @@ def test_a_stroke_for_a_torque_curve_is_refused():
     with pytest.raises(SpecError) as info:
         spec_from_mapping(data, "harvester.yaml")
     assert any("a torque curve has no stroke" in p.rule for p in info.value.problems)
+
+
+# ------------------------------------------------------------------ pressure-limited plant
+
+def _held(truck, mass: float):
+    from boomtool.core.spec import HangingLoad
+
+    return dataclasses.replace(truck, hanging_load=HangingLoad(length=1.5, mass=mass))
+
+
+def _push(spec, vertical: float):
+    from boomtool.core.simulate import JoystickTrace, replay_joystick
+
+    trace = JoystickTrace("cylindrical", np.array([0.0, 2.0, 3.0]),
+                          np.array([(0.0, vertical, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]))
+    return replay_joystick(spec, trace, (6.0, 0.5), 0.4).run.series
+
+
+def test_a_load_beyond_the_actuators_cannot_be_lifted_but_can_be_lowered(truck):
+    """Issue 28: a joint whose load needs more than its actuator gives at relief cannot move
+    against the load in the plant; the series flags it, and lowering still works."""
+    from boomtool.core.simulate import SERIES_COLUMNS
+
+    z, flag = SERIES_COLUMNS.index("z_m"), SERIES_COLUMNS.index("load_limited")
+    capacity = rating.check_point(dataclasses.replace(truck, requirements=RequirementsSpec()),
+                                  ChartPoint(reach=6.0, payload=0.0)).lifted
+    heavy = _held(truck, 1.6 * capacity + truck.lift.tool_mass)  # ×1.6: beyond the ×1.15 rating
+    up = _push(heavy, 1.0)
+    assert up[:, flag].any()
+    assert up[-1, z] - up[0, z] < 0.05, up[-1, z] - up[0, z]  # it does not lift
+    light = _held(truck, 0.5 * capacity + truck.lift.tool_mass)
+    lifted = _push(light, 1.0)
+    assert not lifted[:, flag].any() and lifted[-1, z] - lifted[0, z] > 0.3
+    down = _push(heavy, -1.0)
+    assert down[-1, z] - down[0, z] < -0.3  # lowering with the load is not blocked
+
+
+@pytest.mark.slow  # 40 pushes of 3 s with the load checked at every step (~25 s)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_the_plant_never_moves_a_joint_against_a_load_it_cannot_hold(truck, data):
+    from boomtool.core.loads import LoadHolding
+    from boomtool.core.simulate import SERIES_COLUMNS, SPEED_COLUMNS
+
+    mass = data.draw(st.floats(500.0, 8000.0))
+    spec = _held(truck, mass)
+    holding = LoadHolding.of(spec)
+    series = _push(spec, data.draw(st.sampled_from([1.0, -1.0, 0.5])))
+    q = series[:, 2:6]
+    v = series[:, SPEED_COLUMNS]
+    for k in range(0, len(series), 7):
+        blocked = holding.blocked(list(q[k]))
+        assert all(b * s <= 0.0 for b, s in zip(blocked, v[k], strict=True)), (k, blocked, v[k])
+    assert SERIES_COLUMNS[-1] == "load_limited"

@@ -173,3 +173,44 @@ def utilisation_along(spec: BoomSpec, t: np.ndarray, q: np.ndarray, load_mass: f
                 out[j] = np.where(tau[j] >= 0.0, tau[j] / pos, -tau[j] / neg)
     out[2] = np.abs(tau[2]) / lift.extension_force
     return out
+
+
+class LoadHolding:
+    """The actuators against a payload in the simulator's plant: a joint whose load needs more
+    than its actuator gives at relief cannot move against the load (its load-holding valve
+    keeps it where it is, or lets it down under control), so the plant stops it in that
+    direction. Static, with the payload [kg] at the tip besides the lift section's tool."""
+
+    def __init__(self, spec: BoomSpec, payload: float):
+        assert spec.lift is not None
+        self.spec = spec
+        self.payload = payload
+
+    @classmethod
+    def of(cls, spec: BoomSpec) -> LoadHolding | None:
+        """The spec's hanging load (its mass less the lift section's tool), or None without
+        one or without lift data."""
+        if spec.hanging_load is None or spec.lift is None:
+            return None
+        return cls(spec, max(spec.hanging_load.mass - spec.lift.tool_mass, 0.0))
+
+    def blocked(self, q: list[float]) -> tuple[int, int, int, int]:
+        """Per joint (slew, boom, jib, extension): +1 where it cannot move in its positive
+        direction, −1 negative, 0 free, at positions q."""
+        from boomtool.core.lift import gravity_torque, tip_load_arm
+
+        spec = self.spec
+        assert spec.lift is not None
+        t1, t2, d3 = (np.asarray(v, dtype=float) for v in q[1:4])
+        tau = (gravity_torque(spec.geometry, spec.lift, t1, t2, d3)
+               + self.payload * tip_load_arm(spec.geometry, spec.lift, t1, t2, d3))
+        out = [0, 0, 0, 0]
+        for j, joint in enumerate(("boom", "jib")):
+            act = spec.lift.actuators.get(joint)
+            if act is None:
+                continue
+            pos, neg = actuator_torque_range(act, np.asarray(q[j + 1], dtype=float))
+            out[j + 1] = 1 if tau[j] > pos else (-1 if tau[j] < -neg else 0)
+        force = spec.lift.extension_force
+        out[3] = 1 if tau[2] > force else (-1 if tau[2] < -force else 0)
+        return out[0], out[1], out[2], out[3]

@@ -46,6 +46,7 @@ from boomtool.core.kinematics import (
     tip_scalar,
     world_scalar,
 )
+from boomtool.core.loads import LoadHolding
 from boomtool.core.plant import Plant, ValveDynamics
 from boomtool.core.schedule import Schedule, make_schedule
 from boomtool.core.spec import JOINT_NAMES, BoomSpec, Cycle, Geometry
@@ -74,7 +75,7 @@ SERIES_COLUMNS: tuple[str, ...] = (
     "cmd_speed_slew_rad_per_s", "cmd_speed_boom_rad_per_s", "cmd_speed_jib_rad_per_s",
     "cmd_speed_extension_m_per_s",
     "cmd_accel_slew_rad_per_s2", "cmd_accel_boom_rad_per_s2", "cmd_accel_jib_rad_per_s2",
-    "cmd_accel_extension_m_per_s2",
+    "cmd_accel_extension_m_per_s2", "load_limited",
 )
 #: Column slices of the achieved joint speeds and accelerations (the plant's output) and of the
 #: controller's commanded ones, in joint order.
@@ -84,7 +85,7 @@ CMD_SPEED_COLUMNS = slice(30, 34)
 CMD_ACCEL_COLUMNS = slice(34, 38)
 #: Columns holding flags (0/1) or indices, written as integers.
 FLAG_COLUMNS: frozenset[str] = frozenset(
-    {"segment", "singular", "cmd_couple_slew", "accel_limited", "deviated"}
+    {"segment", "singular", "cmd_couple_slew", "accel_limited", "deviated", "load_limited"}
     | {c for c in SERIES_COLUMNS if c.startswith("sat_")})
 
 
@@ -252,7 +253,8 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     rows: list[tuple] = []
     segments = []
     t = 0.0
-    motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt, impl.valve)
+    motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt, impl.valve,
+                     LoadHolding.of(spec))
     for index in range(len(cycle.waypoints) - 1):
         a = _point(spec.geometry, cycle.waypoints[index], slews[index], three_d)
         b = _point(spec.geometry, cycle.waypoints[index + 1], slews[index + 1], three_d)
@@ -321,8 +323,10 @@ class _Motion:
 
     def __init__(self, plant: Plant, ctrl: Controller, dt: float,
                  valve: Callable[[Controller, Sequence[float]], tuple[float, ...]]
-                 = valve_commands):
+                 = valve_commands, holding: LoadHolding | None = None):
         self.plant = plant
+        self.holding = holding
+        self.load_limited = 0
         self.ctrl = ctrl if any(ctrl.valve_dead_band) else None  # jumps the valves' dead band
         self.valve = valve
         self.lower, self.upper = ctrl.lower, ctrl.upper
@@ -350,6 +354,11 @@ class _Motion:
         dt = self.dt
         delivered = self.plant.step(command if self.ctrl is None
                                     else self.valve(self.ctrl, command))
+        if self.holding is not None:  # a load the actuator cannot lift stops it that way
+            blocked = self.holding.blocked(q)
+            held = [0.0 if b * v > 0.0 else v for b, v in zip(blocked, delivered, strict=True)]
+            self.load_limited = int(held != list(delivered))
+            delivered = tuple(held)
         lower, upper = self.lower, self.upper
         speed, accel, cmd_speed, cmd_accel = self.speed, self.accel, self.cmd_speed, self.cmd_accel
         achieved = [0.0] * 4
@@ -450,8 +459,10 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
         if to_end <= END_TOLERANCE:
             break
         if steps >= max_steps:
+            held = ("; the load is more than the actuators lift there (the plant's hanging "
+                    "load: its joints cannot move against it)" if motion.load_limited else "")
             raise SimulationError(f"{label}: not completed within {max_steps * dt:.1f} s "
-                                  f"(ideal {ideal:.2f} s); the tip is {to_end:.3f} m short")
+                                  f"(ideal {ideal:.2f} s); the tip is {to_end:.3f} m short{held}")
         if predict:  # feed back where the tip will be once the valves are empty (a Smith
             # predictor: the controller's valve model takes the lag and delay out of the loop)
             assert step_state is not None
@@ -495,7 +506,7 @@ def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, 
             deviated_s += dt
         rows.append((t, index, q0, q1, q2, q3, *achieved, scale, r, z, d3_schedule,
                      path_error, *saturated, singular, *command, *acc, accel_limited, deviated,
-                     *speeds, *cmd_acc))
+                     *speeds, *cmd_acc, motion.load_limited))
         if scale < min_scale and not deviated:
             min_scale = scale
         err = abs(d3_schedule - q3)
@@ -620,7 +631,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     check_replay(float(trace.t[-1]), tick)  # before any work (a trace may say t = 1e308 s)
     ctrl = Controller.from_spec(spec, schedule, mode, dt=dt)
     motion = _Motion(Plant(spec if dynamics is None else dynamics, tick), ctrl, tick,
-                     impl.valve)
+                     impl.valve, LoadHolding.of(spec))
     step_function = impl.step
     periods = _task_periods(timing, dt, float(trace.t[-1])) if timing is not None else None
     period_ctrl: dict[int, Controller] = {substeps: ctrl}
@@ -699,7 +710,7 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
             velocity.append(wanted)
         rows.append((t, 0, q0, q1, q2, q3, *achieved, res.scale, r, z, res.d3_schedule,
                      0.0, *res.saturated, res.singular, *command, *acc, res.accel_limited,
-                     res.deviated, *speeds, *cmd_acc))
+                     res.deviated, *speeds, *cmd_acc, motion.load_limited))
         if (until_settled and released_at is not None and t >= last_active
                 and not any(speeds) and motion.plant.settled):
             break
