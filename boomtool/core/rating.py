@@ -589,12 +589,25 @@ def rated_along(spec: BoomSpec, reach: np.ndarray | float) -> np.ndarray:
     return np.interp(reach, reaches, [by_reach[r] for r in reaches])
 
 
+@dataclass(frozen=True)
+class RunLoad:
+    """The hardest-working actuator of a run (:func:`run_load`): its utilisation [1] (1 = at
+    relief), the joint (index into boom, jib, extension), the row of the series, the part its
+    weight alone takes there (static, same positions at rest) and the payload carried [kg]."""
+
+    use: float
+    joint: int
+    row: int
+    static: float
+    payload: float
+
+
 def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> tuple[float, int, int] | None:
+             z: np.ndarray) -> RunLoad | None:
     """The hardest-working actuator along a run inside the chart's envelope
     (:func:`chart_envelope`), carrying the largest payload the chart rates at every reach the
-    run has there (weight and inertia ×dynamic factor): (utilisation, joint index, row), or
-    None where the run never enters the envelope (or there is no chart)."""
+    run has there (weight and inertia ×dynamic factor), or None where the run never enters the
+    envelope (or there is no chart)."""
     req = spec.requirements
     inside = chart_envelope(spec, r, z)
     if req is None or spec.lift is None or not np.any(inside):
@@ -602,7 +615,9 @@ def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
     payload = float(np.min(rated_along(spec, r[inside])))
     u = np.where(inside, utilisation_along(spec, t, q, payload, req.dynamic_factor), -np.inf)
     j, k = np.unravel_index(int(np.argmax(u)), u.shape)
-    return float(u[j, k]), int(j), int(k)
+    rest = utilisation_along(spec, np.array([0.0, 1.0, 2.0]), np.repeat(q[k:k + 1], 3, axis=0),
+                             payload, req.dynamic_factor)
+    return RunLoad(float(u[j, k]), int(j), int(k), float(rest[j, 1]), payload)
 
 
 # ------------------------------------------------------------------ figures for a sweep
@@ -644,7 +659,7 @@ def datasheet_figures(spec: BoomSpec, runs: Sequence[np.ndarray]) -> dict[str, f
         if ratios:
             out["stability_ratio"] = min(ratios)
     loads = [run_load(spec, s[:, 0], s[:, 2:6], s[:, 11], s[:, 12]) for s in runs]
-    used = [load[0] for load in loads if load is not None]
+    used = [load.use for load in loads if load is not None]
     if used:
         out["pressure_margin"] = 1.0 - max(used)
     strokes = stroke_checks(spec)

@@ -153,38 +153,44 @@ def pressure_margin_gate(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Se
     req = spec.requirements
     if req is None or not req.load_chart or spec.lift is None:
         return not_judged("pressure_margin", limit, "no requirements.load_chart in the spec")
-    worst = (-math.inf, "", "", 0.0)  # utilisation, where, joint, t
+    worst = (-math.inf, "", "", 0.0, 0.0)  # utilisation, where, joint, t, static part
     for run in runs:
         if run.result is None:
             continue
         s = run.result.series
         load = rating.run_load(spec, s[:, 0], s[:, 2:6], s[:, 11], s[:, 12])
-        if load is not None and load[0] > worst[0]:
-            worst = (load[0], f"cycle {run.cycle.name}", _JOINT_NAMES[load[1]],
-                     float(s[load[2], 0]))
+        if load is not None and load.use > worst[0]:
+            worst = (load.use, f"cycle {run.cycle.name}", _JOINT_NAMES[load.joint],
+                     float(s[load.row, 0]), load.static)
     for m in scenario_loads:
-        load = m.actuator_load
-        if load is not None and load.value > worst[0]:
-            worst = (load.value, f"scenario {m.scenario}", load.joint, load.t)
+        ex = m.actuator_load
+        if ex is not None and ex.value > worst[0]:
+            worst = (ex.value, f"scenario {m.scenario}", ex.joint, ex.t,
+                     ex.part if ex.part is not None else ex.value)
     if not math.isfinite(worst[0]):
         return not_judged("pressure_margin", limit, "no cycle or scenario ran inside the load "
                           "chart's reach and height band")
     value = 1.0 - worst[0]
     if value >= limit:
         return gate("pressure_margin", True, value, limit, "")
-    use, where, joint, t = worst
+    use, where, joint, t, static = worst
     act = spec.lift.actuators.get(joint) if joint != "extension" else None
     what = (f"the {joint} cylinder reaches {use * act.relief_pressure / 1e5:.0f} bar of its "
             f"{act.relief_pressure / 1e5:.0f} bar relief" if isinstance(act, Cylinder) else
             f"the {joint} actuator works at {use:.0%} of its limit")
     unramped = [n for n in _JOINT_NAMES if spec.joints[n].accel_max is None]
-    why = (f" (the {', '.join(unramped)} without acceleration limits: an unramped speed step's "
-           f"inertia)" if unramped else "")
+    if static > 1.0 - limit:
+        why = ("its weight alone needs more than that there: the load cannot be moved there; "
+               "a larger cylinder, a higher relief or a lower rating")
+    else:
+        why = (f"its weight takes {static:.0%} and its inertia the rest: the relief opens while "
+               f"it accelerates, "
+               + (f"the {', '.join(unramped)} without acceleration limits (an unramped speed "
+                  f"step)" if unramped else "its ramps are too steep for the rated load at this "
+                  "reach") + "; gentler ramps, a larger cylinder or a lower rating")
     return gate("pressure_margin", False, value, limit,
                 f"{what} ({use:.0%}) on {where} at t = {t:.2f} s, carrying the rated payload "
-                f"for its reach ×{req.dynamic_factor:g} with its inertia{why}: the load cannot "
-                f"be moved there; a larger cylinder, a higher relief, gentler ramps or a lower "
-                f"rating")
+                f"for its reach ×{req.dynamic_factor:g} with its inertia: {why}")
 
 
 def rating_gates(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Sequence[Any],

@@ -114,11 +114,13 @@ class PlantVariant:
 
 @dataclass(frozen=True)
 class Extreme:
-    """A worst case: value, the joint ('' for the tip) and the time it happened [s]."""
+    """A worst case: value, the joint ('' for the tip) and the time it happened [s]; ``part``:
+    a share of the value where a measure splits it (the static part of an actuator load)."""
 
     value: float
     joint: str = ""
     t: float = 0.0
+    part: float | None = None
 
 
 @dataclass(frozen=True)
@@ -581,8 +583,8 @@ def actuator_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
     load = run_load(spec, t, q, r, z)
     if load is None:
         return None
-    use, j, k = load
-    return Extreme(use, ("boom", "jib", "extension")[j], float(t[k]))
+    return Extreme(load.use, ("boom", "jib", "extension")[load.joint], float(t[load.row]),
+                   load.static)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,13 @@ _GATE_FORMATS: dict[str, tuple[str, str]] = {
     "scenarios": ("{:.0f}", " failed"), "release_distance": ("{:.2f}", " x"),
     "off_line": ("{:.3f}", " m"), "accel_limits": ("{:.0%}", " over"),
     "chatter": ("{:.1f}", " /s"), "robust": ("{:.0f}", " failure(s)"),
+    "rated_load": ("{:.2f}", " x rated"), "pressure_margin": ("{:.0%}", " of relief"),
+    "stroke": ("{:.2f}", " x available"), "stability": ("{:.2f}", " stab./tip."),
+    "structure": ("{:.0%}", " of allowed"),
 }
+#: Gates whose threshold is a least value (the others: a largest).
+AT_LEAST = frozenset({"capacity_mean", "capacity_p5", "capacity_path", "singularity",
+                      "rated_load", "pressure_margin", "stability"})
 
 
 def gate_value_text(gate: str, value: float | None, threshold: bool = False) -> str:
@@ -27,6 +33,5 @@ def gate_value_text(gate: str, value: float | None, threshold: bool = False) -> 
     if gate == "singularity":
         text += f" ({math.degrees(math.asin(min(1.0, abs(value)))):.1f} deg)"
     if threshold:
-        at_least = gate in ("capacity_mean", "capacity_p5", "capacity_path", "singularity")
-        text = ("≥ " if at_least else "≤ ") + text
+        text = ("≥ " if gate in AT_LEAST else "≤ ") + text
     return text
