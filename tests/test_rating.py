@@ -394,3 +394,20 @@ def test_the_plant_never_moves_a_joint_against_a_load_it_cannot_hold(truck, data
         blocked = holding.blocked(list(q[k]))
         assert all(b * s <= 0.0 for b, s in zip(blocked, v[k], strict=True)), (k, blocked, v[k])
     assert SERIES_COLUMNS[-1] == "load_limited"
+
+
+def test_a_thin_boom_fails_structure_and_the_section_it_names_meets_it(truck):
+    runs = simulate_runs(truck)
+    st_ = truck.requirements.structure
+    thin = dataclasses.replace(st_, sections={**st_.sections, "boom": dataclasses.replace(
+        st_.sections["boom"], section_modulus=st_.sections["boom"].section_modulus / 3)})
+    spec = dataclasses.replace(truck, requirements=dataclasses.replace(truck.requirements,
+                                                                      structure=thin))
+    g = _gates(spec, runs)["structure"]
+    assert g.passed is False and "boom's root" in g.message, g
+    need_cm3 = float(g.message.split("section modulus ≥ ")[1].split(" cm³")[0])
+    fixed = dataclasses.replace(thin, sections={**thin.sections, "boom": dataclasses.replace(
+        thin.sections["boom"], section_modulus=(need_cm3 + 1) * 1e-6)})
+    spec = dataclasses.replace(spec, requirements=dataclasses.replace(spec.requirements,
+                                                                     structure=fixed))
+    assert _gates(spec, runs)["structure"].passed is True

@@ -620,6 +620,25 @@ def run_load(spec: BoomSpec, t: np.ndarray, q: np.ndarray, r: np.ndarray,
     return RunLoad(float(u[j, k]), int(j), int(k), float(rest[j, 1]), payload)
 
 
+def run_structure(spec: BoomSpec, q: np.ndarray, r: np.ndarray,
+                  z: np.ndarray) -> dict[str, tuple[float, int]]:
+    """Per structure link: the largest root bending utilisation σ·SF/f_y along a run inside
+    the chart's envelope with the payload :func:`run_load` carries (static, ×dynamic factor),
+    and its row; empty without structure data or outside the envelope."""
+    req = spec.requirements
+    inside = chart_envelope(spec, r, z)
+    if req is None or req.structure is None or spec.lift is None or not np.any(inside):
+        return {}
+    payload = float(np.min(rated_along(spec, r[inside])))
+    out = {}
+    for link in req.structure.sections:
+        m0, b = root_moments(spec, link, req.dynamic_factor, q[:, 1], q[:, 2], q[:, 3])
+        u = np.where(inside, np.abs(m0 + b * payload) / structure_allowed(spec, link), -np.inf)
+        k = int(np.argmax(u))
+        out[link] = (float(u[k]), k)
+    return out
+
+
 # ------------------------------------------------------------------ figures for a sweep
 
 def payload_column(reach: float) -> str:

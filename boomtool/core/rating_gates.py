@@ -123,27 +123,38 @@ def stability_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> GateR
                 f"supports, outriggers out or a counterweight)")
 
 
-def structure_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck],
+def structure_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck], runs: Sequence[Any],
                    limit: float) -> GateResult:
+    """The chart points' root bending and, with the same payloads, the cycles' (``runs``:
+    :class:`boomtool.core.gates.CycleRun` s) inside the chart's envelope."""
     req = spec.requirements
     if req is None or req.structure is None:
         return not_judged("structure", limit, "no requirements.structure in the spec")
     if not checks:
         return not_judged("structure", limit, "no requirements.load_chart to judge it with")
-    worst_link, worst, value = "", checks[0], -math.inf
+    worst_link, where, value, point = "", "", -math.inf, checks[0]
     for c in checks:
         for link, u in c.utilisation.items():
             if u > value:
-                worst_link, worst, value = link, c, u
+                worst_link, where, value, point = link, _where(c), u, c
+    for run in runs:
+        if run.result is None:
+            continue
+        s = run.result.series
+        for link, (u, k) in rating.run_structure(spec, s[:, 2:6], s[:, 11], s[:, 12]).items():
+            if u > value:
+                worst_link, value = link, u
+                where = f"on cycle {run.cycle.name} at t = {s[k, 0]:.2f} s"
     if value <= limit:
         return gate("structure", True, value, limit, "")
     sec = req.structure.sections[worst_link]
     need = sec.section_modulus * value / limit
     return gate("structure", False, value, limit,
-                f"{_where(worst)} the {worst_link}'s root bends to {value:.0%} of its allowed "
-                f"stress (yield / {req.structure.safety_factor:g}) with the rated "
-                f"{worst.rated:.0f} kg: a section modulus ≥ {need * 1e6:.0f} cm³ (now "
-                f"{sec.section_modulus * 1e6:.0f} cm³) meets the chart there")
+                f"{where} the {worst_link}'s root bends to {value:.0%} of its allowed "
+                f"stress (yield / {req.structure.safety_factor:g}) with the rated payload "
+                f"(×{req.dynamic_factor:g}; {point.rated:.0f} kg at {point.point.reach:g} m): a "
+                f"section modulus ≥ {need * 1e6:.0f} cm³ (now {sec.section_modulus * 1e6:.0f} "
+                f"cm³) meets it")
 
 
 def pressure_margin_gate(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Sequence[Any],
@@ -202,4 +213,4 @@ def rating_gates(spec: BoomSpec, runs: Sequence[Any], scenario_loads: Sequence[A
             pressure_margin_gate(spec, runs, scenario_loads, t["pressure_margin"]),
             stroke_gate(spec, t["stroke"]),
             stability_gate(spec, checks),
-            structure_gate(spec, checks, t["structure"])]
+            structure_gate(spec, checks, runs, t["structure"])]
