@@ -220,13 +220,13 @@ def root_moments(spec: BoomSpec, link: str, factor: float, t1: np.ndarray, t2: n
     t1, t2, d3 = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3)))
     s = root_station(spec, link)
     geo = spec.geometry
+    outboard: tuple[str, ...] = ("boom", "jib", "extension", "load")
     if link == "boom":
         r_s = geo.pivot_offset + s * np.sin(t1)
-        outboard = ("boom", "jib", "extension", "load")
     else:
         r_s = (geo.pivot_offset + geo.boom_length * np.sin(t1)
                - geo.jib_joint_offset * np.cos(t1) + s * np.sin(t1 + t2))
-        outboard = ("jib", "extension", "load")
+        outboard = outboard[1:]
     m0 = np.zeros_like(t1)
     b = np.zeros_like(t1)
     for p in mass_points(geo, spec.lift, t1, t2, d3):
@@ -586,7 +586,7 @@ def rated_along(spec: BoomSpec, reach: np.ndarray | float) -> np.ndarray:
         m = rated_payload(p, spec.lift.tool_mass)
         by_reach[p.reach] = min(m, by_reach.get(p.reach, math.inf))
     reaches = sorted(by_reach)
-    return np.interp(reach, reaches, [by_reach[r] for r in reaches])
+    return np.asarray(np.interp(reach, reaches, [by_reach[r] for r in reaches]))
 
 
 @dataclass(frozen=True)
