@@ -13,7 +13,6 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from boomtool.adapters.io.loader import load_spec
-from boomtool.core import control
 from boomtool.core.control import (
     MIN_REACH,
     SINGULAR_SIN,
@@ -393,14 +392,16 @@ def _variants(path) -> dict[str, Controller]:
 
 def _rows_left_to_control_step(ctrl: Controller, rows, monkeypatch) -> int:
     """How many rows control_steps hands to control_step (counted calls)."""
+    from boomtool.core.control import batch
+
     calls = []
-    one = control.control_step
+    one = batch.control_step
 
     def counted(*args, **kwargs):
         calls.append(1)
         return one(*args, **kwargs)
 
-    monkeypatch.setattr(control, "control_step", counted)
+    monkeypatch.setattr(batch, "control_step", counted)
     control_steps(ctrl, *rows)
     monkeypatch.undo()
     return len(calls)

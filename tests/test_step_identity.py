@@ -33,7 +33,7 @@ from boomtool.core.schedule import make_schedule
 from .conftest import BOOMS
 
 
-def _line_saturation_reference(p, n, lo, hi, lambda_pref, s_min=0.0, s_max=1.0,
+def _line_saturation_reference(p, n, lo, hi, lambda_pref, s_min=0.0, s_max=1.0,  # noqa: C901
                                half_planes=None, strict=False):
     """line_saturation as it was: every (lower, upper) pair in order."""
     lower, upper = [], []
