@@ -56,8 +56,9 @@ def digests() -> dict[str, str]:
     from boomtool.core import control
     from boomtool.core.control import Controller
     from boomtool.core.errors import SimulationError
+    from boomtool.core.replay import replay_joystick
     from boomtool.core.schedule import make_schedule
-    from boomtool.core.simulate import replay_joystick, simulate, simulate_cycle
+    from boomtool.core.simulate import simulate, simulate_cycle
     from boomtool.core.strategies import factory
     from boomtool.core.table_design import design_tables, table_domain
     from boomtool.core.tables import TableTwinSchedule

@@ -21,7 +21,7 @@ from boomtool.adapters.io.loader import load_spec
 from boomtool.app.cli import cli
 from boomtool.core.backend import PythonOnSchedule
 from boomtool.core.cycles import standard_cycles
-from boomtool.core.simulate import replay_joystick
+from boomtool.core.replay import replay_joystick
 from boomtool.core.spec import JOINT_NAMES
 from boomtool.core.tables import TableTwinSchedule
 

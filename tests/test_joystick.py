@@ -15,7 +15,8 @@ from boomtool.adapters.io.loader import load_spec
 from boomtool.app.cli import cli
 from boomtool.core.errors import SpecError
 from boomtool.core.plant import Plant
-from boomtool.core.simulate import SERIES_COLUMNS, replay_joystick, simulate
+from boomtool.core.replay import replay_joystick
+from boomtool.core.simulate import SERIES_COLUMNS, simulate
 
 from .conftest import BOOMS, PAPER
 

@@ -351,7 +351,7 @@ def _held(truck, mass: float):
 
 
 def _push(spec, vertical: float):
-    from boomtool.core.simulate import JoystickTrace, replay_joystick
+    from boomtool.core.replay import JoystickTrace, replay_joystick
 
     trace = JoystickTrace("cylindrical", np.array([0.0, 2.0, 3.0]),
                           np.array([(0.0, vertical, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]))

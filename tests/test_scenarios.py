@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from boomtool.core import gates as core_gates
 from boomtool.core.control import Controller
+from boomtool.core.replay import JoystickTrace, TaskTiming, replay_joystick
 from boomtool.core.scenarios import (
     KINDS,
     Scenario,
@@ -28,9 +29,6 @@ from boomtool.core.simulate import (
     CMD_SPEED_COLUMNS,
     SERIES_COLUMNS,
     SPEED_COLUMNS,
-    JoystickTrace,
-    TaskTiming,
-    replay_joystick,
     simulate_cycle,
 )
 from boomtool.core.tip_path import commanded_path, path_error

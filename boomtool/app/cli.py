@@ -299,18 +299,19 @@ def _simulate_joystick(boom, trace_path: Path, cycle, speed: float | None, dt: f
     from boomtool.adapters.io.files import write_atomic
     from boomtool.adapters.io.joystick import read_joystick
     from boomtool.adapters.io.results import format_cycle_table, series_to_csv, sim_to_json
-    from boomtool.core import simulate as sim
     from boomtool.core.errors import BudgetError
+    from boomtool.core.replay import replay_joystick
+    from boomtool.core.simulate import SimResult
 
     trace = read_joystick(trace_path)
     slew = cycle.slew[0] if cycle.slew else 0.0
     try:
-        res = sim.replay_joystick(boom, trace, cycle.waypoints[0], speed or cycle.speed, mode,
-                                  dt, slew, backend=backend)
+        res = replay_joystick(boom, trace, cycle.waypoints[0], speed or cycle.speed, mode, dt,
+                              slew, backend=backend)
     except BudgetError as exc:
         raise BudgetError(f"{trace_path}: t_s: {exc}", what=exc.what, value=exc.value,
                           limit=exc.limit) from None
-    result = sim.SimResult(boom.name, mode, dt, (res.run,))
+    result = SimResult(boom.name, mode, dt, (res.run,))
     if output is not None:
         write_atomic(output, series_to_csv(result))
         click.echo(f"wrote {output}", err=True)

@@ -6,8 +6,8 @@ control settings alone: release from full deflection (radial, vertical, slew, co
 mid and far reach), reversal at full deflection, pushes into every end stop and along the
 workspace boundary, creep just above the joystick dead band, straight lines in both joystick
 modes, and a late and uneven control task. Each is a joystick trace
-(:class:`boomtool.core.simulate.JoystickTrace`) from a start pose, replayed through the control
-step and the valves (:func:`boomtool.core.simulate.replay_joystick`).
+(:class:`boomtool.core.replay.JoystickTrace`) from a start pose, replayed through the control
+step and the valves (:func:`boomtool.core.replay.replay_joystick`).
 
 :func:`plant_variants` gives the plants each scenario runs on: the spec's own valves, the ideal
 plant, and valve lag and delay × 0.5 and × 1.5. :func:`measure` turns a run into
@@ -34,17 +34,9 @@ from boomtool.core.kinematics import (
 )
 from boomtool.core.plant import SETTLED_SPEED, Plant, ValveDynamics, controller_spec
 from boomtool.core.rating import run_load
+from boomtool.core.replay import JOYSTICK_MODES, JoystickTrace, TaskTiming, replay_joystick
 from boomtool.core.schedule import Schedule, make_schedule
-from boomtool.core.simulate import (
-    ACCEL_COLUMNS,
-    CMD_SPEED_COLUMNS,
-    JOYSTICK_MODES,
-    SERIES_COLUMNS,
-    SPEED_COLUMNS,
-    JoystickTrace,
-    TaskTiming,
-    replay_joystick,
-)
+from boomtool.core.simulate import ACCEL_COLUMNS, CMD_SPEED_COLUMNS, SERIES_COLUMNS, SPEED_COLUMNS
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
 from boomtool.core.sway import residual_sway
 

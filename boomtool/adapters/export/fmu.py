@@ -215,7 +215,8 @@ def verify_fmu(spec: BoomSpec, fmu: FmuPackage, path: Path, traces) -> list:
 
     from boomtool.adapters.export.verify import STEP_TOL, Check
     from boomtool.core.backend import PythonOnSchedule
-    from boomtool.core.simulate import CMD_SPEED_COLUMNS, replay_joystick
+    from boomtool.core.replay import replay_joystick
+    from boomtool.core.simulate import CMD_SPEED_COLUMNS
     from boomtool.core.tables import TableTwinSchedule
 
     try:

@@ -24,7 +24,7 @@ import numpy as np
 
 from boomtool.adapters.io.files import read_text
 from boomtool.core.errors import NO_VALUE, Problem, SpecError
-from boomtool.core.simulate import JOYSTICK_MODES, JoystickTrace
+from boomtool.core.replay import JOYSTICK_MODES, JoystickTrace
 
 
 def read_joystick(path: Path) -> JoystickTrace:
