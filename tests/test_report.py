@@ -115,7 +115,8 @@ def test_report_data_of_the_paper_boom(paper_data):
     assert d.notes == ()
     assert [f.key for f in d.figures] == ["workspace", "profile", "capacity", "cycle-0-path",
                                           "cycle-0-joints", "load-chart", "limiting",
-                                          "path-capacity"]
+                                          "path-capacity", "datasheet-chart",
+                                          "datasheet-stability", "datasheet-pressure"]
     assert [s.label for s in d.segments] == ["A→B", "B→C", "C→A"]
     # the paper's table, exact saturation (see docs/control.md): 4.000 / 4.000 / 5.655 s
     assert [round(s.time_s, 3) for s in d.segments] == [4.0, 4.0, 5.655]
@@ -395,11 +396,12 @@ def test_pdf_renders_with_the_expected_pages(paper_data, paper_pdf, tmp_path):
     subprocess.run([pdftoppm, "-r", "40", "-png", str(path), str(tmp_path / "page")],
                    check=True, capture_output=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
-    # the verdict (one or two pages, by how long the gate list is), 2 text pages (summary;
-    # segment times, export, provenance) and 8 figures: every page planned is rendered
+    # the verdict (one or two pages, by how long the gate list is), the data sheet's text
+    # page, 2 text pages (summary; segment times, export, provenance) and 11 figures (3 of
+    # them the data sheet's): every page planned is rendered
     plan = page_plan(paper_data)
-    assert sum(not isinstance(page, list) for page in plan) == 8
-    assert 11 <= len(plan) <= 12 and len(pages) == len(plan)
+    assert sum(not isinstance(page, list) for page in plan) == 11
+    assert 15 <= len(plan) <= 16 and len(pages) == len(plan)
     first = subprocess.run([_tool("pdftotext", "poppler-utils"), "-f", "1", "-l", "1",
                             str(path), "-"], capture_output=True, text=True, check=True).stdout
     # the paper's boom has no acceleration limits: accel_limits fails it

@@ -19,6 +19,7 @@ import numpy as np
 
 from boomtool import __version__
 from boomtool.adapters.report import figures
+from boomtool.adapters.report.datasheet import build_datasheet
 from boomtool.adapters.report.model import (
     CycleView,
     Provenance,
@@ -222,6 +223,8 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
     figs += _crane_figures(used, view, cmap, views)
     scenario_figs, worst_run = _scenario_figures(used, evaluation, options)
     figs += scenario_figs
+    datasheet, datasheet_figs = build_datasheet(used, views, evaluation.gates, options.grid)
+    figs += datasheet_figs
     viewer_runs = [ViewerRun(f"cycle {v.name}", "cycle", v.result.series)
                    for v in views if v.result is not None]
     if worst_run is not None:
@@ -250,7 +253,8 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
         headline=_headline(used, cmap, stats, views, segments, evaluation),
         headline_values=headline_values(used, cmap, stats, views, evaluation),
         capacity_map=cmap, scenario_table=scenario_table(evaluation),
-        viewer=viewer_payload(used, viewer_runs) if viewer_runs else None)
+        viewer=viewer_payload(used, viewer_runs) if viewer_runs else None,
+        datasheet=datasheet)
 
 
 def scenario_table(evaluation: Evaluation) -> Table | None:

@@ -10,12 +10,17 @@ Paper figures: :func:`draw_workspace` is Figs. 5-6 (capacity-optimal d3 and the 
 :func:`draw_profile` Fig. 7 (the transition d3(ρ)), :func:`draw_cycle_path` Fig. 8 (the task in
 the workspace) and :func:`draw_cycle_joints` Figs. 9-14 (joint positions, speeds and
 accelerations).
+
+The data sheet (issue 28): :func:`draw_rated_chart` (the rated load chart against what the crane
+lifts), :func:`draw_stability` (the support polygon and the stability ratio over the slew) and
+:func:`draw_pressures` (the actuators along the cycles with the rated load).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 from matplotlib.colors import Normalize
@@ -24,9 +29,18 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from boomtool.adapters.report import style
-from boomtool.adapters.report.model import CycleView, WorkspaceView
+from boomtool.adapters.report.model import (
+    ActuatorScale,
+    ChartCurve,
+    CycleView,
+    PressureTrace,
+    StabilityView,
+    WorkspaceView,
+    sector_text,
+)
 from boomtool.core.fit import CapacityMap, RatioStats
 from boomtool.core.kinematics import joint_points, world_scalar, world_xy
+from boomtool.core.rating import ChartCheck
 from boomtool.core.schedule import smoothstep_cubic
 from boomtool.core.simulate import CycleResult
 from boomtool.core.spec import BoomSpec, CircleSchedule, JointSpec, ScheduleSpec
@@ -587,3 +601,184 @@ def draw_path_capacity(fig: FigureBase, curves: Sequence[tuple[str, np.ndarray, 
     ax.set_title("Capacity along the cycles")
     ax.grid(True, alpha=0.3)
     _legend_below(ax, ax.get_legend_handles_labels()[0], ncols=3)
+
+
+# ------------------------------------------------------------------ the data sheet
+
+#: Line styles and rated-point markers of the chart's slew sectors, in the chart's order.
+_SECTOR_STYLES: tuple[tuple[Literal["-", "--", ":", "-."], str], ...] = (
+    ("-", "s"), ("--", "D"), (":", "^"), ("-.", "v"))
+
+
+def limit_colour(name: str) -> str:
+    """The colour of a data-sheet limit (``style.RATING_LIMIT_COLOURS``: an actuator by its
+    joint, the name's first word)."""
+    colours = style.RATING_LIMIT_COLOURS
+    return colours.get(name) or colours.get(name.split(" ")[0], "#616161")
+
+
+def draw_rated_chart(fig: FigureBase, checks: Sequence[ChartCheck],
+                     curves: Sequence[ChartCurve], tool_mass: float) -> None:
+    """The rated load chart (markers) against what the crane lifts (a line per slew sector,
+    dots coloured by the limit that sets it): payload [kg] and gross lifting moment
+    (payload + tool) × reach [t·m] against reach [m]."""
+    ax_load, ax_moment = fig.subplots(1, 2)
+
+    def moment(payload: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        return (payload + tool_mass) * reach / 1e3
+
+    sector_handles = []
+    for k, curve in enumerate(curves):
+        ls, marker = _SECTOR_STYLES[k % len(_SECTOR_STYLES)]
+        lifts = np.array([lim != "reach" for lim in curve.limits], dtype=bool)
+        lifted = np.where(lifts, curve.lifted, np.nan)
+        colours = [limit_colour(lim) for lim, ok in zip(curve.limits, lifts, strict=True) if ok]
+        points = [c for c in checks if c.point.sector == curve.sector]
+        reach = np.array([c.point.reach for c in points])
+        rated = np.array([c.rated for c in points])
+        for ax, values, marks in ((ax_load, lifted, rated),
+                                  (ax_moment, moment(lifted, curve.reach), moment(rated, reach))):
+            ax.plot(curve.reach, values, color="#455a64", linestyle=ls, linewidth=1.2, zorder=2)
+            ax.scatter(curve.reach[lifts], values[lifts], c=colours, s=16, zorder=3,
+                       edgecolors="none")
+            ax.plot(reach, marks, linestyle="none", marker=marker, markersize=6.5,
+                    color="#212121", markerfacecolor="white", markeredgewidth=1.4, zorder=4)
+        where = sector_text(curve.sector)
+        sector_handles += [
+            Line2D([], [], color="#455a64", linestyle=ls, linewidth=1.2,
+                   label=f"lifted, {where}"),
+            Line2D([], [], linestyle="none", marker=marker, color="#212121",
+                   markerfacecolor="white", markeredgewidth=1.4, label=f"rated, {where}")]
+    limits = dict.fromkeys(lim for c in curves for lim in c.limits if lim != "reach")
+    limit_handles = [Line2D([], [], linestyle="none", marker="o", markersize=5,
+                            color=limit_colour(lim), label=f"set by {lim}") for lim in limits]
+    ax_load.set_ylabel("payload [kg] (without the tool)")
+    ax_load.set_title("Rated payload and what the crane lifts")
+    ax_moment.set_ylabel("gross lifting moment [t·m]")
+    ax_moment.set_title(f"Gross lifting moment (payload + {tool_mass:.0f} kg tool)")
+    for ax in (ax_load, ax_moment):
+        ax.set_xlabel("r, reach from the slew axis [m]")
+        ax.set_ylim(bottom=0)
+        ax.grid(True, alpha=0.3)
+    _legend_below(ax_load, sector_handles, ncols=2)
+    _legend_below(ax_moment, limit_handles, ncols=3)
+
+
+def draw_stability(fig: FigureBase, view: StabilityView) -> None:
+    """Plan view of the support polygon, the vehicle's centre of mass, the slew axis and the
+    worst chart point's load over its slew sector coloured by S/T (left); the least S/T
+    against the slew angle for every chart point with the margin (right)."""
+    from matplotlib import colormaps
+    from matplotlib.colors import TwoSlopeNorm
+
+    ax_plan, ax_ratio = fig.subplots(1, 2, width_ratios=[1.0, 1.15])
+    corners = view.edges[:, 0]
+    ax_plan.fill(corners[:, 0], corners[:, 1], color="#eceff1", zorder=0)
+    ring = np.vstack([corners, corners[:1]])
+    ax_plan.plot(ring[:, 0], ring[:, 1], color="#455a64", linewidth=1.2, zorder=1)
+    a, b = view.edges[view.edge]
+    ax_plan.plot([a[0], b[0]], [a[1], b[1]], color=style.LIMIT_LINE["color"], linewidth=2.8,
+                 zorder=2)
+    sx, sy = np.array(view.supports, dtype=float).T
+    ax_plan.plot(sx, sy, linestyle="none", marker="^", markersize=7, color="#263238", zorder=3)
+    ax_plan.plot(*view.vehicle_com, marker="o", markersize=9, markerfacecolor="white",
+                 markeredgecolor="#212121", markeredgewidth=1.6, zorder=3)
+    ax_plan.plot(*view.slew_axis, marker="+", markersize=13, markeredgewidth=1.8,
+                 color="#212121", zorder=3)
+    worst = view.curves[view.worst]
+    margin = view.margin
+    norm = TwoSlopeNorm(vmin=min(1.0, 0.8 * margin), vcenter=margin, vmax=2.0 * margin)
+    shown = np.clip(worst.ratio, norm.vmin, norm.vmax)
+    dots = ax_plan.scatter(worst.x, worst.y, c=shown, cmap=style.STABILITY_CMAP, norm=norm,
+                           s=20, zorder=4, edgecolors="none")
+    i = int(np.argmin(worst.ratio))
+    ax_plan.plot([view.slew_axis[0], worst.x[i]], [view.slew_axis[1], worst.y[i]],
+                 **style.GUIDE_LINE)
+    ax_plan.plot(worst.x[i], worst.y[i], marker="*", markersize=12, color="#212121", zorder=5)
+    fig.colorbar(dots, ax=ax_plan, label="S/T with the rated load [-]", shrink=0.8, pad=0.02,
+                 extend="both")
+    ax_plan.set_aspect("equal", adjustable="datalim")
+    ax_plan.set_xlabel("x, vehicle frame [m]")
+    ax_plan.set_ylabel("y, vehicle frame [m]")
+    ax_plan.set_title(f"Plan: {worst.point.reach:g} m reach, {worst.rated:.0f} kg")
+    _legend_below(ax_plan, [
+        Patch(facecolor="#eceff1", edgecolor="#455a64", label="support polygon"),
+        Line2D([], [], linestyle="none", marker="^", color="#263238", label="supports"),
+        Line2D([], [], linestyle="none", marker="o", markerfacecolor="white",
+               markeredgecolor="#212121", label="vehicle's centre of mass"),
+        Line2D([], [], linestyle="none", marker="+", markersize=10, color="#212121",
+               label="slew axis"),
+        Line2D([], [], color=style.LIMIT_LINE["color"], linewidth=2.8, label="edge it tips about"),
+        Line2D([], [], linestyle="none", marker="*", markersize=10, color="#212121",
+               label=f"least S/T {worst.ratio[i]:.2f}")])
+    palette = colormaps["viridis"]
+    count = len(view.curves)
+    for k, curve in enumerate(view.curves):
+        ratio = np.where(np.isfinite(curve.ratio), curve.ratio, np.nan)
+        bold = k == view.worst
+        ax_ratio.plot(np.degrees(curve.slew), ratio, color=palette(k / max(count - 1, 1) * 0.9),
+                      linewidth=2.4 if bold else 1.1, zorder=3 if bold else 2,
+                      label=f"{curve.point.reach:g} m, {curve.rated:.0f} kg")
+    ax_ratio.axhline(margin, **style.LIMIT_LINE, label=f"margin {margin:g}")
+    finite = np.concatenate([c.ratio[np.isfinite(c.ratio)] for c in view.curves])
+    top = min(float(finite.max()) if finite.size else 2.0 * margin, 4.0 * margin)
+    ax_ratio.set_ylim(0.0, 1.08 * max(top, 1.2 * margin))
+    ax_ratio.set_xlabel("slew angle θ0 [deg]")
+    ax_ratio.set_ylabel("least S/T over the support edges [-]")
+    ax_ratio.set_title("Stability ratio against the slew angle")
+    ax_ratio.grid(True, alpha=0.3)
+    _legend_below(ax_ratio, ax_ratio.get_legend_handles_labels()[0], ncols=3)
+
+
+def _upper_envelope(values: np.ndarray) -> np.ndarray:
+    """Indices of at most ``MAX_PLOT_POINTS`` samples of ``values`` (shape (n,)) that keep
+    its peaks: the largest of each run of consecutive samples."""
+    n = values.size
+    stride = max(1, math.ceil(n / MAX_PLOT_POINTS))
+    if stride == 1:
+        return np.arange(n)
+    rows = math.ceil(n / stride)
+    padded = np.full(rows * stride, -np.inf)
+    padded[:n] = np.nan_to_num(values, nan=-np.inf)
+    return np.arange(rows) * stride + np.argmax(padded.reshape(rows, stride), axis=1)
+
+
+def draw_pressures(fig: FigureBase, traces: Sequence[PressureTrace],
+                   scales: Sequence[ActuatorScale]) -> None:
+    """Per actuator (a row each) its pressure [bar] or share of its limit [%] against time
+    along each cycle with the rated load, the relief (limit) line, faint outside the chart's
+    band, each cycle's peak inside it marked."""
+    grid = fig.add_gridspec(len(scales) + 1, 1, height_ratios=[1.0] * len(scales) + [0.22])
+    first = fig.add_subplot(grid[0, 0])
+    axes = [first] + [fig.add_subplot(grid[j, 0], sharex=first) for j in range(1, len(scales))]
+    legend_ax = fig.add_subplot(grid[len(scales), 0])
+    legend_ax.axis("off")
+    for j, (ax, scale) in enumerate(zip(axes, scales, strict=True)):
+        for k, trace in enumerate(traces):
+            colour = style.SEGMENT_COLOURS[k % len(style.SEGMENT_COLOURS)]
+            value = trace.utilisation[j] * scale.factor
+            idx = _upper_envelope(value)
+            t, shown = trace.t[idx], value[idx]
+            ax.plot(t, shown, color=colour, linewidth=0.8, alpha=0.3)
+            ax.plot(t, np.where(trace.inside[idx], shown, np.nan), color=colour, linewidth=1.4)
+            peak = int(np.argmax(np.where(trace.inside, value, -np.inf)))
+            ax.plot(trace.t[peak], value[peak], marker="o", markersize=5, color=colour,
+                    zorder=5)
+            ax.annotate(f"{value[peak]:.0f} {scale.unit}", (trace.t[peak], value[peak]),
+                        xytext=(4, 3), textcoords="offset points", fontsize=7, color=colour)
+        ax.axhline(scale.factor, **style.LIMIT_LINE)
+        ax.set_ylim(bottom=0.0)
+        ax.set_ylabel("pressure [bar]" if scale.unit == "bar" else "share of its limit [%]")
+        ax.set_title(f"{scale.name}: {'relief' if scale.unit == 'bar' else 'limit'} "
+                     f"{scale.factor:.0f} {scale.unit}", loc="left")
+        ax.grid(True, alpha=0.3)
+        if ax is not axes[-1]:
+            ax.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("t [s]")
+    handles = [Line2D([], [], color=style.SEGMENT_COLOURS[k % len(style.SEGMENT_COLOURS)],
+                      linewidth=1.4, label=f"{trace.cycle} with {trace.payload:.0f} kg")
+               for k, trace in enumerate(traces)]
+    handles += [Line2D([], [], color="#607d8b", linewidth=0.8, alpha=0.4,
+                       label="outside the chart's reach and height band (not judged)"),
+                Line2D([], [], **style.LIMIT_LINE, label="relief pressure / limit")]
+    legend_ax.legend(handles=handles, loc="center", ncols=2, borderaxespad=0.0)

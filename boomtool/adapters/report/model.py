@@ -22,12 +22,16 @@ from boomtool.adapters.io.gate_text import gate_value_text
 from boomtool.core.control import SaturationMode
 from boomtool.core.fit import CapacityMap, RatioStats
 from boomtool.core.gates import GATE_MEANING, GateResult
+from boomtool.core.rating import ChartCheck, StrokeCheck
 from boomtool.core.simulate import SATURATION_REPORT_S, CycleResult
-from boomtool.core.spec import BoomSpec, Cycle
+from boomtool.core.spec import BoomSpec, ChartPoint, Cycle
 
 ReportFormat = Literal["html", "pdf"]
 ScheduleSource = Literal["spec", "fitted", "none"]
 FORMATS: tuple[str, ...] = ("html", "pdf")
+#: The data sheet's figures (keys in :attr:`ReportData.figures`), in the order it shows them.
+DATASHEET_FIGURES: tuple[str, ...] = ("datasheet-chart", "datasheet-stability",
+                                      "datasheet-pressure")
 
 
 @dataclass(frozen=True)
@@ -35,7 +39,9 @@ class ReportOptions:
     """What to put in a report.
 
     cycles: cycle names (the spec's or built-in ones); empty: the spec's, else the built-in
-    forwarder cycles. mode: velocity saturation. grid: capacity map cells per axis.
+    forwarder cycles. mode: velocity saturation. grid: capacity map cells per axis (it also
+    sets how many reaches the data sheet's lifted curve has:
+    :func:`boomtool.adapters.report.datasheet.curve_reach_count`).
     fit_method: schedule form fitted when the spec has none. dt: simulation step [s].
     now: the report's date (UTC if naive); None: the current time.
     export_summary: the export verification result to show (None: no export made), e.g.
@@ -270,6 +276,105 @@ class CycleView:
                                                                            "extension")
 
 
+def sector_text(sector: tuple[float, float] | None) -> str:
+    """A chart point's slew sector [rad] for display: ``slew from..to deg``, or ``every slew
+    angle`` (None)."""
+    if sector is None:
+        return "every slew angle"
+    return f"slew {math.degrees(sector[0]):g}..{math.degrees(sector[1]):g} deg"
+
+
+@dataclass(frozen=True)
+class ChartCurve:
+    """What the crane lifts against reach in one slew sector (:func:`boomtool.core.rating.
+    chart_curve`): reach (n,) [m], lifted payload (n,) [kg], the limit that sets each (``reach``
+    where a tip height of the band is out of reach); sector (from, to) [rad], None: every slew
+    angle."""
+
+    sector: tuple[float, float] | None
+    reach: np.ndarray
+    lifted: np.ndarray
+    limits: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class StabilityCurve:
+    """One chart point's least stability ratio S/T against the slew angle, with its rated
+    payload (the worst tip height of the band, the best extension; min over the support
+    edges): slew (na,) [rad], ratio (na,) [1] (inf where nothing tips), and the load's plan
+    position in the vehicle frame x, y (na,) [m]."""
+
+    point: ChartPoint
+    rated: float
+    slew: np.ndarray
+    ratio: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+
+@dataclass(frozen=True)
+class StabilityView:
+    """The stability diagram's data in the vehicle frame [m]: the support polygon's edges
+    (k, 2, 2) counter-clockwise, the supports, the vehicle's centre of mass, the slew axis,
+    the margin [1]; per chart point its :class:`StabilityCurve`; ``worst``: the index of the
+    point with the least ratio, ``edge``: the support edge it tips about."""
+
+    edges: np.ndarray
+    supports: tuple[tuple[float, float], ...]
+    vehicle_com: tuple[float, float]
+    slew_axis: tuple[float, float]
+    margin: float
+    curves: tuple[StabilityCurve, ...]
+    worst: int
+    edge: int
+
+
+@dataclass(frozen=True)
+class PressureTrace:
+    """An actuator's load along one simulated cycle, carrying the payload
+    :func:`boomtool.core.rating.run_load` uses (``payload`` [kg], ×dynamic factor): t (n,) [s],
+    utilisation (3, n) [1] of the boom, jib and extension actuators (1 = at relief), and
+    ``inside`` (n,): where the tip is inside the chart's reach and height band (the only part
+    the pressure_margin gate judges)."""
+
+    cycle: str
+    payload: float
+    t: np.ndarray
+    utilisation: np.ndarray
+    inside: np.ndarray
+
+
+@dataclass(frozen=True)
+class ActuatorScale:
+    """How an actuator's utilisation shows: its name, the display unit (``bar`` for a cylinder,
+    ``%`` of its limit otherwise) and the factor from utilisation to it (relief [bar], or
+    100); the limit line is at ``factor``."""
+
+    name: str
+    unit: str
+    factor: float
+
+
+@dataclass(frozen=True)
+class DataSheet:
+    """The report's data-sheet section (the requirements judged, issue 28). judged: False when
+    the spec has no requirements (or no lift data); ``text`` is then the one sentence that says
+    so, else the paragraph on the five data-sheet gates and the dynamic factor. The tables:
+    the chart points judged and the cylinders' strokes (None without their data); the figures
+    are in :attr:`ReportData.figures` (keys ``datasheet-*``)."""
+
+    judged: bool
+    text: str
+    chart_table: Table | None = None
+    stroke_table: Table | None = None
+    checks: tuple[ChartCheck, ...] = field(default=(), repr=False, compare=False)
+    strokes: tuple[StrokeCheck, ...] = field(default=(), repr=False, compare=False)
+
+    @property
+    def tables(self) -> tuple[Table, ...]:
+        return tuple(t for t in (self.chart_table, self.stroke_table) if t is not None)
+
+
 @dataclass(frozen=True)
 class ReportFigure:
     """A figure of the report: ``draw(container)`` adds its axes to a matplotlib Figure or
@@ -311,6 +416,8 @@ class ReportData:
     #: The interactive viewer's payload (:mod:`boomtool.adapters.report.viewer`), None without
     #: a simulated run.
     viewer: dict | None = field(default=None, repr=False, compare=False)
+    #: The data-sheet section (None only for data made before it existed, e.g. by hand).
+    datasheet: DataSheet | None = None
 
     @property
     def not_run(self) -> tuple[str, ...]:

@@ -1,7 +1,8 @@
 """The PDF report, made with matplotlib's PdfPages (no browser): A4 landscape pages.
 
-Page 1 on: the title, the notes and the summary tables; then the segment table, the export
-verification and the provenance; then one page per figure. Text and tables are laid out here
+Page 1 on: the title, the notes and the verdict; the scenario battery and the data sheet (its
+tables and figures); then the summary tables, the segment table, the export verification and
+the provenance; then one page per figure. Text and tables are laid out here
 (measured with the Agg renderer's font metrics, wrapped to the page), split across pages where
 they are long. With a fixed date in the provenance the bytes are the same on every run.
 """
@@ -20,7 +21,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.patches import Rectangle
 
-from boomtool.adapters.report.model import ReportData, ReportFigure, Table
+from boomtool.adapters.report.model import DATASHEET_FIGURES, ReportData, ReportFigure, Table
 from boomtool.adapters.report.style import A4_LANDSCAPE_IN, report_style
 
 PAGE_W, PAGE_H = A4_LANDSCAPE_IN
@@ -297,10 +298,28 @@ def _footer(page: Figure, data: _FooterData, number: int, total: int) -> None:
           ha="right")
 
 
+def _para(measure: _Measure, text: str, size: float = BODY_SIZE, **kw) -> _Text:
+    """A paragraph wrapped to the page."""
+    return _Text(measure.wrap(text, size, CONTENT_W - 0.2), size, **kw)
+
+
+def _datasheet_blocks(data: ReportData, measure: _Measure) -> list:
+    """The data-sheet section's text: its heading, the paragraph on its gates (or the sentence
+    that nothing was judged) and its tables."""
+    sheet = data.datasheet
+    if sheet is None:
+        return []
+    blocks: list[_Text | _TableBlock] = [
+        _Text(["Data sheet"], 14, "bold", space_before=0.2 if not sheet.judged else 0.0),
+        _para(measure, sheet.text, colour=INK if sheet.judged else MUTED, space_before=0.04)]
+    blocks += [_table_block(t, measure) for t in sheet.tables]
+    return blocks
+
+
 def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
     """(blocks of the verdict part, blocks of the summary and results part)."""
     def para(text: str, size: float = BODY_SIZE, **kw) -> _Text:
-        return _Text(measure.wrap(text, size, CONTENT_W - 0.2), size, **kw)
+        return _para(measure, text, size, **kw)
 
     meta = data.spec.metadata
     head: list[_Text | _TableBlock] = [_Text(measure.wrap(data.title, 18, CONTENT_W, "bold"),
@@ -357,7 +376,9 @@ def _text_blocks(data: ReportData, measure: _Measure) -> tuple[list, list]:
 def page_plan(data: ReportData) -> list:
     """The pages of the PDF in order: each a list of text blocks or a :class:`ReportFigure`.
     The verdict (gates, headline figures, warnings) starts the first page; the scenario
-    battery's table and its worst run follow on pages of their own; then the spec's summary."""
+    battery's table and its worst run follow on pages of their own, then the data sheet's
+    text and tables and its figures (where nothing of it was judged, its one sentence closes
+    the verdict instead); then the spec's summary."""
     measure = _Measure()
     verdict, rest = _text_blocks(data, measure)
     available = PAGE_H - MARGIN_TOP - MARGIN_BOTTOM
@@ -365,10 +386,18 @@ def page_plan(data: ReportData) -> list:
     if data.scenario_table is not None:
         scenarios = _flow([_table_block(data.scenario_table, measure)], available,
                           split_any=True)
+    sheet = _datasheet_blocks(data, measure)
+    sheet_pages: list = []
+    if data.datasheet is not None and data.datasheet.judged:
+        sheet_pages = _flow(sheet, available, split_any=True)
+    else:
+        verdict += sheet
     worst = [f for f in data.figures if f.key == "scenario-worst"]
-    others = [f for f in data.figures if f.key != "scenario-worst"]
-    return (_flow(verdict, available, split_any=True) + scenarios + worst
-            + _flow(rest, available) + others)
+    sheet_figures = [f for f in data.figures if f.key in DATASHEET_FIGURES]
+    others = [f for f in data.figures
+              if f.key != "scenario-worst" and f.key not in DATASHEET_FIGURES]
+    return (_flow(verdict, available, split_any=True) + scenarios + worst + sheet_pages
+            + sheet_figures + _flow(rest, available) + others)
 
 
 def _figure_page(page: Figure, plan: ReportFigure, number: int, measure: _Measure) -> None:

@@ -26,6 +26,17 @@ JOINT_COLOURS: dict[str, str] = {
     "jib": "#2a9d3f",
     "extension": "#e07b00",
 }
+#: The data sheet's limits (:mod:`boomtool.core.rating`): an actuator in its joint's colour
+#: (by the limit name's first word), stability, the roots' bending, out of reach.
+RATING_LIMIT_COLOURS: dict[str, str] = {
+    **JOINT_COLOURS,
+    "stability": "#c2185b",
+    "boom structure": "#8d6e63",
+    "jib structure": "#3e2723",
+    "reach": "#9e9e9e",
+}
+#: The stability ratio's colour scale (S/T; centred on the spec's margin).
+STABILITY_CMAP = "RdYlGn"
 ZONE_COLOURS: dict[str, str] = {"upper": "#c2185b", "lower": "#00838f"}
 SEGMENT_COLOURS = ("#1f5fa8", "#e07b00", "#2a9d3f", "#c2185b", "#6a3d9a", "#8d6e63")
 
