@@ -329,11 +329,14 @@ class PointGrid:
         return np.broadcast_to(self.slew[None, None, :], self.valid.shape)
 
 
-def point_grid(spec: BoomSpec, reach: float, sector: tuple[float, float] | None) -> PointGrid:
+def point_grid(spec: BoomSpec, reach: float, sector: tuple[float, float] | None,
+               slews: bool = True) -> PointGrid:
+    """The grid a chart point at ``reach`` [m] is judged on; ``slews`` False: one slew angle
+    (for what does not depend on it: the actuators, the structure)."""
     ext = spec.joints["extension"]
     z = heights(spec)
     d3 = np.linspace(ext.lower, ext.upper, CHART_ND3)
-    slew = slew_angles(spec, sector)
+    slew = slew_angles(spec, sector) if slews else slew_angles(spec, sector)[:1]
     zz, dd, _ = np.meshgrid(z, d3, slew, indexing="ij")
     sol = inverse_planar(spec.geometry, np.full_like(zz, reach), zz, dd, spec.joints["boom"],
                          spec.joints["jib"])
@@ -381,13 +384,10 @@ class ChartCheck:
         return value / self.rated if self.rated > 0 else math.inf
 
 
-def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
-    """A chart point judged on its grid (module docstring)."""
-    assert spec.lift is not None
-    req = spec.requirements or RequirementsSpec()
-    grid = point_grid(spec, point.reach, point.sector)
-    all_limits = limits(spec, grid.theta_boom, grid.theta_jib, grid.d3_grid, grid.slew_grid)
-    rated = rated_payload(point, spec.lift.tool_mass)
+def _lifted(grid: PointGrid, all_limits: tuple[Limit, ...]) -> tuple[np.ndarray, float, str,
+                                                                      tuple]:
+    """Every limit together on a grid: (the payloads stacked by limit, what the crane lifts
+    (best d3, worst height and slew), the limit that sets it, its (z, slew) index)."""
     stack = np.stack([lim.payload for lim in all_limits])
     together = stack.min(axis=0)
     _, lifted, (iz, ia) = _best_worst(together, grid.valid)
@@ -395,6 +395,27 @@ def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
     id3 = int(np.argmax(row))
     setter = all_limits[int(np.argmin(stack[:, iz, id3, ia]))].name \
         if grid.valid[iz, id3, ia] else "reach"
+    return stack, lifted, setter, (iz, ia)
+
+
+def lifted_at(spec: BoomSpec, reach: float, sector: tuple[float, float] | None
+              ) -> tuple[float, str]:
+    """What the crane lifts [kg] at ``reach`` [m] in a sector under every limit, and the limit
+    that sets it (``reach`` where out of reach): :func:`check_point`'s figure alone."""
+    grid = point_grid(spec, reach, sector)
+    _, lifted, setter, _ = _lifted(grid, limits(spec, grid.theta_boom, grid.theta_jib,
+                                                grid.d3_grid, grid.slew_grid))
+    return lifted, setter
+
+
+def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
+    """A chart point judged on its grid (module docstring)."""
+    assert spec.lift is not None
+    req = spec.requirements or RequirementsSpec()
+    grid = point_grid(spec, point.reach, point.sector)
+    all_limits = limits(spec, grid.theta_boom, grid.theta_jib, grid.d3_grid, grid.slew_grid)
+    rated = rated_payload(point, spec.lift.tool_mass)
+    _, lifted, setter, (iz, ia) = _lifted(grid, all_limits)
     groups = {}
     for group in GROUPS:
         members = [lim.payload for lim in all_limits if lim.group == group]
@@ -432,12 +453,8 @@ def chart_curve(spec: BoomSpec, reaches: np.ndarray, sector: tuple[float, float]
                 ) -> tuple[np.ndarray, list[str]]:
     """What the crane lifts [kg] at each reach [m] in a sector (every limit together, as
     :func:`check_point`), and the limit that sets each (``reach`` where out of reach)."""
-    lifted, setters = [], []
-    for reach in reaches:
-        c = check_point(spec, ChartPoint(reach=float(reach), payload=0.0, sector=sector))
-        lifted.append(c.lifted)
-        setters.append(c.limit)
-    return np.array(lifted), setters
+    pairs = [lifted_at(spec, float(reach), sector) for reach in reaches]
+    return np.array([p[0] for p in pairs]), [p[1] for p in pairs]
 
 
 def default_reaches(spec: BoomSpec, count: int = 40) -> np.ndarray:
@@ -453,13 +470,16 @@ def actuator_fix(spec: BoomSpec, point: ChartPoint, joint: int) -> str:
     rated payload at every height of the band: a bore [mm], a torque or a force."""
     assert spec.lift is not None
     req = spec.requirements or RequirementsSpec()
-    grid = point_grid(spec, point.reach, None)
+    grid = point_grid(spec, point.reach, None, slews=False)
     rated = rated_payload(point, spec.lift.tool_mass)
     a, b = actuator_efforts(spec, req.dynamic_factor, grid.theta_boom, grid.theta_jib,
                             grid.d3_grid)
     efforts = np.stack([a[joint], a[joint] + b[joint] * rated])  # m = 0 and m = rated
     name = actuator_names(spec)[joint]
     where = f"meets the chart at {point.reach:g} m"
+    if not np.all(np.any(grid.valid, axis=1)):
+        return (f"no {name} meets the chart at {point.reach:g} m: the tip cannot reach it at "
+                f"every height of the band")
     act = spec.lift.actuators.get(("boom", "jib")[joint]) if joint < 2 else None
     if isinstance(act, Cylinder):
         theta = grid.theta_boom if joint == 0 else grid.theta_jib
@@ -483,7 +503,8 @@ def actuator_fix(spec: BoomSpec, point: ChartPoint, joint: int) -> str:
 
 
 def _needed(values: np.ndarray, valid: np.ndarray) -> float:
-    """The least over extensions, the largest over heights and slews, of a requirement."""
+    """The least over extensions, the largest over heights and slews, of a requirement (inf
+    where some height has no reachable extension)."""
     best = np.min(np.where(valid, values, np.inf), axis=1)
     return float(np.max(best))
 
@@ -542,12 +563,15 @@ def stroke_checks(spec: BoomSpec) -> tuple[StrokeCheck, ...]:
 
 def pin_forces(spec: BoomSpec, checks: tuple[ChartCheck, ...]) -> dict[str, float]:
     """The largest cylinder (pin) force [N] per cylinder joint with each chart point's rated
-    payload, at the extension that carries it best, over the band and the sector."""
+    payload: at each height the extension that needs the least force of that cylinder (each
+    cylinder on its own), the largest over the band's heights that the tip reaches (slew
+    angles do not change it)."""
     assert spec.lift is not None
     req = spec.requirements or RequirementsSpec()
     out: dict[str, float] = {}
     for check in checks:
-        grid = point_grid(spec, check.point.reach, None)
+        grid = point_grid(spec, check.point.reach, None, slews=False)
+        reached = np.any(grid.valid, axis=1)
         a, b = actuator_efforts(spec, req.dynamic_factor, grid.theta_boom, grid.theta_jib,
                                 grid.d3_grid)
         for j, joint in enumerate(("boom", "jib")):
@@ -558,7 +582,9 @@ def pin_forces(spec: BoomSpec, checks: tuple[ChartCheck, ...]) -> dict[str, floa
             _, lever = CylinderGeometry.of(act).length_lever(theta)
             with np.errstate(divide="ignore", invalid="ignore"):
                 force = np.abs((a[j] + b[j] * check.rated) / lever)
-            out[joint] = max(out.get(joint, 0.0), _needed(force, grid.valid))
+            least = np.min(np.where(grid.valid, force, np.inf), axis=1)[reached]
+            if least.size:
+                out[joint] = max(out.get(joint, 0.0), float(np.max(least)))
     return out
 
 

@@ -6,8 +6,9 @@ A failing gate says where and what would meet it (:mod:`boomtool.core.rating`).
 
 ``pressure_margin`` reads the actuators along the spec's cycles and the scenario battery on the
 spec's plant where they run inside the load chart's reach and height band (the data sheet
-promises nothing outside), each carrying the rated payload for its largest reach there, its
-weight and inertia times the dynamic factor (:func:`boomtool.core.rating.run_load`).
+promises nothing outside), each carrying the largest payload the chart rates at every reach
+the run has there, its weight and inertia times the dynamic factor
+(:func:`boomtool.core.rating.run_load`).
 """
 
 from __future__ import annotations
