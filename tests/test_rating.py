@@ -17,7 +17,7 @@ from scipy.optimize import brentq
 
 from boomtool.adapters.io.loader import load_spec
 from boomtool.adapters.io.mapping import spec_from_mapping
-from boomtool.core import rating
+from boomtool.core import rating, stability, stroke, structure
 from boomtool.core.errors import SpecError
 from boomtool.core.gates import simulate_runs
 from boomtool.core.lift import gravity_torque
@@ -104,7 +104,7 @@ def test_a_cylinder_growing_2_29_to_1_validates_but_fails_stroke(tmp_path):
     cyl = data["lift"]["actuators"]["boom"]["cylinder"]
     cyl["base_m"], cyl["rod_end_m"] = list(base), list(rod)
     spec = _load(data, tmp_path, "truck-2.29.yaml")  # it validates
-    (check,) = [c for c in rating.stroke_checks(spec) if c.joint == "boom"]
+    (check,) = [c for c in stroke.stroke_checks(spec) if c.joint == "boom"]
     assert check.ratio == pytest.approx(2.29, rel=1e-3)
     g = _gates(spec)["stroke"]
     assert g.passed is False and g.value > 1.0, g
@@ -186,12 +186,12 @@ def _violations(spec, q, m: float) -> list[str]:
     for j in range(3):
         if tau[j] > pos[j] * (1 + 1e-9) or tau[j] < -neg[j] * (1 + 1e-9):
             out.append(rating.actuator_names(spec)[j])
-    moments = rating.stability_moments(spec, req.stability, phi, t1, t2, d3, slew)
+    moments = stability.stability_moments(spec, req.stability, phi, t1, t2, d3, slew)
     if np.min(moments.ratio(phi * m * g)) < req.stability.margin * (1 - 1e-9):
         out.append("stability")
     for link in req.structure.sections:
-        m0, bl = rating.root_moments(spec, link, phi, t1, t2, d3)
-        if abs(m0 + bl * m) > rating.structure_allowed(spec, link) * (1 + 1e-9):
+        m0, bl = structure.root_moments(spec, link, phi, t1, t2, d3)
+        if abs(m0 + bl * m) > structure.structure_allowed(spec, link) * (1 + 1e-9):
             out.append(f"{link} structure")
     return out
 
@@ -252,11 +252,11 @@ def test_stability_against_a_hand_computed_square(truck, heading_deg):
     reach = 7.0
     out = max(abs(math.cos(psi)), abs(math.sin(psi))) * reach  # across the worst edge
     m = 800.0
-    moments = rating.stability_moments(spec, stab, 1.0, np.array(t1), np.array(t2),
+    moments = stability.stability_moments(spec, stab, 1.0, np.array(t1), np.array(t2),
                                        np.array(d3), np.array(psi))
     assert np.min(moments.ratio(m * 9.81)) == pytest.approx(20000.0 / (m * (out - 2.0)),
                                                             rel=1e-9)
-    payload = rating.stability_payload(moments, 1.25, 1.0, 9.81)
+    payload = stability.stability_payload(moments, 1.25, 1.0, 9.81)
     assert payload == pytest.approx(20000.0 / (1.25 * (out - 2.0)), rel=1e-9)
 
 

@@ -27,7 +27,7 @@ from boomtool.adapters.report.datasheet import (
 from boomtool.adapters.report.html import render_html
 from boomtool.adapters.report.model import DATASHEET_FIGURES
 from boomtool.adapters.report.pdf import _TableBlock, _Text, page_plan
-from boomtool.core import rating
+from boomtool.core import rating, stability, stroke
 from boomtool.core.rating_gates import RATING_GATES
 from boomtool.core.spec import ChartPoint
 
@@ -102,7 +102,7 @@ def test_chart_table_has_a_row_per_chart_point_with_the_checks_figures(truck_dat
 
 def test_stroke_table_rows_are_the_stroke_checks(truck_data, truck_checks):
     table = truck_data.datasheet.stroke_table
-    strokes = rating.stroke_checks(truck_data.spec)
+    strokes = stroke.stroke_checks(truck_data.spec)
     forces = rating.pin_forces(truck_data.spec, truck_checks)
     assert [s.joint for s in strokes] == ["boom", "jib"]
     assert [r[0] for r in table.rows] == [s.joint for s in strokes]
@@ -113,8 +113,8 @@ def test_stroke_table_rows_are_the_stroke_checks(truck_data, truck_checks):
         assert row[6] == f"{s.value:.2f}"
         assert row[7] == f"{forces[s.joint] / 1e3:.1f}"
     # the stroke gate's value is the worst row's figure
-    stroke = next(g for g in truck_data.gates if g.gate == "stroke")
-    assert stroke.value == pytest.approx(max(s.value for s in strokes))
+    gate = next(g for g in truck_data.gates if g.gate == "stroke")
+    assert gate.value == pytest.approx(max(s.value for s in strokes))
 
 
 def test_given_stroke_data_show_in_the_table(truck_spec):
@@ -190,7 +190,7 @@ def test_stability_view_matches_the_checks(truck_data, truck_checks):
     curve = view.curves[worst]
     assert curve.slew[int(np.argmin(curve.ratio))] == pytest.approx(
         truck_checks[worst].stability_where[1])
-    assert np.array_equal(view.edges, rating.support_edges(stab))
+    assert np.array_equal(view.edges, stability.support_edges(stab))
     gate = next(g for g in truck_data.gates if g.gate == "stability")
     assert gate.value == pytest.approx(float(np.min(curve.ratio)))
 

@@ -37,15 +37,17 @@ import numpy as np
 from boomtool.core.hydraulics import CylinderGeometry
 from boomtool.core.kinematics import inverse_planar, workspace_envelope
 from boomtool.core.lift import actuator_torque_range, gravity_torque, joint_capacity, tip_load_arm
-from boomtool.core.loads import mass_points, utilisation_along
+from boomtool.core.loads import utilisation_along
 from boomtool.core.spec import (
     BoomSpec,
     ChartPoint,
     Cylinder,
     RequirementsSpec,
-    StabilitySpec,
     TorqueCurve,
 )
+from boomtool.core.stability import stability_moments, stability_payload
+from boomtool.core.stroke import stroke_checks
+from boomtool.core.structure import root_moments, structure_allowed
 
 #: Limit groups: each gate judges one (rated_load: pressure; stability; structure).
 GROUPS: tuple[str, ...] = ("pressure", "stability", "structure")
@@ -53,8 +55,6 @@ GROUPS: tuple[str, ...] = ("pressure", "stability", "structure")
 CHART_ND3 = 41
 HEIGHT_STEP_M = 0.25
 SECTOR_STEP_RAD = math.radians(5.0)
-#: Single-stage cylinders are judged on their pin-to-pin length at this many joint angles.
-STROKE_SAMPLES = 721
 #: Suggested cylinder bores are rounded up to this step [m].
 BORE_STEP_M = 0.005
 
@@ -106,147 +106,6 @@ def actuator_ranges(spec: BoomSpec, t1: np.ndarray,
             pos[j], neg[j] = actuator_torque_range(act, theta)
     pos[2] = neg[2] = spec.lift.extension_force
     return pos, neg
-
-
-# ------------------------------------------------------------------ stability
-
-def support_edges(stab: StabilitySpec) -> np.ndarray:
-    """The support polygon's edges, counter-clockwise, shape (k, 2, 2) [m]: the convex hull
-    of the supports (Andrew's monotone chain; collinear points dropped)."""
-    pts = sorted(set(stab.supports))
-
-    def half(points: list) -> list:
-        hull: list = []
-        for p in points:
-            while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) <= 0.0:
-                hull.pop()
-            hull.append(p)
-        return hull
-
-    lower, upper = half(pts), half(pts[::-1])
-    hull = lower[:-1] + upper[:-1]
-    return np.array([(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))], float)
-
-
-def _cross(o: tuple, a: tuple, b: tuple) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-@dataclass(frozen=True)
-class StabilityMoments:
-    """About each support edge (first axis, k) at each configuration and slew angle:
-    stabilising and tipping moments of everything but the payload, S0, T0 [N·m], and the
-    payload's lever d [m] (its distance inside the edge; negative outside)."""
-
-    stabilising: np.ndarray
-    tipping: np.ndarray
-    load_lever: np.ndarray
-
-    def ratio(self, payload_weight: np.ndarray | float) -> np.ndarray:
-        """S/T about each edge with a payload of this weight [N] (times the dynamic factor)
-        added (inf where nothing tips)."""
-        w = payload_weight * self.load_lever
-        s = self.stabilising + np.maximum(w, 0.0)
-        t = self.tipping + np.maximum(-w, 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(t > 0.0, s / np.where(t > 0.0, t, 1.0), np.inf)
-
-
-def stability_moments(spec: BoomSpec, stab: StabilitySpec, factor: float, t1: np.ndarray,
-                      t2: np.ndarray, d3: np.ndarray, slew: np.ndarray) -> StabilityMoments:
-    """:class:`StabilityMoments` at configurations and slew angles θ0 [rad] (broadcast); the
-    tool counts ``factor`` times, the vehicle at its centre of mass."""
-    assert spec.lift is not None
-    g = spec.lift.gravity
-    t1, t2, d3, slew = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3, slew)))
-    heading = stab.slew_zero + slew
-    ch, sh = np.cos(heading), np.sin(heading)
-    ax, ay = stab.slew_axis
-    lateral = spec.geometry.lateral_offset
-    edges = support_edges(stab)
-    start = edges[:, 0]
-    along = edges[:, 1] - start
-    inward = np.stack([-along[:, 1], along[:, 0]], axis=-1) / np.hypot(*along.T)[:, None]
-    shape = (len(edges),) + (1,) * t1.ndim
-
-    def lever(x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
-        return ((x - start[:, 0].reshape(shape)) * inward[:, 0].reshape(shape)
-                + (y - start[:, 1].reshape(shape)) * inward[:, 1].reshape(shape))
-
-    def plan(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return ax + r * ch - lateral * sh, ay + r * sh + lateral * ch
-
-    vx, vy = stab.vehicle_com
-    moments = [stab.vehicle_mass * g * lever(vx, vy) + np.zeros((len(edges), *t1.shape))]
-    load_lever = None
-    for p in mass_points(spec.geometry, spec.lift, t1, t2, d3):
-        d = lever(*plan(p.r))
-        if p.name == "load":
-            load_lever = d
-            moments.append(factor * spec.lift.tool_mass * g * d)
-        elif p.mass:
-            moments.append(p.mass * g * d)
-    stacked = np.stack(moments)
-    assert load_lever is not None
-    return StabilityMoments(np.maximum(stacked, 0.0).sum(axis=0),
-                            np.maximum(-stacked, 0.0).sum(axis=0), load_lever)
-
-
-def stability_payload(m: StabilityMoments, margin: float, factor: float,
-                      gravity: float) -> np.ndarray:
-    """The largest payload [kg] with S ≥ margin·T about every edge (0 where the crane is not
-    stable even without one), the configurations' shape."""
-    a = margin * m.tipping - m.stabilising
-    d = m.load_lever
-    b = factor * gravity * np.where(d < 0.0, -margin * d, -d)
-    return joint_capacity(a, b, np.zeros_like(a), np.full_like(a, np.inf)).min(axis=0)
-
-
-# ------------------------------------------------------------------ structure
-
-def root_station(spec: BoomSpec, link: str) -> float:
-    """Where the link's root section lies along it from its joint [m] (module docstring)."""
-    assert spec.lift is not None
-    act = spec.lift.actuators.get(link)
-    return max(0.0, act.rod_end[0]) if isinstance(act, Cylinder) else 0.0
-
-
-def root_moments(spec: BoomSpec, link: str, factor: float, t1: np.ndarray, t2: np.ndarray,
-                 d3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(M0, b): the bending moment at ``link``'s root section is M0 + b·m [N·m] with payload
-    m [kg] (broadcast configurations; positive: the outboard weight bends the link down)."""
-    assert spec.lift is not None
-    g = spec.lift.gravity
-    t1, t2, d3 = np.broadcast_arrays(*(np.asarray(a, float) for a in (t1, t2, d3)))
-    s = root_station(spec, link)
-    geo = spec.geometry
-    outboard: tuple[str, ...] = ("boom", "jib", "extension", "load")
-    if link == "boom":
-        r_s = geo.pivot_offset + s * np.sin(t1)
-    else:
-        r_s = (geo.pivot_offset + geo.boom_length * np.sin(t1)
-               - geo.jib_joint_offset * np.cos(t1) + s * np.sin(t1 + t2))
-        outboard = outboard[1:]
-    m0 = np.zeros_like(t1)
-    b = np.zeros_like(t1)
-    for p in mass_points(geo, spec.lift, t1, t2, d3):
-        if p.name not in outboard:
-            continue
-        arm = p.r - r_s
-        if p.name == "load":
-            m0 = m0 + factor * spec.lift.tool_mass * g * arm
-            b = factor * g * arm
-        elif p.name != link or (link in spec.lift.links and spec.lift.links[link].com > s):
-            m0 = m0 + p.mass * g * arm
-    return m0, b
-
-
-def structure_allowed(spec: BoomSpec, link: str) -> float:
-    """The root's allowed bending moment f_y W / SF [N·m]."""
-    req = spec.requirements
-    assert req is not None and req.structure is not None
-    sec = req.structure.sections[link]
-    return sec.yield_strength * sec.section_modulus / req.structure.safety_factor
 
 
 # ------------------------------------------------------------------ limits together
@@ -507,58 +366,6 @@ def _needed(values: np.ndarray, valid: np.ndarray) -> float:
     where some height has no reachable extension)."""
     best = np.min(np.where(valid, values, np.inf), axis=1)
     return float(np.max(best))
-
-
-# ------------------------------------------------------------------ cylinder stroke
-
-@dataclass(frozen=True)
-class StrokeCheck:
-    """A cylinder over its joint's range: pin-to-pin lengths [m], the stroke it needs [m], the
-    ratio longest / shortest, the stroke data given (None: derived) and the figure judged:
-    needed / available, at most 1 (single-stage: (stroke + dead length) / shortest length;
-    with data: the larger of closed / shortest and longest / (closed + stroke))."""
-
-    joint: str
-    shortest: float
-    longest: float
-    dead_length: float
-    stroke: float | None
-    closed_length: float | None
-
-    @property
-    def stroke_needed(self) -> float:
-        return self.longest - self.shortest
-
-    @property
-    def ratio(self) -> float:
-        return self.longest / self.shortest
-
-    @property
-    def value(self) -> float:
-        if self.stroke is None or self.closed_length is None:
-            return (self.stroke_needed + self.dead_length) / self.shortest
-        return max(self.closed_length / self.shortest,
-                   self.longest / (self.closed_length + self.stroke))
-
-
-def stroke_checks(spec: BoomSpec) -> tuple[StrokeCheck, ...]:
-    """Each cylinder-driven joint's :class:`StrokeCheck` (none without cylinders)."""
-    if spec.lift is None:
-        return ()
-    cyl = (spec.requirements or RequirementsSpec()).cylinders
-    out = []
-    for joint in ("boom", "jib"):
-        act = spec.lift.actuators.get(joint)
-        if not isinstance(act, Cylinder):
-            continue
-        j = spec.joints[joint]
-        length, _ = CylinderGeometry.of(act).length_lever(
-            np.linspace(j.lower, j.upper, STROKE_SAMPLES))
-        given = cyl.strokes.get(joint)
-        out.append(StrokeCheck(joint, float(length.min()), float(length.max()),
-                               cyl.dead_length, None if given is None else given.stroke,
-                               None if given is None else given.closed_length))
-    return tuple(out)
 
 
 def pin_forces(spec: BoomSpec, checks: tuple[ChartCheck, ...]) -> dict[str, float]:

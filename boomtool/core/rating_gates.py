@@ -17,7 +17,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from boomtool.core import rating
+from boomtool.core import rating, stability, stroke
 from boomtool.core.gate_result import GateResult, gate, not_judged
 from boomtool.core.spec import BoomSpec, Cylinder, RequirementsSpec
 
@@ -77,7 +77,7 @@ def rated_load_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck],
 
 
 def stroke_gate(spec: BoomSpec, limit: float) -> GateResult:
-    checks = rating.stroke_checks(spec)
+    checks = stroke.stroke_checks(spec)
     if not checks:
         return not_judged("stroke", limit, "no cylinder in lift.actuators")
     worst = max(checks, key=lambda c: c.value)
@@ -114,7 +114,7 @@ def stability_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> GateR
         return gate("stability", True, value, margin, "")
     assert worst.stability_where is not None
     z, slew, edge = worst.stability_where
-    a, b = rating.support_edges(req.stability)[edge]
+    a, b = stability.support_edges(req.stability)[edge]
     holds = worst.groups.get("stability", 0.0)
     return gate("stability", False, value, margin,
                 f"at {worst.point.reach:g} m reach, slew {math.degrees(slew):.0f} deg (tip "

@@ -33,7 +33,7 @@ from boomtool.adapters.report.model import (
     sector_text,
 )
 from boomtool.adapters.report.style import FIGURE_WIDTH_IN
-from boomtool.core import rating
+from boomtool.core import rating, stability, stroke
 from boomtool.core.gate_result import GateResult
 from boomtool.core.kinematics import world_xy
 from boomtool.core.loads import utilisation_along
@@ -65,7 +65,7 @@ def not_judged_text(spec: BoomSpec) -> str:
     if spec.requirements is not None:
         return ("The spec has a requirements section but no lift data, so nothing of the data "
                 "sheet could be judged.")
-    if rating.stroke_checks(spec):
+    if stroke.stroke_checks(spec):
         dead = RequirementsSpec().cylinders.dead_length
         return ("The spec has no requirements section, so nothing of its data sheet (rated "
                 "loads, pressure margin, stability, structure) was judged; only the stroke "
@@ -99,7 +99,7 @@ def build_datasheet(spec: BoomSpec, views: Sequence[CycleView], gates: Sequence[
     """The data-sheet section and its figures for ``spec`` (the report's, fitted if it was):
     ``views`` the report's cycles (their simulations give the pressures), ``gates`` the
     verdict's, ``grid`` the report's map grid (:func:`curve_reach_count`)."""
-    strokes = rating.stroke_checks(spec)
+    strokes = stroke.stroke_checks(spec)
     if spec.requirements is None or spec.lift is None:
         table = stroke_table(strokes, {}) if strokes else None
         return DataSheet(False, not_judged_text(spec), stroke_table=table, strokes=strokes), ()
@@ -206,7 +206,7 @@ def chart_table(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> Table:
                   "root stress / allowed"), tuple(rows), note)
 
 
-def stroke_table(strokes: Sequence[rating.StrokeCheck], forces: dict[str, float]) -> Table:
+def stroke_table(strokes: Sequence[stroke.StrokeCheck], forces: dict[str, float]) -> Table:
     """One row per cylinder-driven joint: its pin-to-pin lengths over the joint's range, the
     stroke that needs, the cylinder given (or derived), the figure the stroke gate judges and
     the largest pin force with the rated loads (``forces`` [N] by joint)."""
@@ -259,7 +259,7 @@ def stability_curve(spec: BoomSpec, stab: StabilitySpec, point: ChartPoint,
     assert spec.lift is not None and spec.requirements is not None
     phi = spec.requirements.dynamic_factor
     grid = rating.point_grid(spec, point.reach, point.sector)
-    moments = rating.stability_moments(spec, stab, phi, grid.theta_boom, grid.theta_jib,
+    moments = stability.stability_moments(spec, stab, phi, grid.theta_boom, grid.theta_jib,
                                        grid.d3_grid, grid.slew_grid)
     least = moments.ratio(phi * rated * spec.lift.gravity).min(axis=0)  # over edges
     best = np.max(np.where(grid.valid, least, -np.inf), axis=1)  # the best extension
@@ -280,7 +280,7 @@ def stability_view(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> Stabi
     where = checks[worst].stability_where
     assert where is not None
     curves = tuple(stability_curve(spec, stab, c.point, c.rated) for c in checks)
-    return StabilityView(rating.support_edges(stab), stab.supports, stab.vehicle_com,
+    return StabilityView(stability.support_edges(stab), stab.supports, stab.vehicle_com,
                          stab.slew_axis, stab.margin, curves, worst, where[2])
 
 

@@ -22,9 +22,10 @@ from boomtool.adapters.io.gate_text import gate_value_text
 from boomtool.core.control import SaturationMode
 from boomtool.core.fit import CapacityMap, RatioStats
 from boomtool.core.gates import GATE_MEANING, GateResult
-from boomtool.core.rating import ChartCheck, StrokeCheck
+from boomtool.core.rating import ChartCheck
 from boomtool.core.simulate import SATURATION_REPORT_S, CycleResult
 from boomtool.core.spec import BoomSpec, ChartPoint, Cycle
+from boomtool.core.stroke import StrokeCheck
 
 ReportFormat = Literal["html", "pdf"]
 ScheduleSource = Literal["spec", "fitted", "none"]
