@@ -28,8 +28,8 @@ from boomtool.core.gates import (
     VariantResult,
     apply_enabled,
     evaluate_spec,
-    scenario_rows,
 )
+from boomtool.core.motion_gates import scenario_rows
 from boomtool.core.spec import BoomSpec
 
 

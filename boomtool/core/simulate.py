@@ -145,6 +145,15 @@ class CycleResult:
 
 
 @dataclass(frozen=True)
+class CycleRun:
+    """A standard cycle and its simulation (None with ``error`` when it failed)."""
+
+    cycle: Cycle
+    result: CycleResult | None
+    error: str = ""
+
+
+@dataclass(frozen=True)
 class SimResult:
     boom: str
     mode: SaturationMode

@@ -56,12 +56,11 @@ from boomtool.core.gates import (
     Evaluation,
     evaluate_spec,
     path_capacity,
-    scenario_rows,
-    worst_scenario,
 )
 from boomtool.core.hydraulics import joint_displacement, joint_flows
 from boomtool.core.kinematics import reachable_mask, workspace_envelope
 from boomtool.core.lift import LIFT_JOINTS
+from boomtool.core.motion_gates import scenario_rows, worst_scenario
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import CycleResult, simulate_cycle
 from boomtool.core.spec import (
