@@ -25,12 +25,12 @@ PACKAGE_DIR = Path(__file__).resolve().parent.parent / PACKAGE
 # folder (boomtool/core, boomtool/adapters, boomtool/app), so a new module needs no entry here.
 LAYERS: dict[str, tuple[str, ...]] = {
     # pure: standard library, numpy, scipy and other core modules only; no file I/O
-    # ("boomtool" is the package's __init__: the version)
-    "core": ("boomtool", "boomtool.core", "boomtool.core.*"),
+    "core": ("boomtool.core", "boomtool.core.*"),
     # files, formats and libraries around the core (YAML, URDF, C/ST/A2L, HTML/PDF, Parquet)
     "adapters": ("boomtool.adapters", "boomtool.adapters.*"),
-    # the jobs users run (tune, check, sweep) and the thin command line
-    "application": ("boomtool.app", "boomtool.app.*"),
+    # the jobs users run (tune, check, sweep), the thin command line and the public Python
+    # API ("boomtool" is the package's __init__: it exposes boomtool.app.api lazily)
+    "application": ("boomtool", "boomtool.app", "boomtool.app.*"),
 }
 #: The layers' folders below the package (the layer of each is in LAYERS).
 LAYER_FOLDERS = ("core", "adapters", "app")

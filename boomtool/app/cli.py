@@ -13,9 +13,9 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from boomtool import __version__
 from boomtool.adapters.export.options import TARGETS, ExportOptions
 from boomtool.core.errors import BoomtoolError, SpecError
+from boomtool.core.version import __version__
 
 EXPORT_DEFAULTS = ExportOptions()
 

@@ -29,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.export.package import export_c
 from boomtool.adapters.io.files import StagedFolder, write_atomic
@@ -48,6 +47,7 @@ from boomtool.core.fit import (
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import CycleResult, SimResult, simulate_cycle
 from boomtool.core.spec import BoomSpec
+from boomtool.core.version import __version__
 
 Log = Callable[[str], None]
 BUNDLED_SPEC = "paper-forwarder.yaml"

@@ -38,7 +38,6 @@ import math
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.export.c_code import CPackage
 from boomtool.adapters.export.calibration import cal_segment_bytes
 from boomtool.adapters.export.st import StPackage, provenance_comment, st_comment_text
@@ -53,6 +52,7 @@ from boomtool.core.tables import (
     ScheduleTables,
     q_format_for,
 )
+from boomtool.core.version import __version__
 
 #: ASAP2 data type and record layout name for each storage type.
 A2L_TYPES = {"float32": "FLOAT32_IEEE", "int16": "SWORD"}

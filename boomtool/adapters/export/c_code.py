@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.export.calibration import cal_context
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.templating import render
@@ -31,6 +30,7 @@ from boomtool.core.tables import (
     fixed_tables,
     grid_in_mm,
 )
+from boomtool.core.version import __version__
 
 C_KEYWORDS = {
     "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",

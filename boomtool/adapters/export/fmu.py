@@ -24,13 +24,13 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from boomtool import __version__
 from boomtool.adapters.export.c_code import CPackage, build_c_package
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.io.files import write_atomic
 from boomtool.adapters.templating import render
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
+from boomtool.core.version import __version__
 
 #: Compiler flags of the FMU's binary (the wrapper is C99; only the fmi2 functions are exported).
 FMU_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra",

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.export.c_code import (
     ExportOptions,
     _constants,
@@ -40,6 +39,7 @@ from boomtool.core.control import Controller, PumpModel
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import BoomSpec
 from boomtool.core.tables import TABLE_NAMES, FixedTables, ScheduleTables
+from boomtool.core.version import __version__
 
 #: Where the regenerate command of the shared provenance header gets extra flags.
 _COMMAND_ANCHOR = "boomtool export <spec> -o <dir>"

@@ -17,7 +17,6 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.report import figures
 from boomtool.adapters.report.datasheet import build_datasheet
 from boomtool.adapters.report.model import (
@@ -74,6 +73,7 @@ from boomtool.core.spec import (
     ScheduleSpec,
     TorqueCurve,
 )
+from boomtool.core.version import __version__
 
 #: Cells per axis of the fine grid used for the workspace outline.
 OUTLINE_GRID = 200

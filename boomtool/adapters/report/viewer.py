@@ -216,8 +216,8 @@ def render_viewer_page(payload: dict, title: str, subtitle: str) -> str:
     """The viewer alone as one self-contained HTML page (``boomtool view``)."""
     from markupsafe import Markup
 
-    from boomtool import __version__
     from boomtool.adapters.templating import render
+    from boomtool.core.version import __version__
 
     text, source = viewer_script()
     return render("viewer/page.html.j2", autoescape=True, viewer=payload, viewer_id="viewer",

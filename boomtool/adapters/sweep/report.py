@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from boomtool import __version__
 from boomtool.adapters.io.files import write_atomic
 from boomtool.adapters.report.model import ReportFigure, Table
 from boomtool.adapters.report.style import FIGURE_WIDTH_IN, SEGMENT_COLOURS, plain
 from boomtool.adapters.sweep.sweepfile import SweepDefinition
 from boomtool.core.sweep.pareto import Objective
+from boomtool.core.version import __version__
 
 TEMPLATE = "sweep.html.j2"
 MAX_PANELS = 4      # inputs and objectives per axis of the inputs figure

@@ -20,7 +20,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from boomtool import __version__
 from boomtool.adapters.sweep.sweepfile import SweepDefinition
 from boomtool.adapters.sweep.table import Journal, columns, csv_text, write_table
 from boomtool.app.sweep.evaluate import STAGES, SweepContext, evaluate_variant, spec_value
@@ -32,6 +31,7 @@ from boomtool.core.sweep.space import (
     derived_values,
     grid_variants,
 )
+from boomtool.core.version import __version__
 
 Log = Callable[[str], None]
 Progress = Callable[[int, int], None]
