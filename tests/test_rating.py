@@ -411,3 +411,24 @@ def test_a_thin_boom_fails_structure_and_the_section_it_names_meets_it(truck):
     spec = dataclasses.replace(spec, requirements=dataclasses.replace(spec.requirements,
                                                                      structure=fixed))
     assert _gates(spec, runs)["structure"].passed is True
+
+
+def test_root_bending_against_a_hand_computed_boom(truck):
+    """Massless links, boom horizontal, jib in line (tip at 7 m), the boom cylinder's rod end
+    1 m out: the boom's root section there carries m g (7 − 1) with payload m; the jib's root
+    (its joint, the rod end sits behind it) m g 3. Reported with or without section data."""
+    cyl = Cylinder(base=(-1.0, 0.0), rod_end=(1.0, 0.0), bore=0.1, rod=0.05,
+                   relief_pressure=300e5)
+    jib = Cylinder(base=(-1.0, 0.3), rod_end=(-0.2, 0.1), bore=0.1, rod=0.05,
+                   relief_pressure=300e5)
+    geo = Geometry(1.5, 4.0, 3.0)
+    lift = dataclasses.replace(_massless(geo, cyl), actuators={"boom": cyl, "jib": jib})
+    spec = dataclasses.replace(_point_spec(truck, lift), geometry=geo)
+    q = (np.array(math.pi / 2), np.array(0.0), np.array(0.0))
+    m0, b = structure.root_moments(spec, "boom", 1.0, *q)
+    assert float(m0) == pytest.approx(0.0, abs=1e-9) and float(b) == pytest.approx(9.81 * 6.0)
+    m0, b = structure.root_moments(spec, "jib", 1.0, *q)
+    assert float(b) == pytest.approx(9.81 * 3.0)
+    check = rating.check_point(spec, ChartPoint(reach=7.0, payload=500.0))
+    assert check.utilisation == {} and set(check.bending) == {"boom", "jib"}
+    assert check.bending["boom"] > 0.0

@@ -219,7 +219,8 @@ class ChartCheck:
     every limit together and per group and per limit alone (the worst over the height band and
     the sector, each with the best extension), the limit that sets it, where (tip height [m],
     slew angle [rad]); with the rated payload: the least stability ratio S/T (None without
-    stability data) and each structure's largest utilisation σ·SF/f_y."""
+    stability data), each structure's largest utilisation σ·SF/f_y and each root's bending
+    moment [N·m] (with or without section data; the best extension, the worst height)."""
 
     point: ChartPoint
     rated: float
@@ -232,6 +233,7 @@ class ChartCheck:
     stability_ratio: float | None
     stability_where: tuple[float, float, int] | None
     utilisation: dict[str, float]
+    bending: dict[str, float] = dataclasses.field(default_factory=dict)
 
     @property
     def ratio(self) -> float:
@@ -291,14 +293,17 @@ def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
         _, ratio, (jz, ja) = _best_worst(edge_min, grid.valid)
         jd = int(np.argmax(np.where(grid.valid[jz, :, ja], edge_min[jz, :, ja], -np.inf)))
         where = (float(grid.z[jz]), float(grid.slew[ja]), int(np.argmin(per_edge[:, jz, jd, ja])))
-    utilisation = {}
-    if req.structure is not None:
-        for link in req.structure.sections:
-            m0, b = root_moments(spec, link, phi, grid.theta_boom, grid.theta_jib, grid.d3_grid)
-            u = np.abs(m0 + b * rated) / structure_allowed(spec, link)
+    utilisation, bending = {}, {}
+    sections = req.structure.sections if req.structure is not None else {}
+    for link in ("boom", "jib"):
+        m0, b = root_moments(spec, link, phi, grid.theta_boom, grid.theta_jib, grid.d3_grid)
+        moment = np.abs(m0 + b * rated)
+        bending[link] = -_best_worst(-moment, grid.valid)[1]
+        if link in sections:
+            u = moment / structure_allowed(spec, link)
             utilisation[link] = -_best_worst(-u, grid.valid)[1]
     return ChartCheck(point, rated, lifted, setter, float(grid.z[iz]), float(grid.slew[ia]),
-                      groups, per_limit, ratio, where, utilisation)
+                      groups, per_limit, ratio, where, utilisation, bending)
 
 
 def check_chart(spec: BoomSpec) -> tuple[ChartCheck, ...]:

@@ -179,7 +179,9 @@ def chart_table(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> Table:
     tool = spec.lift.tool_mass
     rows = []
     for c in checks:
-        util = ", ".join(f"{link} {u:.0%}" for link, u in c.utilisation.items())
+        util = ", ".join(f"{link} {c.bending[link] / 1e3:.0f} kN·m"
+                         + (f" ({c.utilisation[link]:.0%})" if link in c.utilisation else "")
+                         for link in c.bending)
         rows.append((f"{c.point.reach:g}", sector_text(c.point.sector), f"{c.rated:.0f}",
                      f"{(c.rated + tool) * c.point.reach / 1e3:.2f}", f"{c.lifted:.0f}",
                      "—" if math.isinf(c.ratio) else f"{c.ratio:.2f}", c.limit,
@@ -190,9 +192,11 @@ def chart_table(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> Table:
     stab = ("" if req.stability is None else
             f" Least S/T: stabilising / tipping moment about the support polygon's edges with "
             f"the rated payload (stability gate, at least {req.stability.margin:g}).")
-    struct = ("" if req.structure is None else
-              f" Root stress: bending stress × safety factor {req.structure.safety_factor:g} / "
-              f"yield at each link's root with the rated payload (structure gate, at most 1).")
+    struct = (" Root bending: the bending moment at each link's root section with the rated "
+              "payload" + ("" if req.structure is None else
+                           f", and in brackets its stress × safety factor "
+                           f"{req.structure.safety_factor:g} / yield (structure gate, at most "
+                           f"100 %)") + ".")
     note = (f"Each point is judged {band} and over its slew sector (every "
             f"{math.degrees(rating.SECTOR_STEP_RAD):g} deg), with the best extension at each: "
             f"lifted is the least over them of the largest payload every limit admits together "
@@ -203,7 +207,7 @@ def chart_table(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> Table:
     return Table("Rated load chart judged",
                  ("reach [m]", "sector", "rated [kg]", "rated moment [t·m]", "lifted [kg]",
                   "lifted / rated", "set by", "tip height [m]", "least S/T",
-                  "root stress / allowed"), tuple(rows), note)
+                  "root bending (of allowed)"), tuple(rows), note)
 
 
 def stroke_table(strokes: Sequence[stroke.StrokeCheck], forces: dict[str, float]) -> Table:
