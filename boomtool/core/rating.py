@@ -293,7 +293,8 @@ def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
         _, ratio, (jz, ja) = _best_worst(edge_min, grid.valid)
         jd = int(np.argmax(np.where(grid.valid[jz, :, ja], edge_min[jz, :, ja], -np.inf)))
         where = (float(grid.z[jz]), float(grid.slew[ja]), int(np.argmin(per_edge[:, jz, jd, ja])))
-    utilisation, bending = {}, {}
+    utilisation: dict[str, float] = {}
+    bending: dict[str, float] = {}
     sections = req.structure.sections if req.structure is not None else {}
     for link in ("boom", "jib"):
         m0, b = root_moments(spec, link, phi, grid.theta_boom, grid.theta_jib, grid.d3_grid)
