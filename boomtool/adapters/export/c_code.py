@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import hashlib
-import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -14,10 +13,10 @@ import numpy as np
 
 from boomtool.adapters.export.calibration import cal_context
 from boomtool.adapters.export.options import ExportOptions
+from boomtool.adapters.export.step_constants import Constant, pump_constants, step_constants
 from boomtool.adapters.templating import render
 from boomtool.core import control
 from boomtool.core.errors import ExportError
-from boomtool.core.hydraulics import CylinderGeometry
 from boomtool.core.schedule import make_schedule
 from boomtool.core.spec import GEOMETRY_OFFSETS, BoomSpec
 from boomtool.core.table_design import design_tables, table_domain
@@ -242,7 +241,7 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
     }
     if fixed is None:
         files[f"{prefix}.c"] = render("c/boom.c.j2", file=f"{prefix}.c",
-                                      c=_constants(spec, tables), pump=_pump(spec), **common)
+                                      c=c_constants(spec, tables), pump=c_pump(spec), **common)
     else:
         axes = {"r": fixed_axis(tables.r, "r"), "z": fixed_axis(tables.z, "z")}
         pow2 = all(a.shift is not None for a in axes.values())
@@ -279,63 +278,27 @@ def package_context(spec: BoomSpec, tables: ScheduleTables, prefix: str, digest:
                        None if model is None else model.flow)
 
 
-def _pump(spec: BoomSpec) -> dict | None:
+def c_literal(value: Constant) -> str | bool:
+    """A step constant (:mod:`boomtool.adapters.export.step_constants`) in C: float32
+    literals (a per-joint tuple as a list), a switch as itself, None as nothing."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, tuple):
+        return ", ".join(c_float(v) for v in value)
+    return c_float(value)
+
+
+def c_constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
+    """The step's constants as C literals, for ``templates/c/boom.c.j2``."""
+    return {key: c_literal(v) for key, v in step_constants(spec, tables).items()}
+
+
+def c_pump(spec: BoomSpec) -> dict | None:
     """The pump model's constants for the C (None without hydraulics)."""
-    model = control.PumpModel.from_spec(spec)
-    if model is None:
+    pump = pump_constants(spec)
+    if pump is None:
         return None
-    types, rows = [], []
-    for entry in model.joints:
-        if isinstance(entry, CylinderGeometry):
-            types.append("1U")
-            rows.append(", ".join(c_float(v) for v in (entry.a, entry.b, entry.gamma0,
-                                                        entry.piston, entry.annulus)))
-        else:
-            types.append("0U")
-            rows.append(", ".join(c_float(v) for v in (entry.pos, entry.neg, 0.0, 0.0, 0.0)))
-    return {"flow": c_float(model.flow), "types": ", ".join(types), "data": rows}
-
-
-def _constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
-    """The step's constants (:class:`boomtool.core.control.ControllerConstants`) and the grid as
-    C float32 literals, for ``templates/c/boom.c.j2``."""
-    k = control.ControllerConstants.from_spec(spec)
-    eps = control.FLOAT32_TOLERANCES
-
-    def many(values: tuple[float, ...]) -> str:
-        return ", ".join(c_float(v) for v in values)
-
-    return {
-        "r0": c_float(tables.r.start), "z0": c_float(tables.z.start),
-        "inv_hr": c_float(1.0 / tables.r.step), "inv_hz": c_float(1.0 / tables.z.step),
-        "d0": c_float(k.column_height), "d1": c_float(k.boom_length),
-        "d2": c_float(k.jib_length),
-        "lower": many(k.lower), "upper": many(k.upper),
-        "speed_pos": many(k.speed_pos), "speed_neg": many(k.speed_neg),
-        "braking": many(k.braking_zone),
-        "gain": c_float(k.tracking_gain),
-        # offsets (docs/control.md): emitted only when the geometry has some, so a zero-offset
-        # spec's C is byte-identical to the paper boom's closed forms
-        "offsets": spec.geometry.has_offsets,
-        "pivot_offset": c_float(spec.geometry.pivot_offset),
-        "jib_joint_offset": c_float(spec.geometry.jib_joint_offset),
-        "tip_normal": c_float(spec.geometry.extension_offset + spec.geometry.tool_normal),
-        "tool_along": c_float(spec.geometry.tool_along),
-        "lateral": (c_float(spec.geometry.lateral_offset)
-                    if spec.geometry.lateral_offset != 0.0 else ""),
-        "singular_sin": c_float(control.SINGULAR_SIN), "creep": c_float(control.CREEP),
-        "min_reach": c_float(control.MIN_REACH),
-        **{name: c_float(value) for name, value in eps.items()},
-        "accel": many(tuple(a if math.isfinite(a) else 0.0 for a in k.accel)),  # 0: none
-        "share": c_float(k.tracking_share),
-        # the tip ramp of control.ramp_command (only with memory; its limits are calibratable)
-        "ramp": k.ramp, "jerk": math.isfinite(k.tip_jerk),
-        # the valve model (control.advance_valves; only with memory; calibratable) and the
-        # dead-band jump (control.valve_commands): emitted only when the spec has them
-        "valve": k.valve_model, "braking_margin": c_float(control.BRAKING_MARGIN),
-        "dead_band": any(k.valve_dead_band),
-        "on_line_scale": c_float(control.ON_LINE_SCALE),
-        "dt_min": c_float(control.DT_MIN), "dt_max": c_float(control.DT_MAX),
-        "range_margin": c_float(control.RANGE_MARGIN),
-        "off_line_weight": c_float(control.OFF_LINE_WEIGHT),
-    }
+    return {"flow": c_float(pump.flow), "types": ", ".join(f"{k}U" for k in pump.kinds),
+            "data": [", ".join(c_float(v) for v in row) for row in pump.rows]}

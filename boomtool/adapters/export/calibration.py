@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from boomtool.adapters.export.step_constants import export_limits
 from boomtool.core.control import ControllerConstants
 from boomtool.core.spec import GEOMETRY_OFFSETS, JOINT_NAMES, BoomSpec
 from boomtool.core.tables import ScheduleTables
@@ -105,11 +106,11 @@ def calibration_params(spec: BoomSpec, pump_flow: float | None) -> list[CalParam
         _per_joint(spec, "speed_neg", "largest speed in the negative direction (> 0)",
                    k.speed_neg, speed_unit, speed_limits),
         _per_joint(spec, "accel", "largest speed change per second, both directions (0: no "
-                   "acceleration limit)", [a if math.isfinite(a) else 0.0 for a in k.accel],
+                   "acceleration limit)", export_limits(k.accel),
                    accel_unit, accel_limits),
         _per_joint(spec, "decel", "largest speed decrease per second (ramp-down, braking "
                    "before the limits; 0: the same as accel)",
-                   [d if math.isfinite(d) else 0.0 for d in k.decel], accel_unit, accel_limits),
+                   export_limits(k.decel), accel_unit, accel_limits),
         _per_joint(spec, "braking", "braking zone: width before a limit where the speed "
                    "limit tapers to 0", k.braking_zone, pos_unit, zone_limits),
         _per_joint(spec, "lower", "software lower position limit (model convention)",

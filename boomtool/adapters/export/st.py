@@ -23,8 +23,6 @@ import numpy as np
 
 from boomtool.adapters.export.c_code import (
     ExportOptions,
-    _constants,
-    _pump,
     bound_description,
     build_tables,
     c_identifier,
@@ -34,6 +32,7 @@ from boomtool.adapters.export.c_code import (
     options_digest,
 )
 from boomtool.adapters.export.calibration import CalParam, calibration_params
+from boomtool.adapters.export.step_constants import Constant, pump_constants, step_constants
 from boomtool.adapters.templating import render
 from boomtool.core.control import Controller, PumpModel
 from boomtool.core.errors import ExportError
@@ -170,9 +169,16 @@ def render_st(tables: ScheduleTables, prefix: str, boom_name: str, digest: str,
     )
 
 
-def _st_literals(c_text: str) -> str:
-    """A C export constant (``1.5f`` or a list ``a, b, c``) as the same REAL literals."""
-    return ", ".join(st_real(float(v.strip().rstrip("fU"))) for v in c_text.split(","))
+def st_literal(value: Constant) -> str | bool:
+    """A step constant (:mod:`boomtool.adapters.export.step_constants`) in ST: REAL literals
+    (a per-joint tuple as a list), a switch as itself, None as nothing."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, tuple):
+        return ", ".join(st_real(v) for v in value)
+    return st_real(value)
 
 
 #: The step's calibratable VAR_INPUTs in declaration order (names of
@@ -221,18 +227,18 @@ def parameter_list(spec: BoomSpec, pkg: StPackage) -> str:
 
 
 def step_context(spec: BoomSpec, tables: ScheduleTables) -> dict:
-    """The step template's constants: the float C export's (:func:`c_code._constants`,
-    :func:`c_code._pump` and the calibratables of :func:`st_calibratables`), so both steps
-    use the same binary32 values, as REAL literals."""
-    c = {key: (_st_literals(value) if isinstance(value, str) and value else value)
-         for key, value in _constants(spec, tables).items()}
+    """The step template's constants: the float C export's
+    (:func:`boomtool.adapters.export.step_constants.step_constants` and
+    :func:`~boomtool.adapters.export.step_constants.pump_constants`) and the calibratables of
+    :func:`st_calibratables`, so both steps use the same binary32 values, as REAL literals."""
+    c = {key: st_literal(value) for key, value in step_constants(spec, tables).items()}
     c["dt"] = st_real(Controller.dt)  # the default control period
     for param in st_calibratables(spec):
         c[param.name] = ", ".join(st_real(v) for v in param.values)
-    pump = _pump(spec)
-    if pump is not None:
-        pump = {"types": ", ".join(v.strip().rstrip("U") for v in pump["types"].split(",")),
-                "data": [_st_literals(row) for row in pump["data"]]}
+    model = pump_constants(spec)
+    pump = None if model is None else {
+        "types": ", ".join(str(k) for k in model.kinds),
+        "data": [", ".join(st_real(v) for v in row) for row in model.rows]}
     return {"c": c, "pump": pump}
 
 
