@@ -5,7 +5,7 @@ law that brakes on the measured position (control.braking: measured) and under t
 
 Run: python benchmarks/bench_valve_law.py [--scenarios full|quick]
 Prints per gate the value and pass/fail of both laws (about a minute for both, full battery).
-The figures docs/control.md, README.md and NOTES.md quote come from here.
+The figures docs/control.md, README.md and docs/history.md quote come from here.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ Limits (documented in docs/spec-format.md and docs/export.md):
   default 1 ms step.
 - a fit works on at most :data:`MAX_FIT_CELLS` capacity-map cells summed over the schedules it
   fits (``--grid`` squared, times one plus the ``--tradeoff`` speeds; each trade-off speed is a
-  fit of its own): a 200 x 200 circle fit took 5-7 s on a quiet 2-core machine (NOTES.md) and
+  fit of its own): a 200 x 200 circle fit took 5-7 s on a quiet 2-core machine (docs/history.md) and
   about three times that on a loaded one; time grows with the cells.
 - an export's tables hold at most :data:`MAX_TABLE_NODES` nodes each (the default 64 KiB float32
   cap holds 5,461): the jump-cell scan and the minimax LP work on about 150 sub-samples per node.
