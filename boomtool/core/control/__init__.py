@@ -32,7 +32,7 @@ for the computation, raises the ``singular`` flag and still returns bounded, fin
 
 from __future__ import annotations
 
-from boomtool.core.control.batch import (  # noqa: F401
+from boomtool.core.control.batch import (
     FLOAT32_TOLERANCES,
     _batch_rows,
     _both,
@@ -49,7 +49,7 @@ from boomtool.core.control.batch import (  # noqa: F401
     _tapers,
     control_steps,
 )
-from boomtool.core.control.boxes import (  # noqa: F401
+from boomtool.core.control.boxes import (
     _at_limit,
     _blocked,
     _box,
@@ -57,7 +57,7 @@ from boomtool.core.control.boxes import (  # noqa: F401
     braking_speed,
     reachable_speeds,
 )
-from boomtool.core.control.constants import (  # noqa: F401
+from boomtool.core.control.constants import (
     _INF,
     AT_LIMIT,
     BRAKING_MARGIN,
@@ -75,14 +75,14 @@ from boomtool.core.control.constants import (  # noqa: F401
     SINGULAR_SIN,
     SaturationMode,
 )
-from boomtool.core.control.controller import (  # noqa: F401
+from boomtool.core.control.controller import (
     Controller,
     ControllerConstants,
     PumpModel,
     _valve_model,
     speed_box,
 )
-from boomtool.core.control.law import (  # noqa: F401
+from boomtool.core.control.law import (
     _planar_law,
     _planar_law_offsets,
     cartesian_to_cylindrical,
@@ -90,7 +90,7 @@ from boomtool.core.control.law import (  # noqa: F401
     planar_law,
     shape_deflection,
 )
-from boomtool.core.control.saturation import (  # noqa: F401
+from boomtool.core.control.saturation import (
     _FREE_AND_OTHERS,
     _alpha,
     _line_rows,
@@ -103,7 +103,7 @@ from boomtool.core.control.saturation import (  # noqa: F401
     pump_half_planes,
     saturate,
 )
-from boomtool.core.control.state import (  # noqa: F401
+from boomtool.core.control.state import (
     StepResult,
     StepState,
     _new_result,
@@ -111,7 +111,77 @@ from boomtool.core.control.state import (  # noqa: F401
     undelivered,
     valve_commands,
 )
-from boomtool.core.control.step import (  # noqa: F401
+from boomtool.core.control.step import (
     control_step,
     ramp_command,
 )
+
+__all__ = [
+    "AT_LIMIT",
+    "BRAKING_MARGIN",
+    "CREEP",
+    "DT_MAX",
+    "DT_MIN",
+    "FEASIBLE_EPS",
+    "FLOAT32_TOLERANCES",
+    "MIN_REACH",
+    "NULL_EPS",
+    "OFF_LINE_WEIGHT",
+    "ON_LINE_SCALE",
+    "PARALLEL_EPS",
+    "RANGE_MARGIN",
+    "SATURATION_MODES",
+    "SINGULAR_SIN",
+    "_FREE_AND_OTHERS",
+    "_INF",
+    "Controller",
+    "ControllerConstants",
+    "PumpModel",
+    "SaturationMode",
+    "StepResult",
+    "StepState",
+    "_Plane",
+    "_alpha",
+    "_at_limit",
+    "_batch_rows",
+    "_blocked",
+    "_both",
+    "_box",
+    "_braking_distance",
+    "_braking_speeds",
+    "_displacements",
+    "_exact_rows",
+    "_line_rows",
+    "_math",
+    "_max",
+    "_min",
+    "_new_result",
+    "_planar_law",
+    "_planar_law_offsets",
+    "_pump_rows",
+    "_pump_shrink",
+    "_schedule_rows",
+    "_speed_boxes",
+    "_tapers",
+    "_uniform",
+    "_valve_model",
+    "advance_valves",
+    "box_least_squares",
+    "braking_speed",
+    "cartesian_to_cylindrical",
+    "control_step",
+    "control_steps",
+    "exact_saturation",
+    "jacobian_rows",
+    "line_saturation",
+    "paper_saturation",
+    "planar_law",
+    "pump_half_planes",
+    "ramp_command",
+    "reachable_speeds",
+    "saturate",
+    "shape_deflection",
+    "speed_box",
+    "undelivered",
+    "valve_commands",
+]
