@@ -300,13 +300,14 @@ def _numbers(reader: Reader, element: etree._Element | None, attr: str, path: st
         return None
     text = element.get(attr) or ""
     full = f"{path}.{attr}"
+    what = "a number" if count == 1 else f"{count} numbers separated by spaces"
     try:
         values = [float(x) for x in text.split()]
     except ValueError:
-        reader.problem(full, text, f"must be {count} numbers separated by spaces")
+        reader.problem(full, text, f"must be {what}")
         return None
     if len(values) != count:
-        reader.problem(full, text, f"must be {count} numbers separated by spaces")
+        reader.problem(full, text, f"must be {what}")
         return None
     if not all(math.isfinite(v) for v in values):
         reader.problem(full, text, "must be finite numbers (no NaN or infinity)")
