@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 from pathlib import Path
 
 import pytest
@@ -49,15 +50,38 @@ def _sil_cache(tmp_path_factory):
         os.environ["BOOMTOOL_CACHE_DIR"] = before
 
 
+#: CI (.ci/run) installs every system tool the tests use and sets this: there a missing tool
+#: fails its tests instead of skipping them, so a green CI proves every test ran.
+REQUIRE_TOOLS = os.environ.get("BOOMTOOL_REQUIRE_TOOLS") == "1"
+
+
+def missing_tool(reason: str) -> None:
+    """Skip the test with ``reason`` (a fresh machine without the tool: README's apt-get line
+    installs it), or fail with it where BOOMTOOL_REQUIRE_TOOLS=1 (CI)."""
+    if REQUIRE_TOOLS:
+        pytest.fail(reason, pytrace=False)
+    pytest.skip(reason)
+
+
+def require_tool(name: str, package: str) -> str:
+    """The path of the system tool ``name`` a test needs (:func:`missing_tool` when absent)."""
+    import shutil
+
+    path = shutil.which(name)
+    if path is None:
+        missing_tool(f"{name} not found: install it with `apt-get install -y {package}` "
+                     f"(.ci/run does)")
+    assert path is not None
+    return path
+
+
 @pytest.fixture
 def require_compiler() -> None:
-    """A C compiler is required, not optional (CI installs gcc): missing, a test fails with
-    the reason rather than skip and prove nothing."""
+    """A C compiler (cc, gcc or clang; :func:`missing_tool` when there is none)."""
     from boomtool.adapters import sil
 
     if not sil.available():
-        pytest.fail("no C compiler (cc, gcc or clang) on PATH: apt-get install -y gcc",
-                    pytrace=False)
+        missing_tool("no C compiler (cc, gcc or clang) on PATH: apt-get install -y gcc")
 
 
 @pytest.fixture(scope="session")

@@ -177,3 +177,17 @@ def test_readme_test_command_is_what_ci_runs():
     commands = [c.strip() for c in block.strip().split("&&")]
     assert len(commands) == 2 and any("pytest" in c for c in commands)
     assert [c for c in commands if c not in ci_lines] == []
+
+
+def test_a_missing_tool_skips_with_its_reason_and_fails_where_ci_requires_it(monkeypatch):
+    """Issue 30: a fresh machine without a system tool skips its tests with the reason (the
+    apt-get line to run); CI sets BOOMTOOL_REQUIRE_TOOLS=1 so there nothing is skipped."""
+    from . import conftest
+
+    monkeypatch.setattr(conftest, "REQUIRE_TOOLS", False)
+    with pytest.raises(pytest.skip.Exception, match="apt-get install -y nothere-pkg"):
+        conftest.require_tool("nothere-tool-xyz", "nothere-pkg")
+    monkeypatch.setattr(conftest, "REQUIRE_TOOLS", True)
+    with pytest.raises(pytest.fail.Exception, match="nothere-tool-xyz not found"):
+        conftest.require_tool("nothere-tool-xyz", "nothere-pkg")
+    assert "BOOMTOOL_REQUIRE_TOOLS=1" in (conftest.ROOT / ".ci" / "run").read_text()

@@ -38,7 +38,7 @@ from boomtool.core.tables import (
     law_lookup,
 )
 
-from .conftest import BOOMS, PAPER, console_script
+from .conftest import BOOMS, PAPER, console_script, require_tool
 from .test_urdf import urdf_tip
 
 TRUCK = BOOMS / "truck-loader.yaml"
@@ -211,8 +211,7 @@ def test_fast_math_is_refused_and_cxx_links(truck, tmp_path):
                                "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
         assert done.returncode != 0
         assert "removes the NaN guards" in done.stderr
-    gxx = shutil.which("g++")
-    assert gxx is not None, "g++ is needed for the extern \"C\" check"
+    gxx = require_tool("g++", "g++")  # the extern "C" check
     objs = []
     for src in _package_sources(out, prefix):
         obj = tmp_path / (src.stem + ".o")
@@ -268,8 +267,7 @@ def _categories() -> dict[str, str]:
 @pytest.mark.slow  # cppcheck's MISRA addon: ~3.5 s of the test per case plus cppcheck's own CPU
 @pytest.mark.parametrize("storage,pow2", [("float32", False), ("int16", False), ("int16", True)])
 def test_misra_no_required_or_mandatory_findings(tmp_path, storage, pow2):
-    cppcheck = shutil.which("cppcheck")
-    assert cppcheck is not None, "cppcheck is needed (apt-get install cppcheck)"
+    cppcheck = require_tool("cppcheck", "cppcheck")
     spec = load_spec(PAPER)
     res = export_c(spec, tmp_path, storage=storage, pow2_spacing=pow2, **SMALL)
     done = subprocess.run([cppcheck, "--addon=misra", "--std=c99", "--quiet",

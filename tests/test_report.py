@@ -44,7 +44,7 @@ from boomtool.adapters.report.pdf import page_plan, render_pdf
 from boomtool.app.cli import cli
 from boomtool.core.errors import SimulationError
 
-from .conftest import BOOMS, PAPER
+from .conftest import BOOMS, PAPER, require_tool
 
 NOW = datetime(2024, 5, 1, 12, 30, tzinfo=timezone.utc)
 EVIL = "<script>alert(1)</script>"
@@ -52,11 +52,7 @@ SHOTS = os.environ.get("BOOMTOOL_REPORT_SHOTS")
 
 
 def _tool(name: str, package: str) -> str:
-    path = shutil.which(name)
-    if path is None:
-        pytest.fail(f"{name} not found: install it with `apt-get install -y {package}` "
-                    f"(.ci/run does)", pytrace=False)
-    return path
+    return require_tool(name, package)
 
 
 def _spec(mapping: dict, source: str = "<test>"):
