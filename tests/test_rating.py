@@ -432,3 +432,14 @@ def test_root_bending_against_a_hand_computed_boom(truck):
     check = rating.check_point(spec, ChartPoint(reach=7.0, payload=500.0))
     assert check.utilisation == {} and set(check.bending) == {"boom", "jib"}
     assert check.bending["boom"] > 0.0
+
+
+def test_a_chart_point_out_of_reach_fails_rated_load_saying_so(truck):
+    chart = (*truck.requirements.load_chart, ChartPoint(reach=15.0, payload=100.0))
+    spec = dataclasses.replace(truck, requirements=dataclasses.replace(truck.requirements,
+                                                                      load_chart=chart))
+    gates = _gates(spec)
+    g = gates["rated_load"]
+    assert g.passed is False and "cannot reach 15 m" in g.message, g.message
+    # the other gates judge the points the tip reaches, not the unreachable one as 0
+    assert gates["stability"].passed is True and gates["structure"].passed is True

@@ -234,6 +234,8 @@ class ChartCheck:
     stability_where: tuple[float, float, int] | None
     utilisation: dict[str, float]
     bending: dict[str, float] = dataclasses.field(default_factory=dict)
+    #: the tip heights of the band the point cannot be reached at within the joint limits [m]
+    unreachable: tuple[float, ...] = ()
 
     @property
     def ratio(self) -> float:
@@ -303,8 +305,10 @@ def check_point(spec: BoomSpec, point: ChartPoint) -> ChartCheck:
         if link in sections:
             u = moment / structure_allowed(spec, link)
             utilisation[link] = -_best_worst(-u, grid.valid)[1]
+    missing = tuple(float(z) for z, ok in zip(grid.z, np.any(grid.valid[:, :, 0], axis=1),
+                                              strict=True) if not ok)
     return ChartCheck(point, rated, lifted, setter, float(grid.z[iz]), float(grid.slew[ia]),
-                      groups, per_limit, ratio, where, utilisation, bending)
+                      groups, per_limit, ratio, where, utilisation, bending, missing)
 
 
 def check_chart(spec: BoomSpec) -> tuple[ChartCheck, ...]:

@@ -60,6 +60,18 @@ def rated_load_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck],
         return not_judged("rated_load", limit, "no lift section (actuators and masses)")
     if not checks:
         return not_judged("rated_load", limit, "no requirements.load_chart in the spec")
+    out_of_reach = [c for c in checks if c.unreachable]
+    if out_of_reach:
+        c = out_of_reach[0]
+        heights = (", ".join(f"{z:g}" for z in c.unreachable) if len(c.unreachable) <= 3 else
+                   f"{c.unreachable[0]:g}..{c.unreachable[-1]:g} ({len(c.unreachable)} heights)")
+        return gate("rated_load", False, 0.0, limit,
+                    f"the chart promises {c.rated:.0f} kg at {c.point.reach:g} m reach, but the "
+                    f"tip cannot reach {c.point.reach:g} m at tip height {heights} m within the "
+                    f"joint limits (requirements.height_band and the chart's reaches must lie "
+                    f"in the workspace)"
+                    + (f"; also {len(out_of_reach) - 1} more point(s)"
+                       if len(out_of_reach) > 1 else ""))
     worst = min(checks, key=lambda c: c.group_ratio("pressure"))
     value = worst.group_ratio("pressure")
     if value >= limit:
@@ -107,7 +119,10 @@ def stability_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck]) -> GateR
     margin = req.stability.margin
     if not checks:
         return not_judged("stability", margin, "no requirements.load_chart to judge it with")
-    judged = [c for c in checks if c.stability_ratio is not None]
+    judged = [c for c in checks if c.stability_ratio is not None and not c.unreachable]
+    if not judged:
+        return not_judged("stability", margin, "no chart point the tip reaches (rated_load "
+                          "says which)")
     worst = min(judged, key=lambda c: c.stability_ratio or 0.0)
     value = float(worst.stability_ratio or 0.0)
     if value >= margin:
@@ -133,8 +148,12 @@ def structure_gate(spec: BoomSpec, checks: Sequence[rating.ChartCheck], runs: Se
         return not_judged("structure", limit, "no requirements.structure in the spec")
     if not checks:
         return not_judged("structure", limit, "no requirements.load_chart to judge it with")
-    worst_link, where, value, point = "", "", -math.inf, checks[0]
-    for c in checks:
+    reached = [c for c in checks if not c.unreachable]
+    if not reached:
+        return not_judged("structure", limit, "no chart point the tip reaches (rated_load "
+                          "says which)")
+    worst_link, where, value, point = "", "", -math.inf, reached[0]
+    for c in reached:
         for link, u in c.utilisation.items():
             if u > value:
                 worst_link, where, value, point = link, _where(c), u, c
