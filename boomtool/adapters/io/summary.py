@@ -40,8 +40,30 @@ def spec_summary(spec: BoomSpec, urdf_notes: tuple[str, ...] = ()) -> dict:
         "lift_data": spec.lift is not None,
         "schedule": spec.schedule.type if spec.schedule is not None else None,
         "cycles": [c.name for c in spec.cycles],
+        "requirements": _requirements(spec),
         **({"urdf": list(urdf_notes)} if urdf_notes else {}),
     }
+
+
+def _requirements(spec: BoomSpec) -> list[str]:
+    """What the spec's data sheet holds (the data-sheet gates judge it), as short phrases."""
+    req = spec.requirements
+    if req is None:
+        return []
+    out = []
+    if req.load_chart:
+        reaches = sorted({p.reach for p in req.load_chart})
+        out.append(f"load chart {len(req.load_chart)} point(s), {reaches[0]:g}..{reaches[-1]:g}"
+                   f" m")
+    out.append(f"dynamic factor {req.dynamic_factor:g}")
+    if req.stability is not None:
+        out.append(f"stability on {len(req.stability.supports)} supports, margin "
+                   f"{req.stability.margin:g}")
+    if req.structure is not None:
+        out.append(f"structure: {', '.join(req.structure.sections)}")
+    if req.cylinders.strokes:
+        out.append(f"strokes: {', '.join(req.cylinders.strokes)}")
+    return out
 
 
 def format_summary(summary: dict) -> str:
@@ -64,6 +86,8 @@ def format_summary(summary: dict) -> str:
         f"cycles: {', '.join(summary['cycles']) or 'none'}",
     ]
     lines.append("  " + "; ".join(extras))
+    if summary.get("requirements"):
+        lines.append("  requirements: " + "; ".join(summary["requirements"]))
     offsets = {k: v for k, v in summary["geometry_m"].items() if k in GEOMETRY_OFFSETS}
     if offsets:
         lines.append("  offsets: " + ", ".join(f"{k.replace('_', ' ')} {v:.4g} m"
