@@ -56,9 +56,14 @@ def paper_result(booms_serial):
 def test_paper_boom_fails_the_motion_gates_and_the_export_tolerance(paper_result):
     # the paper's boom has no acceleration limits and no valve model: pushed into its stops
     # it arrives at full speed, and on slower valves too; and its one-circle schedule (a
-    # 1.4 m band) cannot be tabulated to 5 mm in 64 KiB
+    # 1.4 m band) cannot be tabulated to 5 mm in 64 KiB; its data sheet: the reconstructed
+    # boom cylinder needs 4.67:1 over the paper's 115 deg (stroke), and its unramped speed
+    # steps overload the actuators (pressure_margin: docs/datasheet.md)
     failed = [g.gate for g in paper_result.gates if g.passed is False]
-    assert failed == ["end_stop_speed", "accel_limits", "robust", "export_tolerance"], failed
+    assert failed == ["pressure_margin", "stroke", "end_stop_speed", "accel_limits", "robust",
+                      "export_tolerance"], failed
+    assert "4.67:1" in gate(paper_result, "stroke").message
+    assert "carrying the rated payload" in gate(paper_result, "pressure_margin").message
     assert "slew, boom, jib, extension: no acceleration limit" in gate(
         paper_result, "accel_limits").message
     assert "scenario end-stop-" in gate(paper_result, "end_stop_speed").message
@@ -348,10 +353,12 @@ def test_junit_counts_and_cli(tmp_path):
                                                           "speed_rad_per_s: 0"))
     junit = tmp_path / "out.xml"
     loose = tmp_path / "gate.yaml"  # the paper's circles tabulate to 7.4 mm in 64 KiB
-    # the paper boom has no acceleration limits: its motion gates are turned off here, so
-    # that one variant passes its gates
+    # the paper boom has no acceleration limits (and a reconstructed boom cylinder it cannot
+    # have): its motion gates and those two data-sheet gates are turned off here, so that one
+    # variant passes its gates
     loose.write_text("defaults: {export_tolerance_mm: 8}\nvariants:\n  paper-forwarder:\n"
-                     "    gates: {end_stop_speed: false, accel_limits: false, robust: false}\n")
+                     "    gates: {end_stop_speed: false, accel_limits: false, robust: false,\n"
+                     "            pressure_margin: false, stroke: false}\n")
     result = CliRunner().invoke(cli, ["check", str(PAPER), str(bad), "--junit", str(junit),
                                       "--criteria", str(loose), "--scenarios", "quick"])
     assert result.exit_code == 1
@@ -362,7 +369,7 @@ def test_junit_counts_and_cli(tmp_path):
                                                "broken"]
     gate_suites = [suites[0], suites[2]]
     assert all(len(s.findall("testcase")) == len(core_gates.GATES) for s in gate_suites)
-    assert suites[0].get("failures") == "0" and suites[0].get("skipped") == "3"
+    assert suites[0].get("failures") == "0" and suites[0].get("skipped") == "5"
     assert int(suites[2].get("failures")) == len(core_gates.GATES)
     # the scenario suite: one testcase per scenario of each kind, on two plants
     from boomtool.core.scenarios import KINDS

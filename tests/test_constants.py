@@ -11,6 +11,7 @@ import pytest
 
 from boomtool.adapters.export import c_code
 from boomtool.adapters.export.calibration import calibration_params
+from boomtool.adapters.export.step_constants import export_limits
 from boomtool.adapters.io.loader import load_spec
 from boomtool.core import control
 from boomtool.core.control import Controller, ControllerConstants
@@ -65,17 +66,18 @@ def test_python_and_exports_use_the_same_constants(path):
     assert k.tracking_gain == spec.control.tracking_gain
     assert (k.pump is None) == (spec.hydraulics is None)
 
-    c = c_code._constants(spec, _tables())
-    f32 = [float(np.float32(v)) for v in k.lower]
-    assert _floats(c["lower"]) == f32
-    assert _floats(c["speed_neg"]) == [float(np.float32(v)) for v in k.speed_neg]
-    assert _floats(c["accel"]) == [float(np.float32(a)) if math.isfinite(a) else 0.0
-                                   for a in k.accel]
-    assert _floats(c["gain"]) == [float(np.float32(k.tracking_gain))]
+    c = c_code.c_constants(spec, _tables())
+    assert _floats(c["d1"]) == [float(np.float32(k.boom_length))]
+    assert _floats(c["d2"]) == [float(np.float32(k.jib_length))]
+    # limits, speeds, ramps and gains are calibratables (the data file), not constants
+    assert not {"lower", "upper", "speed_pos", "speed_neg", "accel", "gain", "share"} & set(c)
     assert c["ramp"] == k.ramp
     assert _floats(c["null_eps"]) == [float(np.float32(control.FLOAT32_TOLERANCES["null_eps"]))]
 
     params = {p.name: p.values for p in calibration_params(spec, None)}
+    # "no limit" is the core's infinity and the exports' 0, converted in one place
+    assert tuple(params["accel"]) == tuple(a if math.isfinite(a) else 0.0 for a in k.accel)
+    assert tuple(params["accel"]) == export_limits(k.accel)
     assert params["speed_pos"] == k.speed_pos
     assert params["upper"] == k.upper
     assert params["braking"] == k.braking_zone

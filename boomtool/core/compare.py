@@ -76,10 +76,11 @@ def travel(run: CycleResult) -> dict[str, float]:
     return {name: float(np.sum(np.abs(np.diff(q[:, i])))) for i, name in enumerate(JOINT_NAMES)}
 
 
-def capacity_fn(spec: BoomSpec):
+def capacity_fn(spec: BoomSpec) -> bounds.CapacityFn:
     """(r, z, d3) arrays -> capacity ratio, for the bound's capacity floor."""
     def fn(r: np.ndarray, z: np.ndarray, d3: np.ndarray) -> np.ndarray:
-        return np.nan_to_num(point_capacity_ratio(spec, r, z, d3), nan=0.0)
+        ratio: np.ndarray = np.nan_to_num(point_capacity_ratio(spec, r, z, d3), nan=0.0)
+        return ratio
     return fn
 
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import reprlib
 import unicodedata
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -100,12 +102,14 @@ class BoomtoolError(Exception):
         self.what = what
         self.value = value
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Callable[..., BoomtoolError],
+                                  tuple[type[BoomtoolError], tuple[Any, ...], dict[str, Any]]]:
         # rebuilt without calling __init__, so subclasses' fields survive a process pool
         return _rebuild, (type(self), self.args, self.__dict__)
 
 
-def _rebuild(cls: type[BoomtoolError], args: tuple, state: dict) -> BoomtoolError:
+def _rebuild(cls: type[BoomtoolError], args: tuple[Any, ...], state: dict[str, Any]
+             ) -> BoomtoolError:
     error = cls.__new__(cls)
     error.args = args
     error.__dict__.update(state)

@@ -55,7 +55,8 @@ class CapacityMap:
     @property
     def scored(self) -> np.ndarray:
         """Cells that count in capacity ratios: reachable and able to hold a payload."""
-        return np.isfinite(self.optimal_capacity) & (self.optimal_capacity > 0)
+        scored: np.ndarray = np.isfinite(self.optimal_capacity) & (self.optimal_capacity > 0)
+        return scored
 
 
 def map_grid(spec: BoomSpec, nr: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
@@ -170,7 +171,8 @@ class RatioEvaluator:
         i0 = np.minimum(np.floor(x).astype(int), self.d3_values.size - 2)
         w = x - i0
         cap = (1.0 - w) * self.cap[self._rows, i0] + w * self.cap[self._rows, i0 + 1]
-        return np.minimum(cap / self.best, 1.0)
+        ratios: np.ndarray = np.minimum(cap / self.best, 1.0)
+        return ratios
 
     def of_schedule(self, schedule: Schedule) -> np.ndarray:
         if isinstance(schedule, CircleZonesSchedule):  # the fit's objective: d3 only, fast
@@ -188,7 +190,9 @@ def circle_d3(spec: CircleSchedule, r: np.ndarray, z: np.ndarray) -> np.ndarray:
     p = np.where(upper, 0.5 * (u.rho_max + u.rho_min), 0.5 * (lo.rho_max + lo.rho_min))
     q = np.where(upper, 0.5 * (u.rho_max - u.rho_min), 0.5 * (lo.rho_max - lo.rho_min))
     t = np.clip((rho - p) / q, -1.0, 1.0)
-    return spec.d3_low + (spec.d3_high - spec.d3_low) * 0.5 * (1.0 + t * (1.5 - 0.5 * t * t))
+    d3: np.ndarray = (spec.d3_low
+                      + (spec.d3_high - spec.d3_low) * 0.5 * (1.0 + t * (1.5 - 0.5 * t * t)))
+    return d3
 
 
 @dataclass(frozen=True)
@@ -312,7 +316,9 @@ def _round_schedule(s: CircleSchedule) -> CircleSchedule:
     """Round to 0.1 mm so the tuned spec reads well and reloads exactly."""
     def r4(v: float) -> float:
         return round(v, 4)
-    zone = lambda z: CircleZone(r4(z.r_centre), r4(z.rho_min), r4(z.rho_max))  # noqa: E731
+
+    def zone(z: CircleZone) -> CircleZone:
+        return CircleZone(r4(z.r_centre), r4(z.rho_min), r4(z.rho_max))
     upper, lower = zone(s.upper), zone(s.lower)
     # keep the shared band ends exact after rounding
     lower = CircleZone(lower.r_centre, r4(upper.r_centre + upper.rho_min - lower.r_centre),
@@ -356,7 +362,7 @@ def lipschitz_limit(values: np.ndarray, hr: float, hz: float, g_max: float,
                     iterations: int = 200) -> np.ndarray:
     """Project a grid onto |Δ| ≤ g_max·h between neighbours, symmetrically: alternately lower
     each node to its neighbours' upper envelope and raise it to their lower envelope."""
-    v = values.copy()
+    v: np.ndarray = values.copy()
     for _ in range(iterations):
         before = v.copy()
         for axis, h in ((0, hr), (1, hz)):

@@ -52,6 +52,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -59,10 +60,11 @@ from boomtool.core.backend import StepBackend
 from boomtool.core.cycles import standard_cycles
 from boomtool.core.errors import BoomtoolError
 from boomtool.core.fit import CapacityMap
-from boomtool.core.gate_result import GateResult
+from boomtool.core.gate_result import GateResult as GateResult  # re-exported
 from boomtool.core.gate_result import gate as _gate
 from boomtool.core.kinematics import elbow_angle
-from boomtool.core.motion_gates import _THRESHOLD_KEY, MOTION_GATES, MOTION_THRESHOLDS, motion_gates
+from boomtool.core.motion_gates import _THRESHOLD_KEY, MOTION_THRESHOLDS, motion_gates
+from boomtool.core.motion_gates import MOTION_GATES as MOTION_GATES  # re-exported
 from boomtool.core.plant import ValveDynamics, controller_spec
 from boomtool.core.rating_gates import (
     DEFAULT_RATING_THRESHOLDS,
@@ -74,11 +76,12 @@ from boomtool.core.scenarios import (
     BatteryResult,
     run_battery,
 )
-from boomtool.core.simulate import CycleResult, CycleRun, simulate_cycle
+from boomtool.core.simulate import CycleResult, simulate_cycle
+from boomtool.core.simulate import CycleRun as CycleRun  # re-exported
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
 
 #: Makes and verifies an export of a spec at the thresholds: its ``summary()``, or the error text.
-Exporter = Callable[[BoomSpec, Mapping[str, float]], Mapping | str]
+Exporter = Callable[[BoomSpec, Mapping[str, float]], Mapping[str, Any] | str]
 
 GATES: tuple[str, ...] = ("valid", "capacity_mean", "capacity_p5", "capacity_path",
                           *RATING_GATES, "cycles",
@@ -152,7 +155,7 @@ class VariantResult:
     path: str
     gates: tuple[GateResult, ...]
     warnings: tuple[str, ...] = ()
-    scenarios: tuple[dict, ...] = ()
+    scenarios: tuple[dict[str, Any], ...] = ()
     #: the control step the motion gates judged: ``c`` (the generated C, compiled into the
     #: loop), ``python`` (the reference model), ``-`` (nothing simulated)
     controller: str = "python"
@@ -186,7 +189,7 @@ class Evaluation:
 
 def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None, *,
                   cmap: CapacityMap | None = None, runs: list[CycleRun] | None = None,
-                  export_summary: Mapping | str | None = None,
+                  export_summary: Mapping[str, Any] | str | None = None,
                   export: Exporter | None = None,
                   battery: BatteryResult | None = None,
                   scenarios: str = "full", backend: StepBackend | None = None) -> Evaluation:
@@ -435,7 +438,7 @@ def _cycle_gates(spec: BoomSpec, runs: list[CycleRun],
     return out
 
 
-def export_gates(spec: BoomSpec, summary: Mapping | str | None,
+def export_gates(spec: BoomSpec, summary: Mapping[str, Any] | str | None,
                  thresholds: Mapping[str, float]) -> list[GateResult]:
     """``export`` (verification passes), ``export_tolerance`` (the tables' d3 error bound within
     the export tolerance, mm) and ``table_error`` (that bound within ``table_error_mm``), from

@@ -133,9 +133,11 @@ def joint_flows(disp_pos: np.ndarray, disp_neg: np.ndarray, qdot: np.ndarray) ->
     """Each joint's oil flow [m³/s] at joint speeds q̇ (..., 4): the displacement of the
     direction of motion times |q̇|; shape (..., 4)."""
     qdot = np.asarray(qdot, dtype=float)
-    return np.where(qdot >= 0, disp_pos * qdot, -disp_neg * qdot)
+    flows: np.ndarray = np.where(qdot >= 0, disp_pos * qdot, -disp_neg * qdot)
+    return flows
 
 
 def joint_flow(disp_pos: np.ndarray, disp_neg: np.ndarray, qdot: np.ndarray) -> np.ndarray:
     """Total oil flow [m³/s] of joint speeds q̇ (..., 4): the sum of :func:`joint_flows`."""
-    return np.sum(joint_flows(disp_pos, disp_neg, qdot), axis=-1)
+    total: np.ndarray = np.sum(joint_flows(disp_pos, disp_neg, qdot), axis=-1)
+    return total

@@ -110,7 +110,8 @@ def elbow_angle(geometry: Geometry, theta_jib: ArrayLike, d3: ArrayLike) -> np.n
     along = geometry.jib_length + np.asarray(d3, dtype=float) + geometry.tool_along
     beta1 = math.atan2(geometry.jib_joint_offset, geometry.boom_length)
     beta2 = np.arctan2(geometry.extension_offset + geometry.tool_normal, along)
-    return np.asarray(theta_jib, dtype=float) + beta1 - beta2
+    psi2: np.ndarray = np.asarray(theta_jib, dtype=float) + beta1 - beta2
+    return psi2
 
 
 def forward_planar(
@@ -250,7 +251,8 @@ class InverseResult:
 
     @property
     def valid(self) -> np.ndarray:
-        return self.reachable & self.within_limits
+        valid: np.ndarray = self.reachable & self.within_limits
+        return valid
 
 
 def inverse_planar(
@@ -319,7 +321,8 @@ def reachable_mask(
     r = np.asarray(r, dtype=float)[..., None]
     z = np.asarray(z, dtype=float)[..., None]
     sol = inverse_planar(geometry, r, z, d3_values, joints["boom"], joints["jib"])
-    return np.any(sol.valid, axis=-1)
+    reached: np.ndarray = np.any(sol.valid, axis=-1)
+    return reached
 
 
 @dataclass(frozen=True)

@@ -114,7 +114,8 @@ def smoothed_accel(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     w = max(1, int(np.median(half)))
     hi = np.minimum(np.arange(n) + w, n - 1)
     lo = np.maximum(np.arange(n) - w, 0)
-    return (v[hi] - v[lo]) / (t[hi] - t[lo])
+    accel: np.ndarray = (v[hi] - v[lo]) / (t[hi] - t[lo])
+    return accel
 
 
 def effort_along(geometry: Geometry, lift: LiftSpec, t: np.ndarray, q: np.ndarray,

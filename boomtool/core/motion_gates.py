@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from boomtool.core.gate_result import GateResult
 from boomtool.core.gate_result import gate as _gate
@@ -19,6 +20,9 @@ from boomtool.core.scenarios import (
 )
 from boomtool.core.simulate import CycleRun
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
+
+if TYPE_CHECKING:
+    from boomtool.core.control import Controller
 
 #: The gates judged on achieved motion, per plant (``robust`` repeats them on the others).
 MOTION_GATES: tuple[str, ...] = ("end_stop_speed", "release_distance", "off_line",
@@ -73,7 +77,7 @@ def _where(source: str, extreme: Extreme) -> str:
 
 
 def _plant_worst(spec: BoomSpec, battery: BatteryResult, plant: str, runs: list[CycleRun],
-                 ctrl) -> dict[str, _Worst]:
+                 ctrl: Controller) -> dict[str, _Worst]:
     """Per motion gate the worst value on one plant, over its scenarios and cycles; the
     measure of each gate as its threshold reads it (release: (travel − floor) / reference,
     accel: achieved / limit − 1)."""
@@ -137,7 +141,7 @@ def worst_scenario(battery: BatteryResult, thresholds: Mapping[str, float]
 
 
 def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
-                  ) -> tuple[dict, ...]:
+                  ) -> tuple[dict[str, Any], ...]:
     """One plain row per scenario run (JSON-ready: SI figures, None where not measured): its
     measures, the motion gates it fails (``failed``) and ``passed``."""
     limits = {**MOTION_THRESHOLDS, **thresholds}
@@ -196,7 +200,7 @@ def _worst_sentence(gate: str, worst: _Worst, limit: float) -> str:
             f"(threshold {limit:g} /s)")
 
 
-def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str, list],
+def motion_gates(spec: BoomSpec, battery: BatteryResult, plant_runs: Mapping[str, list[CycleRun]],
                  thresholds: Mapping[str, float], notes: list[str]) -> list[GateResult]:
     """The gates judged on achieved motion (:data:`MOTION_GATES` on the spec's plant, over
     the scenario battery and the cycles), ``scenarios`` (every run ran) and ``robust`` (the

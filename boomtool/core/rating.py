@@ -204,7 +204,8 @@ def point_grid(spec: BoomSpec, reach: float, sector: tuple[float, float] | None,
                      np.where(valid, sol.theta_jib, 0.0), valid)
 
 
-def _best_worst(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, float, tuple]:
+def _best_worst(values: np.ndarray, valid: np.ndarray
+                ) -> tuple[np.ndarray, float, tuple[np.intp, ...]]:
     """Best over d3 (axis 1) where valid (0 where no d3 reaches), then the worst over height
     and slew: (best per (z, slew), the worst value, its (z, slew) index)."""
     best = np.max(np.where(valid, values, -np.inf), axis=1)
@@ -247,8 +248,8 @@ class ChartCheck:
         return value / self.rated if self.rated > 0 else math.inf
 
 
-def _lifted(grid: PointGrid, all_limits: tuple[Limit, ...]) -> tuple[np.ndarray, float, str,
-                                                                      tuple]:
+def _lifted(grid: PointGrid, all_limits: tuple[Limit, ...]
+            ) -> tuple[np.ndarray, float, str, tuple[np.intp, ...]]:
     """Every limit together on a grid: (the payloads stacked by limit, what the crane lifts
     (best d3, worst height and slew), the limit that sets it, its (z, slew) index)."""
     stack = np.stack([lim.payload for lim in all_limits])

@@ -134,14 +134,14 @@ def replay_joystick(spec: BoomSpec, trace: JoystickTrace, start: tuple[float, fl
     active = np.flatnonzero(np.any(np.abs(trace.deflection) > cfg.dead_band, axis=1))
     last_active = float(trace.t[active[-1] + 1]) if active.size and active[-1] + 1 < len(
         trace.t) else (math.inf if active.size else 0.0)
-    rows: list[tuple] = []
+    rows: list[tuple[float, ...]] = []
     sat_time = [0.0] * 4
     accel_s = deviated_s = pump_s = singular_s = drift = 0.0
     min_scale = 1.0
     released_at: tuple[float, float, float] | None = None
     k_sample = 0
     slew_max = max(spec.joints["slew"].speed_pos, spec.joints["slew"].speed_neg)
-    command: tuple = (0.0, 0.0, 0.0, 0)
+    command: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 0)
     res: StepResult | None = None
     next_task = tasks = last_task = 0
     shaped: tuple[float, ...] | None = None

@@ -17,7 +17,9 @@ plant, and valve lag and delay × 0.5 and × 1.5. :func:`measure` turns a run in
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -189,7 +191,7 @@ def plant_variants(spec: BoomSpec) -> tuple[PlantVariant, ...]:
     for factor in ROBUST_FACTORS:
         out.append(PlantVariant(f"lag x{factor:g}", base.scaled(factor),
                                 f"{note}, lag and delay x {factor:g}"))
-    seen: set = set()
+    seen: set[ValveDynamics] = set()
     unique = []
     for variant in out:
         if variant.dynamics not in seen:
@@ -246,7 +248,11 @@ def _workspace(spec: BoomSpec, schedule: Schedule) -> _Workspace:
     return _Workspace(spec, schedule, z0, lo + pad, hi - pad)
 
 
-def _trace(mode: str, phases: list[tuple[float, tuple[float, float, float]]]) -> JoystickTrace:
+#: One phase of a trace: (duration [s], the raw deflection held over it)
+_Phase = tuple[float, tuple[float, ...]]
+
+
+def _trace(mode: str, phases: list[_Phase]) -> JoystickTrace:
     """A trace from (duration [s], raw deflection) phases; the last deflection held to the end."""
     t = [0.0]
     rows = []
@@ -257,7 +263,7 @@ def _trace(mode: str, phases: list[tuple[float, tuple[float, float, float]]]) ->
     return JoystickTrace(mode, np.array(t), np.array(rows, dtype=float))
 
 
-def _release_phases(deflection, hold: float) -> list:
+def _release_phases(deflection: tuple[float, ...], hold: float) -> list[_Phase]:
     return [(hold, deflection), (SETTLE_S, (0.0, 0.0, 0.0))]
 
 
@@ -276,7 +282,8 @@ def battery(spec: BoomSpec, schedule: Schedule | None = None) -> tuple[Scenario,
     slew_speed = max(slew.speed_pos, slew.speed_neg)
     out: list[Scenario] = []
 
-    def add(name, kind, mode, start, phases, release, **kw):
+    def add(name: str, kind: str, mode: str, start: tuple[float, float], phases: list[_Phase],
+            release: float, **kw: Any) -> None:
         out.append(Scenario(name, kind, mode, start, kw.pop("slew", slew_mid),
                             _trace(mode, phases), speed, release, **kw))
 
@@ -385,8 +392,9 @@ def _end_stop_push(spec: BoomSpec, ws: _Workspace, speed: float, joint: str, sid
     toward = -1.0 if side == "lower" else 1.0
     speed_limit = spec_joint.speed_neg if side == "lower" else spec_joint.speed_pos
     ext = joints["extension"]
-    best: tuple[float, tuple, tuple, float] | None = None
-    fallback: tuple[float, tuple, tuple, float] | None = None
+    # (the joint's predicted speed share, the start pose, the deflection, the time to the stop)
+    best: tuple[float, tuple[float, float], tuple[float, float], float] | None = None
+    fallback: tuple[float, tuple[float, float], tuple[float, float], float] | None = None
     s = np.linspace(0.0, speed * END_STOP_TIME_S[1], 121)
     angles = np.linspace(0.0, 2 * math.pi, 16, endpoint=False)
     starts = [(ws.r_lo + a * (ws.r_hi - ws.r_lo), ws.z0 + b * (ws.r_hi - ws.r_lo))
@@ -684,10 +692,13 @@ def _deflection_along(sc: Scenario, t: np.ndarray, u: np.ndarray | None) -> np.n
     k = np.clip(k, 0, len(sc.trace.t) - 1)
     rows = sc.trace.deflection[k]
     if u is None:
-        return rows[:, 2]
+        slew: np.ndarray = rows[:, 2]
+        return slew
     if sc.mode == "cylindrical":
-        return rows[:, :2] @ u
-    return rows @ u
+        planar: np.ndarray = rows[:, :2] @ u
+        return planar
+    along: np.ndarray = rows @ u
+    return along
 
 
 def _shaped_scale(spec: BoomSpec, sc: Scenario) -> float:
@@ -709,7 +720,8 @@ def release_reference(spec: BoomSpec, ctrl: Controller, dynamics: ValveDynamics,
     plant = Plant(dynamics, tick)
     cmds = series[:, CMD_SPEED_COLUMNS]
 
-    def valve(speeds) -> tuple[float, ...]:  # what the law sends its valves (the dead band)
+    def valve(speeds: Iterable[float]) -> tuple[float, ...]:
+        # what the law sends its valves (the dead band)
         return valve_commands(ctrl, tuple(speeds)) if any(ctrl.valve_dead_band) else tuple(
             speeds)
 

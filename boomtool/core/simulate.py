@@ -182,7 +182,8 @@ class Strategy(Protocol):
     redundancy resolution (:mod:`boomtool.core.strategies`). ``along`` is the tip's distance along
     the current segment [m]."""
 
-    def begin_segment(self, index: int, a: tuple, b: tuple) -> None: ...
+    def begin_segment(self, index: int, a: tuple[float, float, float],
+                      b: tuple[float, float, float]) -> None: ...
 
     def step(self, q: tuple[float, ...], r_dot: float, z_dot: float,
              slew_rate: float, couple_slew: bool, along: float) -> StepResult: ...
@@ -198,10 +199,12 @@ class ScheduleStrategy:
         self.state = StepState()
         self.step_function = step
 
-    def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
+    def begin_segment(self, index: int, a: tuple[float, float, float],
+                      b: tuple[float, float, float]) -> None:
         return None
 
-    def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
+    def step(self, q: tuple[float, ...], r_dot: float, z_dot: float, slew_rate: float,
+             couple_slew: bool, along: float) -> StepResult:
         return self.step_function(self.ctrl, q, r_dot, z_dot, slew_rate, couple_slew,
                                   self.state)
 
@@ -258,7 +261,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
         q = list(initial_state(spec, schedule, r0, z0, slews[0]))
     except SimulationError as exc:
         raise SimulationError(f"cycle {cycle.name}: start point {exc}") from None
-    rows: list[tuple] = []
+    rows: list[tuple[float, ...]] = []
     segments = []
     t = 0.0
     motion = _Motion(Plant(spec if dynamics is None else dynamics, dt), ctrl, dt, impl.valve,
@@ -298,7 +301,7 @@ def _without_tip_ramp(spec: BoomSpec) -> BoomSpec:
         spec.control, tip_accel=None, tip_jerk=None))
 
 
-def _series(rows: list[tuple]) -> np.ndarray:
+def _series(rows: list[tuple[float, ...]]) -> np.ndarray:
     """``np.array(rows, dtype=float)`` for rows of equal length (each value's float), about
     a third faster: one flat pass."""
     if not rows:
@@ -353,7 +356,8 @@ class _Motion:
         self.margin = [math.inf] * 4
         self.max_ratio = 0.0
 
-    def advance(self, q: list[float], command: tuple[float, ...]) -> tuple:
+    def advance(self, q: list[float], command: tuple[float, ...]
+                ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
         """One step: the command through the plant, q integrated in place (clamped at the
         limits). Returns the achieved speeds and accelerations and the commanded accelerations
         (tuples, joint order). Accelerations and jerks into or out of an end stop (the joint
@@ -416,9 +420,10 @@ class _Motion:
         return tuple(achieved), tuple(acc), tuple(cacc)
 
 
-def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float], a: tuple, b: tuple,
+def _run_segment(ctrl: Controller, chooser: Strategy, q: list[float],
+                 a: tuple[float, float, float], b: tuple[float, float, float],
                  speed: float, dt: float, t: float, index: int, three_d: bool,
-                 rows: list[tuple], label: str, motion: _Motion,
+                 rows: list[tuple[float, ...]], label: str, motion: _Motion,
                  a_tip: float = APPROACH_ACCEL) -> tuple[SegmentResult, float]:
     """Drive the tip from a to b; q is updated in place. Returns the segment figures and time.
 

@@ -107,7 +107,7 @@ class Key:
     doc_default: str = ""
     rule: str = ""
     unit: str = ""
-    schema: dict | None = None
+    schema: dict[str, Any] | None = None
 
     @property
     def field(self) -> str:
@@ -167,7 +167,7 @@ def _q(name: str, dim: str, meaning: str, **kw: Any) -> Key:
     return Key(name, dim, meaning, **kw)
 
 
-def _plain(name: str, schema: dict, meaning: str, **kw: Any) -> Key:
+def _plain(name: str, schema: dict[str, Any], meaning: str, **kw: Any) -> Key:
     return Key(name, None, meaning, schema=schema, **kw)
 
 

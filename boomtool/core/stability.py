@@ -20,8 +20,8 @@ def support_edges(stab: StabilitySpec) -> np.ndarray:
     of the supports (Andrew's monotone chain; collinear points dropped)."""
     pts = sorted(set(stab.supports))
 
-    def half(points: list) -> list:
-        hull: list = []
+    def half(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        hull: list[tuple[float, float]] = []
         for p in points:
             while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) <= 0.0:
                 hull.pop()
@@ -33,7 +33,7 @@ def support_edges(stab: StabilitySpec) -> np.ndarray:
     return np.array([(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))], float)
 
 
-def _cross(o: tuple, a: tuple, b: tuple) -> float:
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
@@ -75,8 +75,9 @@ def stability_moments(spec: BoomSpec, stab: StabilitySpec, factor: float, t1: np
     shape = (len(edges),) + (1,) * t1.ndim
 
     def lever(x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
-        return ((x - start[:, 0].reshape(shape)) * inward[:, 0].reshape(shape)
-                + (y - start[:, 1].reshape(shape)) * inward[:, 1].reshape(shape))
+        arm: np.ndarray = ((x - start[:, 0].reshape(shape)) * inward[:, 0].reshape(shape)
+                           + (y - start[:, 1].reshape(shape)) * inward[:, 1].reshape(shape))
+        return arm
 
     def plan(r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return ax + r * ch - lateral * sh, ay + r * sh + lateral * ch
@@ -104,4 +105,6 @@ def stability_payload(m: StabilityMoments, margin: float, factor: float,
     a = margin * m.tipping - m.stabilising
     d = m.load_lever
     b = factor * gravity * np.where(d < 0.0, -margin * d, -d)
-    return joint_capacity(a, b, np.zeros_like(a), np.full_like(a, np.inf)).min(axis=0)
+    payload: np.ndarray = joint_capacity(a, b, np.zeros_like(a),
+                                         np.full_like(a, np.inf)).min(axis=0)
+    return payload

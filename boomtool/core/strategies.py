@@ -61,10 +61,12 @@ class PseudoInverseStrategy:
     def __init__(self, ctrl: Controller):
         self.ctrl = ctrl
 
-    def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
+    def begin_segment(self, index: int, a: tuple[float, float, float],
+                      b: tuple[float, float, float]) -> None:
         return None
 
-    def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
+    def step(self, q: tuple[float, ...], r_dot: float, z_dot: float, slew_rate: float,
+             couple_slew: bool, along: float) -> StepResult:
         p, n, singular = _pinv_and_null(self.ctrl, q, r_dot, z_dot)
         r, z = _tip(self.ctrl, q)
         d3_sched = self.ctrl.schedule.evaluate_scalar(r, z)[0]
@@ -81,14 +83,17 @@ class CapacityGradientStrategy:
         self.ctrl, self.spec, self.gain = ctrl, spec, gain
         self.lift = spec.lift
 
-    def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
+    def begin_segment(self, index: int, a: tuple[float, float, float],
+                      b: tuple[float, float, float]) -> None:
         return None
 
     def _log_capacity(self, q: np.ndarray) -> np.ndarray:
         c = capacity(self.spec.geometry, self.lift, q[:, 1], q[:, 2], q[:, 3]).payload
-        return np.log(np.maximum(c, 1.0))
+        log_capacity: np.ndarray = np.log(np.maximum(c, 1.0))
+        return log_capacity
 
-    def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
+    def step(self, q: tuple[float, ...], r_dot: float, z_dot: float, slew_rate: float,
+             couple_slew: bool, along: float) -> StepResult:
         p, n, singular = _pinv_and_null(self.ctrl, q, r_dot, z_dot)
         eps = 1e-4
         probe = np.tile(np.asarray(q, dtype=float), (6, 1))
@@ -117,7 +122,8 @@ class LookAheadStrategy:
         self._s, self._d3, self._slope = empty, empty, empty
         self._dir = (1.0, 0.0)
 
-    def begin_segment(self, index: int, a: tuple, b: tuple) -> None:
+    def begin_segment(self, index: int, a: tuple[float, float, float],
+                      b: tuple[float, float, float]) -> None:
         s, d3 = self.trajectories[index]
         self._s, self._d3 = np.asarray(s, dtype=float), np.asarray(d3, dtype=float)
         self._slope = np.gradient(self._d3, self._s)
@@ -130,7 +136,8 @@ class LookAheadStrategy:
         self._dir = (dr / length, dz / length)
         self._planar_share = length / (math.dist(a, b) or 1.0)
 
-    def step(self, q, r_dot, z_dot, slew_rate, couple_slew, along) -> StepResult:
+    def step(self, q: tuple[float, ...], r_dot: float, z_dot: float, slew_rate: float,
+             couple_slew: bool, along: float) -> StepResult:
         s = min(max(along, self._s[0]), self._s[-1])
         d3_ref = float(np.interp(s, self._s, self._d3))
         slope = float(np.interp(s, self._s, self._slope))

@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +44,9 @@ from boomtool.core.tables import (
     in_jump_cell,
     prelookup,
 )
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 NODE_VALUE_METHODS: tuple[str, ...] = ("minimax", "sampled")
 
@@ -86,7 +91,7 @@ def _mm_step(step: float, pow2: bool = False) -> float:
     return (1 << (mm - 1).bit_length()) / 1000.0
 
 
-def _grids(max_cells: int):
+def _grids(max_cells: int) -> Iterator[tuple[int, int]]:
     """Every (nr, nz) with at least 4 nodes per axis and nr·nz ≤ max_cells."""
     for nr in range(4, max_cells // 4 + 1):
         for nz in range(4, max_cells // nr + 1):
@@ -117,7 +122,7 @@ def choose_grid(curv: tuple[float, float], r_range: tuple[float, float],
             mm_axis(z_range[0], lz / (nz - 1), nz, pow2), best_fit is not None)
 
 
-def _interpolation_matrix(r: Axis, z: Axis, rs: np.ndarray, zs: np.ndarray):
+def _interpolation_matrix(r: Axis, z: Axis, rs: np.ndarray, zs: np.ndarray) -> csr_matrix:
     """Sparse (m, nr·nz) matrix A with A @ table.ravel() = bilinear value at the m points."""
     import scipy.sparse as sp
 
@@ -149,6 +154,10 @@ def sub_samples_for(bound: float, tolerance: float, cells: int) -> int:
     return int(min(max(need, 2), 8, budget))
 
 
+#: Stage 1 solutions of :func:`minimax_d3` by (r axis, z axis, sub-samples per cell edge).
+Stage1Cache = dict[tuple[Axis, Axis, int], np.ndarray]
+
+
 @dataclass(frozen=True)
 class MinimaxFit:
     """values: d3 node values (nr, nz) [m]; bound: their certified error bound [m];
@@ -160,19 +169,21 @@ class MinimaxFit:
     value_range: tuple[float, float]
 
 
-def _solve(cost: np.ndarray, a_ub, b_ub: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+def _solve(cost: np.ndarray, a_ub: csr_matrix, b_ub: np.ndarray, bounds: np.ndarray
+           ) -> np.ndarray:
     from scipy.optimize import linprog
 
     res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method=_LP_METHOD)
     if res.status != 0:
         raise ExportError(f"the minimax table fit failed ({res.message}); "
                           "use --node-values sampled")
-    return res.x
+    x: np.ndarray = res.x
+    return x
 
 
 def minimax_d3(schedule: Schedule, r: Axis, z: Axis, sampled: np.ndarray, bound: float,
                jump_cells: np.ndarray | None, sub: int, tolerance: float,
-               unique: bool = True, stage1_cache: dict | None = None) -> MinimaxFit:
+               unique: bool = True, stage1_cache: Stage1Cache | None = None) -> MinimaxFit:
     """d3 node values minimising the largest bilinear error on the ``sub`` sub-grid, each
     within ``bound`` of its sampled value, with their certified error bound.
 
@@ -247,7 +258,8 @@ def minimax_d3(schedule: Schedule, r: Axis, z: Axis, sampled: np.ndarray, bound:
 
 def tabulate(schedule: Schedule, r: Axis, z: Axis, node_values: str = "sampled",
              tolerance: float = 0.005, check_samples: int = 301,
-             unique: bool = True, stage1_cache: dict | None = None) -> ScheduleTables:
+             unique: bool = True, stage1_cache: Stage1Cache | None = None
+             ) -> ScheduleTables:
     """The three tables on (r, z): d3 sampled or minimax-fitted (``unique``: with the second,
     tie-breaking LP stage of :func:`minimax_d3`), gradients sampled; their error bound and the
     achieved errors on a dense off-node check (outside cells where the schedule itself
@@ -302,7 +314,7 @@ def design_tables(schedule: Schedule, r_range: tuple[float, float],
         r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells, pow2=pow2)
         return tabulate(schedule, r, z, "sampled", tolerance)
     ratio, best, tried = _FIRST_RATIO, None, set()
-    stage1: dict = {}
+    stage1: Stage1Cache = {}
     for _ in range(_MAX_TRIES):
         r, z, _ = choose_grid(curv, r_range, z_range, tolerance, max_cells, ratio, pow2)
         if (r.count, z.count) in tried:

@@ -21,10 +21,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from boomtool.core.schedule import Schedule
+
+if TYPE_CHECKING:
+    from boomtool.core.schedule import ScheduleValue
 
 #: Bytes per table entry for each storage type.
 ENTRY_BYTES = {"float32": 4, "int16": 2}
@@ -32,6 +36,9 @@ TABLE_NAMES: tuple[str, ...] = ("d3", "d3_dr", "d3_dz")
 
 FLAG_NAN = 1
 FLAG_CLIPPED = 2
+
+#: The float type the numpy twins of the lookups compute in (np.float32 as the C, or np.float64).
+FloatType = type[np.float32] | type[np.float64]
 
 
 @dataclass(frozen=True)
@@ -72,7 +79,8 @@ class QFormat:
 
     def quantise(self, values: np.ndarray) -> np.ndarray:
         raw = np.sign(values) * np.floor(np.abs(values) * self.scale + 0.5)
-        return np.clip(raw, -32767, 32767).astype(np.int16)
+        quantised: np.ndarray = np.clip(raw, -32767, 32767).astype(np.int16)
+        return quantised
 
 
 def q_format_for(values: np.ndarray, headroom: float = 1.0) -> QFormat:
@@ -192,11 +200,13 @@ def in_jump_cell(tables: ScheduleTables, r: np.ndarray, z: np.ndarray) -> np.nda
     near = binary_dilation(tables.jump_cells, iterations=1)
     r_lo, r_hi = _cells_touching(tables.r, r)
     z_lo, z_hi = _cells_touching(tables.z, z)
-    return near[r_lo, z_lo] & near[r_lo, z_hi] & near[r_hi, z_lo] & near[r_hi, z_hi]
+    all_near: np.ndarray = (near[r_lo, z_lo] & near[r_lo, z_hi] & near[r_hi, z_lo]
+                            & near[r_hi, z_hi])
+    return all_near
 
 
-def prelookup(axis: Axis, x: np.ndarray, dtype=np.float32) -> tuple[np.ndarray, np.ndarray,
-                                                                      np.ndarray]:
+def prelookup(axis: Axis, x: np.ndarray, dtype: FloatType = np.float32
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Index, weight and flags of the index search along one axis, as the C computes them.
 
     x → t = (x − start)·(1/step) in ``dtype``; NaN → (0, 0, NAN); t clipped to [0, count − 1];
@@ -220,7 +230,8 @@ def prelookup(axis: Axis, x: np.ndarray, dtype=np.float32) -> tuple[np.ndarray, 
 
 
 def bilinear_lookup(tables: ScheduleTables, r: np.ndarray, z: np.ndarray,
-                    dtype=np.float32) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                    dtype: FloatType = np.float32
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(d3, f, g, flags) by one prelookup feeding three bilinear interpolations, in ``dtype``
     arithmetic with the C's order of operations: v0 = a + wz·(b − a) along z, then along r."""
     ir, wr, fr = prelookup(tables.r, r, dtype)
@@ -239,7 +250,8 @@ def bilinear_lookup(tables: ScheduleTables, r: np.ndarray, z: np.ndarray,
 
 
 def law_lookup(tables: ScheduleTables, r: np.ndarray, z: np.ndarray,
-               dtype=np.float32) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+               dtype: FloatType = np.float32
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(d3, f, g, flags) as the control step's schedule (C ``<prefix>_schedule_law``): d3 as
     :func:`bilinear_lookup` gives it, and (f, g) the gradient of that bilinear d3 surface itself
     from the cell's four nodes, f = (v1 − v0)/h_r, g = ((b − a) + w_r((d − c) − (b − a)))/h_z,
@@ -426,7 +438,7 @@ class TableTwinSchedule:
         self._inv_z = 1.0 / tables.z.step
         self._clip = (float(tables.d3_clip[0]), float(tables.d3_clip[1]))
 
-    def evaluate(self, r: np.ndarray, z: np.ndarray):
+    def evaluate(self, r: np.ndarray, z: np.ndarray) -> ScheduleValue:
         from boomtool.core.schedule import ScheduleValue
 
         d3, f, g, _ = law_lookup(self.tables, np.asarray(r, dtype=float),

@@ -28,8 +28,9 @@ def commanded_path(t: np.ndarray, velocity: np.ndarray, start: np.ndarray) -> np
     − t_k) v_k for commanded velocities v, shape (n, d) [m/s], held over each step of t [s]."""
     dt = np.diff(t, append=t[-1])
     steps = velocity * dt[:, None]
-    return start[None, :] + np.vstack([np.zeros((1, steps.shape[1])),
-                                       np.cumsum(steps[:-1], axis=0)])
+    points: np.ndarray = start[None, :] + np.vstack([np.zeros((1, steps.shape[1])),
+                                                     np.cumsum(steps[:-1], axis=0)])
+    return points
 
 
 def path_error(t: np.ndarray, tip: np.ndarray, commanded: np.ndarray) -> np.ndarray:
@@ -44,7 +45,8 @@ def path_error(t: np.ndarray, tip: np.ndarray, commanded: np.ndarray) -> np.ndar
     vt = t[keep]
     m = len(verts)
     if m == 1:
-        return np.linalg.norm(tip - verts[0], axis=1)
+        distance: np.ndarray = np.linalg.norm(tip - verts[0], axis=1)
+        return distance
     a, b = verts[:-1], verts[1:]
     seg = b - a
     length2 = np.einsum("ij,ij->i", seg, seg)

@@ -79,7 +79,8 @@ class _FlowTable:
     def cumulative(self, index: int, q: np.ndarray, up: bool) -> np.ndarray:
         """∫ D dq from the joint's lower limit to q [m³] (a lower bound), q's shape."""
         cum = self.cum_pos if up else self.cum_neg
-        return np.interp(q, self.grid[:, index], cum[:, index])
+        volume: np.ndarray = np.interp(q, self.grid[:, index], cum[:, index])
+        return volume
 
 
 def _flow_table(spec: BoomSpec) -> _FlowTable | None:
@@ -298,7 +299,8 @@ def step_times(spec: BoomSpec, s: np.ndarray, q: np.ndarray,
             dn = flow.cumulative(i, q[:-1, i], False) - flow.cumulative(i, q[1:, i], False)
             vol += np.where(dq[:, i] > 0, up, dn)
         t = np.maximum(t, vol / flow.pump_flow)
-    return t
+    times: np.ndarray = t
+    return times
 
 
 def default_nodes(length: float) -> int:

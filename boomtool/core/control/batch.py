@@ -7,6 +7,7 @@ Part of :mod:`boomtool.core.control` (see its docstring for the law).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -69,17 +70,17 @@ def control_steps(ctrl: Controller, q: np.ndarray, r_dot: np.ndarray, z_dot: np.
     return speeds, scale
 
 
-def _math(fn, *arrays: np.ndarray) -> np.ndarray:
+def _math(fn: Callable[..., float], *arrays: np.ndarray) -> np.ndarray:
     """``fn`` of :mod:`math` element by element (the scalar step's exact values)."""
     return np.fromiter(map(fn, *(a.tolist() for a in arrays)), float, len(arrays[0]))
 
 
-def _min(x, y) -> np.ndarray:
+def _min(x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
     """Python's min(x, y) element by element: y where y < x, else x."""
     return np.where(y < x, y, x)
 
 
-def _max(x, y) -> np.ndarray:
+def _max(x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
     """Python's max(x, y) element by element: y where y > x, else x."""
     return np.where(y > x, y, x)
 
@@ -227,10 +228,12 @@ def _displacements(pump: PumpModel, q: np.ndarray) -> tuple[list[np.ndarray], li
 
 #: a half-plane α s + β λ ≤ γ for N rows: (α, β, γ), (N,) each
 _Plane = tuple[np.ndarray, np.ndarray, np.ndarray]
+#: a 3-vector (p or n of the planar law) for N rows: its components, (N,) each
+_Rows3 = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-def _pump_rows(pump: PumpModel, q: np.ndarray, p, n, sr: np.ndarray, couple: np.ndarray,
-               slew_fixed: np.ndarray) -> tuple[np.ndarray, list[_Plane]]:
+def _pump_rows(pump: PumpModel, q: np.ndarray, p: _Rows3, n: _Rows3, sr: np.ndarray,
+               couple: np.ndarray, slew_fixed: np.ndarray) -> tuple[np.ndarray, list[_Plane]]:
     """:func:`saturate`'s pump for N memoryless rows: the slew's share (the cylindrical slew
     cut to the whole pump) and :func:`pump_half_planes`. Returns (the cylindrical slew speed
     [rad/s] (N,), the 8 half-planes (α, β, γ), (N,) each)."""
@@ -271,7 +274,8 @@ def _schedule_rows(schedule: Schedule, r: np.ndarray, z: np.ndarray
     return rows[:, 0], rows[:, 1], rows[:, 2]
 
 
-def _exact_rows(p, n, lo, hi, lambda_pref: np.ndarray, s_max: np.ndarray,
+def _exact_rows(p: _Rows3, n: _Rows3, lo: list[np.ndarray], hi: list[np.ndarray],
+                lambda_pref: np.ndarray, s_max: np.ndarray,
                 half_planes: list[_Plane] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`exact_saturation` (not strict) element by element, for null components beyond

@@ -7,11 +7,18 @@ Part of :mod:`boomtool.core.control` (see its docstring for the law).
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 from boomtool.core.control.constants import AT_LIMIT, CREEP
 
+#: One joint's ``Controller.box_params``: (lower, upper, speed_neg, speed_pos, True,
+#: deceleration limit, its step b·dt, braking_reach lo, hi) with an acceleration limit,
+#: (lower, upper, speed_neg, speed_pos, False, braking_zone, dt) without.
+BoxParams = (tuple[float, float, float, float, Literal[True], float, float, float, float]
+             | tuple[float, float, float, float, Literal[False], float, float])
 
-def _box(params: tuple, pos: float) -> tuple[float, float]:
+
+def _box(params: BoxParams, pos: float) -> tuple[float, float]:
     """:func:`speed_box` of one joint at position ``pos`` from its ``Controller.box_params``."""
     if params[4]:
         lower, upper, neg, top, _, accel, step, reach_lo, reach_hi = params

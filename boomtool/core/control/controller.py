@@ -7,11 +7,12 @@ Part of :mod:`boomtool.core.control` (see its docstring for the law).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import TYPE_CHECKING
 
-from boomtool.core.control.boxes import _box, _braking_distance
+from boomtool.core.control.boxes import BoxParams, _box, _braking_distance
 from boomtool.core.control.constants import BRAKING_MARGIN, RANGE_MARGIN
 from boomtool.core.errors import SimulationError
 from boomtool.core.hydraulics import JointActuator, joint_actuators
@@ -105,7 +106,7 @@ class ControllerConstants:
     def from_spec(cls, spec: BoomSpec) -> ControllerConstants:
         joints = [spec.joints[name] for name in JOINT_NAMES]
 
-        def per_joint(values) -> tuple[float, float, float, float]:
+        def per_joint(values: Iterable[float]) -> tuple[float, float, float, float]:
             a, b, c, d = (float(v) for v in values)
             return a, b, c, d
 
@@ -189,12 +190,12 @@ class Controller(ControllerConstants):
                      for i, a in enumerate(self.accel) if a < math.inf)
 
     @cached_property
-    def box_params(self) -> tuple[tuple, ...]:
+    def box_params(self) -> tuple[BoxParams, ...]:
         """Per joint what :func:`speed_box` needs, read once: (lower, upper, speed_neg,
         speed_pos, False, braking_zone, dt) without an acceleration limit, (lower, upper,
         speed_neg, speed_pos, True, deceleration limit, its step b·dt, braking_reach lo, hi)
         with one [rad | m, rad/s | m/s, rad/s² | m/s²]."""
-        out: list[tuple] = []
+        out: list[BoxParams] = []
         for i in range(4):
             head = (self.lower[i], self.upper[i], self.speed_neg[i], self.speed_pos[i])
             if self.accel[i] < math.inf:

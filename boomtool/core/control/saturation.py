@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 from boomtool.core.control.boxes import _at_limit, _blocked, _box, reachable_speeds
 from boomtool.core.control.constants import (
@@ -543,12 +543,14 @@ def _line_rows(jac: tuple[tuple[float, ...], tuple[float, ...]], r_dot: float, z
     return (along, across), (speed, 0.0)
 
 
-def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...], dpos, dneg,
-                 flow: float, slew_term: float) -> tuple[list[float], bool]:
+def _pump_shrink(planar: list[float], lo: tuple[float, ...], hi: tuple[float, ...],
+                 dpos: list[float] | None, dneg: list[float] | None, flow: float,
+                 slew_term: float) -> tuple[list[float], bool]:
     """``planar`` moved towards each box's smallest speed until the pump can feed it (the
     flow is linear along that segment). Returns (speeds, pump_limited)."""
     if dpos is None:
         return planar, False
+    dneg = cast("list[float]", dneg)  # set with dpos (both the pump's, or both None)
     least = [min(max(0.0, lo[i]), hi[i]) for i in range(3)]
 
     def used(v: list[float]) -> float:

@@ -49,13 +49,14 @@ def optimise(varies: Sequence[Vary],
     fixed = {v.key: v.values[0] for v in varies if len(v.values) == 1}
     bounds = [((0, len(v.values) - 1) if v.discrete else (v.low, v.high)) for v in free]
     integrality = [v.discrete for v in free]
-    seen: dict[tuple, float] = {}
+    seen: dict[tuple[tuple[str, float], ...], float] = {}
 
     def values(x: np.ndarray) -> tuple[tuple[str, float], ...]:
         chosen = dict(point_values(free, x))
         return tuple((v.key, fixed[v.key] if v.key in fixed else chosen[v.key]) for v in varies)
 
-    def batch(_func: Callable | None, xs: Iterable) -> list[float]:
+    def batch(_func: Callable[[np.ndarray], float] | None, xs: Iterable[np.ndarray]
+              ) -> list[float]:
         points = [values(np.asarray(x)) for x in xs]
         new = list(dict.fromkeys(p for p in points if p not in seen))
         if new:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 #: Figures every evaluated row has (NaN where not reached), in table order.
 FIGURE_COLUMNS: tuple[str, ...] = (
@@ -10,6 +11,6 @@ FIGURE_COLUMNS: tuple[str, ...] = (
     "max_gradient", "cycle_time_s", "lower_bound_s", "bound_ratio", "check_passed")
 
 
-def table_row(row: Mapping) -> dict:
+def table_row(row: Mapping[str, Any]) -> dict[str, Any]:
     """The row without its private fields (timing, spec text)."""
     return {k: v for k, v in row.items() if not k.startswith("_")}

@@ -19,7 +19,7 @@ import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from boomtool.core.errors import SweepError
+from boomtool.core.errors import SweepError as SweepError  # re-exported
 
 
 @dataclass(frozen=True)
