@@ -92,13 +92,15 @@ from boomtool.core.bounds.free import (
     MAX_NODES,
     MIN_NODES,
     NODE_SPACING,
-    CycleFreeBound,
     ScheduleFreeBound,
-    cycle_schedule_free_bound,
     default_nodes,
     schedule_free_bound,
-    simulator_start_d3,
     step_times,
+)
+from boomtool.core.bounds.free_cycle import (
+    CycleFreeBound,
+    cycle_schedule_free_bound,
+    simulator_start_d3,
 )
 from boomtool.core.bounds.paths import (
     LIMIT_TOL,
