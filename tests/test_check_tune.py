@@ -372,7 +372,7 @@ def test_junit_counts_and_cli(tmp_path):
     assert suites[0].get("failures") == "0" and suites[0].get("skipped") == "5"
     assert int(suites[2].get("failures")) == len(core_gates.GATES)
     # the scenario suite: one testcase per scenario of each kind, on two plants
-    from boomtool.core.scenarios import KINDS
+    from boomtool.core.scenario_data import KINDS
 
     cases = suites[1].findall("testcase")
     assert len(cases) == 2 * len(KINDS) and cases[0].get("name").endswith("[spec]")

@@ -15,15 +15,10 @@ from hypothesis import strategies as st
 
 from boomtool.core import gates as core_gates
 from boomtool.core.control import Controller
+from boomtool.core.measures import motion_figures
 from boomtool.core.replay import JoystickTrace, TaskTiming, replay_joystick
-from boomtool.core.scenarios import (
-    KINDS,
-    Scenario,
-    battery,
-    motion_figures,
-    plant_variants,
-    run_battery,
-)
+from boomtool.core.scenario_data import KINDS, Scenario
+from boomtool.core.scenarios import battery, plant_variants, run_battery
 from boomtool.core.simulate import (
     ACCEL_COLUMNS,
     CMD_SPEED_COLUMNS,

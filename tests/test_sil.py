@@ -26,7 +26,8 @@ from boomtool.app.cli import cli
 from boomtool.core.backend import PYTHON_STEP
 from boomtool.core.control import Controller, valve_commands
 from boomtool.core.cycles import standard_cycles
-from boomtool.core.scenarios import battery, measure, plant_variants, scenario_series
+from boomtool.core.measures import measure
+from boomtool.core.scenarios import battery, plant_variants, scenario_series
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SPEED_COLUMNS, simulate_cycle
 from boomtool.core.spec import JOINT_NAMES

@@ -36,7 +36,7 @@ from boomtool.core.spec import BoomSpec
 @dataclass(frozen=True)
 class Criteria:
     """Thresholds (``defaults``, and per variant name), and how much of the scenario battery
-    runs (:data:`boomtool.core.scenarios.LEVELS`; ``full`` unless ``check --scenarios``)."""
+    runs (:data:`boomtool.core.scenario_data.LEVELS`; ``full`` unless ``check --scenarios``)."""
 
     defaults: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_THRESHOLDS))
     variants: dict[str, dict] = field(default_factory=dict)

@@ -72,10 +72,8 @@ from boomtool.core.rating_gates import (
     RATING_MEANING,
     rating_gates,
 )
-from boomtool.core.scenarios import (
-    BatteryResult,
-    run_battery,
-)
+from boomtool.core.scenario_data import BatteryResult
+from boomtool.core.scenarios import run_battery
 from boomtool.core.simulate import CycleResult, simulate_cycle
 from boomtool.core.simulate import CycleRun as CycleRun  # re-exported
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
@@ -200,7 +198,7 @@ def evaluate_spec(spec: BoomSpec, thresholds: Mapping[str, float] | None = None,
     saturation). export_summary: an export's ``summary()`` to judge; without one, ``export``
     makes it (an :data:`Exporter`), and without either the export gates are not run.
     battery: the scenario battery already run (else run: :func:`boomtool.core.scenarios.
-    run_battery`, at ``scenarios``: one of :data:`boomtool.core.scenarios.LEVELS`); the
+    run_battery`, at ``scenarios``: one of :data:`boomtool.core.scenario_data.LEVELS`); the
     cycles are also run on its other plants for ``robust``. backend: the control step judged
     (:mod:`boomtool.core.backend`; default the Python step): cycles and scenarios run it."""
     limits = {**DEFAULT_THRESHOLDS, **(thresholds or {})}

@@ -12,12 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 from boomtool.core.gate_result import GateResult
 from boomtool.core.gate_result import gate as _gate
-from boomtool.core.scenarios import (
-    BatteryResult,
-    Extreme,
-    ScenarioMeasures,
-    motion_figures,
-)
+from boomtool.core.measures import motion_figures
+from boomtool.core.scenario_data import BatteryResult, Extreme, ScenarioMeasures
 from boomtool.core.simulate import CycleRun
 from boomtool.core.spec import JOINT_NAMES, BoomSpec
 

@@ -49,7 +49,7 @@ class ReportOptions:
     ``{"passed": True, "max_error_float": 1.4e-6, "tolerance": 1e-5, "files": [...]}``.
     compare: add the strategies compared against the lower bound (:mod:`boomtool.core.compare`;
     it simulates each cycle five times, so it is off by default). scenarios: how much of the
-    scenario battery the verdict runs (:data:`boomtool.core.scenarios.LEVELS`).
+    scenario battery the verdict runs (:data:`boomtool.core.scenario_data.LEVELS`).
     """
 
     cycles: tuple[str, ...] = ()
