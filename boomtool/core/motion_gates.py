@@ -159,7 +159,11 @@ def scenario_rows(battery: BatteryResult, thresholds: Mapping[str, float]
             "accel_t_s": m.accel.t, "max_accel": dict(m.max_accel),
             "max_jerk": dict(m.max_jerk), "chatter_per_s": m.chatter_per_s.value,
             "chatter_joint": m.chatter_per_s.joint or None, "stuck_s": m.stuck_s,
-            "min_radius_m": m.min_radius_m, "residual_sway_m": m.residual_sway_m})
+            "min_radius_m": m.min_radius_m, "residual_sway_m": m.residual_sway_m,
+            # the rated payload's actuator load (pressure / relief; None without a chart)
+            "actuator_load": None if m.actuator_load is None else m.actuator_load.value,
+            "actuator_load_joint": None if m.actuator_load is None else m.actuator_load.joint,
+            "actuator_load_static": None if m.actuator_load is None else m.actuator_load.part})
     return tuple(rows)
 
 
