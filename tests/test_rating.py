@@ -443,3 +443,13 @@ def test_a_chart_point_out_of_reach_fails_rated_load_saying_so(truck):
     assert g.passed is False and "cannot reach 15 m" in g.message, g.message
     # the other gates judge the points the tip reaches, not the unreachable one as 0
     assert gates["stability"].passed is True and gates["structure"].passed is True
+
+
+def test_a_band_taller_than_any_crane_is_judged_in_bounded_work(truck):
+    """A 2 km height band (the reader's largest lengths) is sampled at MAX_HEIGHTS heights,
+    not 8,000 (the work is bounded by the sample count), and the points are out of reach."""
+    req = dataclasses.replace(truck.requirements, height_band=(-1000.0, 1000.0))
+    spec = dataclasses.replace(truck, requirements=req)
+    assert len(rating.heights(spec)) == rating.MAX_HEIGHTS
+    g = _gates(spec)["rated_load"]
+    assert g.passed is False and "cannot reach" in g.message

@@ -54,6 +54,8 @@ GROUPS: tuple[str, ...] = ("pressure", "stability", "structure")
 #: Sampling of a chart point: extensions, the height band's step [m], the sector's step [rad].
 CHART_ND3 = 41
 HEIGHT_STEP_M = 0.25
+#: At most this many heights per chart point (a 20 m band at the step; bounds the work).
+MAX_HEIGHTS = 81
 SECTOR_STEP_RAD = math.radians(5.0)
 #: Suggested cylinder bores are rounded up to this step [m].
 BORE_STEP_M = 0.005
@@ -144,12 +146,14 @@ def rated_payload(point: ChartPoint, tool_mass: float) -> float:
 
 def heights(spec: BoomSpec) -> np.ndarray:
     """The tip heights a chart point is judged at [m]: the height band every
-    ``HEIGHT_STEP_M`` (both ends included), or the boom pivot's height."""
+    ``HEIGHT_STEP_M`` (both ends included; at most ``MAX_HEIGHTS``, spread evenly, for a band
+    far taller than any crane), or the boom pivot's height."""
     req = spec.requirements
     if req is None or req.height_band is None:
         return np.array([spec.geometry.column_height])
     lo, hi = req.height_band
-    return np.linspace(lo, hi, max(2, math.ceil((hi - lo) / HEIGHT_STEP_M - 1e-9) + 1))
+    count = max(2, math.ceil((hi - lo) / HEIGHT_STEP_M - 1e-9) + 1)
+    return np.linspace(lo, hi, min(count, MAX_HEIGHTS))
 
 
 def slew_angles(spec: BoomSpec, sector: tuple[float, float] | None) -> np.ndarray:
