@@ -453,3 +453,31 @@ def test_a_band_taller_than_any_crane_is_judged_in_bounded_work(truck):
     assert len(rating.heights(spec)) == rating.MAX_HEIGHTS
     g = _gates(spec)["rated_load"]
     assert g.passed is False and "cannot reach" in g.message
+
+
+@pytest.mark.parametrize("name", ["truck-loader-offset", "harvester-long-reach"])
+def test_the_plants_load_holding_is_the_lift_model(name):
+    """LoadHolding's scalar efforts (every plant step) equal lift.gravity_torque plus the
+    payload's arm, and its blocked directions the actuators' ranges, at random positions of a
+    boom with every offset and of one with a torque curve."""
+    from boomtool.core.lift import actuator_torque_range, tip_load_arm
+    from boomtool.core.loads import LoadHolding
+
+    spec = load_spec(ROOT / "booms" / f"{name}.yaml")
+    holding = LoadHolding(spec, 1800.0)
+    rng = np.random.default_rng(11)
+    joints = [spec.joints[n] for n in ("slew", "boom", "jib", "extension")]
+    for _ in range(300):
+        q = [float(rng.uniform(j.lower, j.upper)) for j in joints]
+        t1, t2, d3 = (np.array(v) for v in q[1:])
+        ref = (gravity_torque(spec.geometry, spec.lift, t1, t2, d3)
+               + 1800.0 * tip_load_arm(spec.geometry, spec.lift, t1, t2, d3))
+        got = holding.efforts(q)
+        assert np.allclose(got, ref, rtol=1e-12, atol=1e-6), (q, got, ref)
+        want = [0, 0, 0, 0]
+        for j, joint in enumerate(("boom", "jib")):
+            pos, neg = actuator_torque_range(spec.lift.actuators[joint], np.array(q[j + 1]))
+            want[j + 1] = 1 if ref[j] > pos else (-1 if ref[j] < -neg else 0)
+        f = spec.lift.extension_force
+        want[3] = 1 if ref[2] > f else (-1 if ref[2] < -f else 0)
+        assert holding.blocked(q) == tuple(want), q

@@ -16,12 +16,13 @@ point along (∂r/∂q cos θ0, ∂r/∂q sin θ0, ∂z/∂q).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from boomtool.core.hydraulics import CylinderGeometry
-from boomtool.core.kinematics import arm_vectors
+from boomtool.core.kinematics import arm_scalar, arm_vectors
 from boomtool.core.lift import actuator_torque_range
 from boomtool.core.spec import BoomSpec, Cylinder, Geometry, LiftSpec
 
@@ -180,12 +181,27 @@ class LoadHolding:
     """The actuators against a payload in the simulator's plant: a joint whose load needs more
     than its actuator gives at relief cannot move against the load (its load-holding valve
     keeps it where it is, or lets it down under control), so the plant stops it in that
-    direction. Static, with the payload [kg] at the tip besides the lift section's tool."""
+    direction. Static, with the payload [kg] at the tip besides the lift section's tool. Runs
+    every plant step: scalar math on constants read once (:meth:`efforts` is
+    :func:`boomtool.core.lift.gravity_torque` plus the payload's arm, written out)."""
 
     def __init__(self, spec: BoomSpec, payload: float):
-        assert spec.lift is not None
-        self.spec = spec
+        lift = spec.lift
+        assert lift is not None
+        self.geometry = spec.geometry
         self.payload = payload
+        g = lift.gravity
+
+        def link(name: str) -> tuple[float, float]:
+            data = lift.links.get(name)
+            return (0.0, 0.0) if data is None else (g * data.mass, data.com)
+
+        self.boom, self.jib, self.ext = link("boom"), link("jib"), link("extension")
+        self.load = g * (lift.tool_mass + payload)
+        self.actuators = tuple(lift.actuators.get(j) for j in ("boom", "jib"))
+        self.cylinders = tuple(CylinderGeometry.of(a) if isinstance(a, Cylinder) else None
+                               for a in self.actuators)
+        self.extension_force = lift.extension_force
 
     @classmethod
     def of(cls, spec: BoomSpec) -> LoadHolding | None:
@@ -195,23 +211,39 @@ class LoadHolding:
             return None
         return cls(spec, max(spec.hanging_load.mass - spec.lift.tool_mass, 0.0))
 
-    def blocked(self, q: list[float]) -> tuple[int, int, int, int]:
+    def efforts(self, q: Sequence[float]) -> tuple[float, float, float]:
+        """The effort [N·m, N, N] the boom, jib and extension actuators must give to hold the
+        boom, its masses and the load at rest at positions q (slew, boom, jib, extension)."""
+        geo = self.geometry
+        s1, c1, s12, c12, br, _, wr, _, _ = arm_scalar(geo, q[1], q[2], q[3])
+        boom_turn = -geo.boom_length * s1 + geo.jib_joint_offset * c1
+        jib_turn = -self.jib[1] * s12
+        ext_turn = -(self.ext[1] + q[3]) * s12 + geo.extension_offset * c12
+        t0 = (self.boom[0] * (-self.boom[1] * s1) + self.jib[0] * (boom_turn + jib_turn)
+              + self.ext[0] * (boom_turn + ext_turn) + self.load * (-(br + wr)))
+        t1 = self.jib[0] * jib_turn + self.ext[0] * ext_turn + self.load * (-wr)
+        t2 = (self.ext[0] + self.load) * c12
+        return t0, t1, t2
+
+    def blocked(self, q: Sequence[float]) -> tuple[int, int, int, int]:
         """Per joint (slew, boom, jib, extension): +1 where it cannot move in its positive
         direction, −1 negative, 0 free, at positions q."""
-        from boomtool.core.lift import gravity_torque, tip_load_arm
-
-        spec = self.spec
-        assert spec.lift is not None
-        t1, t2, d3 = (np.asarray(v, dtype=float) for v in q[1:4])
-        tau = (gravity_torque(spec.geometry, spec.lift, t1, t2, d3)
-               + self.payload * tip_load_arm(spec.geometry, spec.lift, t1, t2, d3))
+        tau = self.efforts(q)
         out = [0, 0, 0, 0]
-        for j, joint in enumerate(("boom", "jib")):
-            act = spec.lift.actuators.get(joint)
+        for j in (0, 1):
+            act, cyl = self.actuators[j], self.cylinders[j]
             if act is None:
                 continue
-            pos, neg = actuator_torque_range(act, np.asarray(q[j + 1], dtype=float))
+            if cyl is not None and isinstance(act, Cylinder):
+                _, lever = cyl.length_lever(float(q[j + 1]))
+                push = act.relief_pressure * cyl.piston
+                pull = act.relief_pressure * cyl.annulus
+                pos, neg = (push * lever, pull * lever) if lever >= 0.0 else (
+                    -pull * lever, -push * lever)
+            else:
+                ranges = actuator_torque_range(act, np.asarray(q[j + 1], dtype=float))
+                pos, neg = float(ranges[0]), float(ranges[1])
             out[j + 1] = 1 if tau[j] > pos else (-1 if tau[j] < -neg else 0)
-        force = spec.lift.extension_force
+        force = self.extension_force
         out[3] = 1 if tau[2] > force else (-1 if tau[2] < -force else 0)
         return out[0], out[1], out[2], out[3]
