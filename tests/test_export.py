@@ -346,7 +346,7 @@ def test_tip_ramp_in_the_c_matches_python(tmp_path):
     res = export_c(ramped, tmp_path, node_values="sampled", verify=True)
     assert res.verification.passed, res.text()
     source = res.package.files[f"{res.package.prefix}.c"]
-    assert "_ramp(r, dt, mem, &rd, &zd, &slew_rate)" in source and "_tip_jerk" in source
+    assert "_ramp(r, dt, mem, &rd, &zd, &sr)" in source and "_tip_jerk" in source
     plain = export_c(spec, tmp_path / "plain", node_values="sampled")
     assert "_ramp(" not in plain.package.files[f"{plain.package.prefix}.c"]
 

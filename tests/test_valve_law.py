@@ -186,7 +186,9 @@ def test_the_float_c_step_carries_the_valve_model_back_to_back(truck, tmp_path):
 def test_the_st_step_carries_the_valve_model_back_to_back(truck, tmp_path):
     res = _verified(truck, tmp_path, target="st")
     text = (tmp_path / "out" / f"{res.package.prefix}.st").read_text()
-    assert "mem_pipe[i] := valve_delay[i] * w;" in text and "valve_dead_band :" in text
+    # the valve model's update, written inline from the law (advance_valves)
+    assert ("mem_pipe[advance_valves_i] := valve_delay[advance_valves_i] * advance_valves_w;"
+            in text and "valve_dead_band :" in text)
     params = (tmp_path / "out" / f"{res.package.prefix}_parameters.csv").read_text()
     assert "valve_lag[0],slew,s,0.0799999982," in params  # float32 of 80 ms
 

@@ -12,10 +12,18 @@ from typing import Any
 import numpy as np
 
 from boomtool.adapters.export.calibration import cal_context
+from boomtool.adapters.export.law_c import print_c
+from boomtool.adapters.export.law_print import law_text
 from boomtool.adapters.export.options import ExportOptions
-from boomtool.adapters.export.step_constants import Constant, pump_constants, step_constants
+from boomtool.adapters.export.step_constants import (
+    Constant,
+    law_options,
+    pump_constants,
+    step_constants,
+)
 from boomtool.adapters.templating import render
 from boomtool.core import control
+from boomtool.core.control.law_source import parse_law
 from boomtool.core.errors import ExportError
 from boomtool.core.schedule import make_schedule
 from boomtool.core.spec import GEOMETRY_OFFSETS, BoomSpec
@@ -241,7 +249,8 @@ def build_c_package(spec: BoomSpec, options: ExportOptions | None = None) -> CPa
     }
     if fixed is None:
         files[f"{prefix}.c"] = render("c/boom.c.j2", file=f"{prefix}.c",
-                                      c=c_constants(spec, tables), pump=c_pump(spec), **common)
+                                      c=c_constants(spec, tables), pump=c_pump(spec),
+                                      law=c_law(spec, tables, prefix), **common)
     else:
         axes = {"r": fixed_axis(tables.r, "r"), "z": fixed_axis(tables.z, "z")}
         pow2 = all(a.shift is not None for a in axes.values())
@@ -293,6 +302,12 @@ def c_literal(value: Constant) -> str | bool:
 def c_constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str | bool]:
     """The step's constants as C literals, for ``templates/c/boom.c.j2``."""
     return {key: c_literal(v) for key, v in step_constants(spec, tables).items()}
+
+
+def c_law(spec: BoomSpec, tables: ScheduleTables, prefix: str) -> str:
+    """The law's functions for ``spec`` as C (boomtool/core/control/step.law)."""
+    law = parse_law(law_text(), law_options(spec, tables))
+    return print_c(law, prefix).rstrip("\n")
 
 
 def c_pump(spec: BoomSpec) -> dict | None:

@@ -32,9 +32,17 @@ from boomtool.adapters.export.c_code import (
     options_digest,
 )
 from boomtool.adapters.export.calibration import CalParam, calibration_params
-from boomtool.adapters.export.step_constants import Constant, pump_constants, step_constants
+from boomtool.adapters.export.law_print import law_text
+from boomtool.adapters.export.law_st import StPrinter
+from boomtool.adapters.export.step_constants import (
+    Constant,
+    law_options,
+    pump_constants,
+    step_constants,
+)
 from boomtool.adapters.templating import render
 from boomtool.core.control import Controller, PumpModel
+from boomtool.core.control.law_source import parse_law
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import BoomSpec
 from boomtool.core.tables import TABLE_NAMES, FixedTables, ScheduleTables
@@ -242,10 +250,52 @@ def step_context(spec: BoomSpec, tables: ScheduleTables) -> dict:
     return {"c": c, "pump": pump}
 
 
+#: The step block's own names (its interface and memory), which no law variable may take.
+_BLOCK_NAMES = {"q", "r_dot", "z_dot", "slew_rate", "couple_slew", "dt", "use_memory", "reset",
+                *ST_CALIBRATABLES, "speed", "scale", "d3_schedule", "flags", "saturated",
+                "blocked", "valve", "mem_speed", "mem_tip", "mem_tip_rate", "mem_pipe",
+                "mem_valve", "memory", "sched", "BIG", "BITS", "FLAG_SINGULAR",
+                "FLAG_INPUT_INVALID", "FLAG_ACCEL_LIMITED", "FLAG_DEVIATED"}
+
+
+def law_constants(spec: BoomSpec, tables: ScheduleTables) -> dict[str, str]:
+    """The ST initial value of every constant of the law (``K.name``)."""
+    values = step_constants(spec, tables)
+    out = {name: st_real(float(value)) for name, value in values.items()
+           if isinstance(value, float) and not isinstance(value, bool)}
+    lateral = values["lateral"]
+    out["lateral_offset"] = st_real(float(lateral)) if isinstance(lateral, float) else "0.0"
+    model = pump_constants(spec)
+    if model is not None:
+        out["disp_type"] = "[" + ", ".join(str(k) for k in model.kinds) + "]"
+        out["disp_data"] = "[" + ", ".join(st_real(v) for row in model.rows for v in row) + "]"
+    return out
+
+
+def st_law(spec: BoomSpec, tables: ScheduleTables, prefix: str) -> dict[str, str]:
+    """The law (boomtool/core/control/step.law) printed for the ST block: its pure FUNCTIONs,
+    the block's body, the memory reset and the dead-band jump, and the VAR and VAR CONSTANT
+    lines they need."""
+    options = law_options(spec, tables)
+    law = parse_law(law_text(), options)
+    printer = StPrinter(law, prefix, law_constants(spec, tables), st_real, _BLOCK_NAMES)
+    functions = "\n\n".join("\n".join(printer.function(fn)) for fn in law.functions.values()
+                             if fn.pure)
+    body = printer.body("control_step")
+    memory_init = printer.call("memory_init(mem)", 1)
+    valve_speed = printer.call("valve_speed(out.speed, out.valve)", 0) \
+        if options["dead_band"] else []
+    return {"functions": functions, "body": "\n".join(body),
+            "memory_init": "\n".join(memory_init), "valve_speed": "\n".join(valve_speed),
+            "locals": "\n".join(printer.declarations()),
+            "constants": "\n".join(printer.constant_declarations())}
+
+
 def render_step(spec: BoomSpec, tables: ScheduleTables, prefix: str) -> str:
     """The function block ``<prefix>_step`` (and its helper FUNCTIONs) for ``spec``: the
     zero-offset closed forms, or with geometry offsets the general law of the float C."""
-    return render("st/step.st.j2", p=prefix, fb=f"{prefix}_step", **step_context(spec, tables))
+    return render("st/step.st.j2", p=prefix, fb=f"{prefix}_step",
+                  law=st_law(spec, tables, prefix), **step_context(spec, tables))
 
 
 def build_st_package(spec: BoomSpec, options: ExportOptions | None = None) -> StPackage:

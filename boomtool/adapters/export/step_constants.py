@@ -92,3 +92,16 @@ def pump_constants(spec: BoomSpec) -> PumpConstants | None:
             kinds.append(0)
             rows.append((entry.pos, entry.neg, 0.0, 0.0, 0.0))
     return PumpConstants(model.flow, tuple(kinds), tuple(rows))
+
+
+#: The law's switches (``OPT.x`` in boomtool/core/control/step.law) by step-constant key.
+_SWITCHES = ("offsets", "valve", "dead_band", "ramp", "jerk")
+
+
+def law_options(spec: BoomSpec, tables: ScheduleTables) -> dict[str, bool]:
+    """The switches of the law for ``spec``: which parts the printed steps carry."""
+    constants = step_constants(spec, tables)
+    options = {key: bool(constants[key]) for key in _SWITCHES}
+    options["lateral"] = constants["lateral"] is not None
+    options["pump"] = pump_constants(spec) is not None
+    return options

@@ -175,16 +175,45 @@ static const float golden_boom_dt_max = 0.100000001f;
 static const float golden_boom_range_margin = 0.0500000007f;
 static const float golden_boom_off_line_weight = 10.0f;  /* control.OFF_LINE_WEIGHT */
 
+
+/* The intrinsics of the law (boomtool/core/control/step.law): min, max and clamp as the
+ * Structured Text's MIN, MAX and LIMIT, and a joint's bit. */
+static float golden_boom_minf(float a, float b)
+{
+    return (a < b) ? a : b;
+}
+
+static float golden_boom_maxf(float a, float b)
+{
+    return (a >= b) ? a : b;
+}
+
+static float golden_boom_clampf(float v, float lo, float hi)
+{
+    float out = (v < lo) ? lo : v;
+    return (out > hi) ? hi : out;
+}
+
+static uint8_t golden_boom_bit(uint32_t i)
+{
+    return (uint8_t)(1U << i);
+}
+
+/* ------------------------------------------------------------------ the law
+ * Printed from boomtool/core/control/step.law (boomtool.adapters.export.law_c), as the
+ * Structured Text step is: change the law there, not here. */
+
+/*
+ * Speed factor in a braking zone of width `width` [rad | m] at `distance` from the limit:
+ * 1 outside it, distance / width inside (at least K.creep), 0 at or beyond the limit.
+ */
 static float golden_boom_taper(float distance, float width)
 {
     float out = 1.0f;
     if (distance <= 0.0f) {
         out = 0.0f;
     } else if ((width > 0.0f) && (distance < width)) {
-        out = distance / width;
-        if (out < golden_boom_creep) {
-            out = golden_boom_creep;
-        }
+        out = golden_boom_maxf(distance / width, golden_boom_creep);
     } else {
         out = 1.0f;
     }
@@ -192,81 +221,109 @@ static float golden_boom_taper(float distance, float width)
 }
 
 /*
- * Largest speed from which a joint `distance` from its limit still stops before it when each
- * step of period dt lowers the speed by at most accel * dt (boomtool.core.control.braking_speed):
- * the inverse of the piecewise-linear braking distance, just below sqrt(2 a d).
+ * Largest speed from which a joint `distance` from its limit still stops before it when
+ * each step of period dt lowers the speed by at most accel * dt
+ * (boomtool.core.control.braking_speed): the inverse of the piecewise-linear braking
+ * distance, just below sqrt(2 a d).
  */
 static float golden_boom_braking_speed(float distance, float accel, float dt)
 {
     float out = 0.0f;
     if (distance > 0.0f) {
         float step = accel * dt;
-        float m = floorf(0.5f * (sqrtf(1.0f + ((8.0f * distance) / (step * dt))) - 1.0f));
+        float m = floorf(0.5f * (sqrtf(1.0f + (8.0f * distance / (step * dt))) - 1.0f));
         out = ((distance / dt) + (0.5f * step * m * (m + 1.0f))) / (m + 1.0f);
     }
     return out;
 }
 
-static float golden_boom_minf(float a, float b)
+/*
+ * The deceleration limit in force: decel, or accel where decel is 0.
+ */
+static float golden_boom_decel_of(float accel, float decel)
 {
-    return (a < b) ? a : b;
+    return (decel > 0.0f) ? decel : accel;
 }
 
-/* The deceleration limit in force for joint i: golden_boom_decel, or golden_boom_accel where it is 0. */
-static float golden_boom_decel_of(uint32_t i)
+/*
+ * Lowest speed one step can reach from prev when |speed| grows by at most up = accel * dt
+ * and shrinks by at most down = decel * dt (boomtool.core.control.reachable_speeds): towards
+ * zero at the deceleration, past zero at the acceleration for the rest of the period.
+ */
+static float golden_boom_reach_lo(float prev, float up, float down)
 {
-    return (golden_boom_decel[i] > 0.0f) ? golden_boom_decel[i] : golden_boom_accel[i];
-}
-
-/* Speeds one step can reach from prev when |speed| grows by at most up = accel * dt and
- * shrinks by at most down = decel * dt (boomtool.core.control.reachable_speeds): towards zero at
- * the deceleration, past zero at the acceleration for the rest of the period. */
-static void golden_boom_reachable(float prev, float up, float down, float *lo, float *hi)
-{
+    float out = prev - up;
     if (prev >= 0.0f) {
-        *lo = (prev >= down) ? (prev - down) : (-up * (1.0f - (prev / down)));
-        *hi = prev + up;
-    } else {
-        *lo = prev - up;
-        *hi = (-prev >= down) ? (prev + down) : (up * (1.0f + (prev / down)));
-    }
-}
-
-static float golden_boom_clampf(float v, float lo, float hi)
-{
-    float out = v;
-    if (out < lo) {
-        out = lo;
-    }
-    if (out > hi) {
-        out = hi;
+        out = (prev >= down) ? (prev - down) : (-up * (1.0f - (prev / down)));
     }
     return out;
 }
 
-/* Speed box [lo, hi] of joint i at position q: with an acceleration limit the braking speed
- * towards each position limit, else tapered in the braking zone; 0 at a limit. */
+/*
+ * Highest speed one step can reach from prev (see reach_lo).
+ */
+static float golden_boom_reach_hi(float prev, float up, float down)
+{
+    float out = prev + up;
+    if (prev < 0.0f) {
+        out = ((-prev) >= down) ? (prev + down) : (up * (1.0f + (prev / down)));
+    }
+    return out;
+}
+
+/*
+ * True when the speed v is at its box's bound (within K.at_limit).
+ */
+static uint8_t golden_boom_at_limit_flag(float v, float lo, float hi)
+{
+    return (((v > 0.0f) && (hi > 0.0f) && (v >= (hi * golden_boom_at_limit)))
+            || ((v < 0.0f) && (lo < 0.0f) && (v <= (lo * golden_boom_at_limit)))) ? 1U : 0U;
+}
+
+/*
+ * True when a position limit stops the wanted speed.
+ */
+static uint8_t golden_boom_blocked_flag(float wanted, float lo, float hi)
+{
+    return (((wanted > 0.0f) && (hi == 0.0f)) || ((wanted < 0.0f) && (lo == 0.0f))) ? 1U : 0U;
+}
+
+/*
+ * Speeds [lo, hi] joint i reaches in one step from prev (reach_lo, reach_hi) at its
+ * acceleration and deceleration limits.
+ */
+static void golden_boom_reachable(uint32_t i, float prev, float dt, uint8_t released, float *lo,
+                                  float *hi)
+{
+    (void)released;
+    float step_down = golden_boom_decel_of(golden_boom_accel[i], golden_boom_decel[i]) * dt;
+    *lo = golden_boom_reach_lo(prev, golden_boom_accel[i] * dt, step_down);
+    *hi = golden_boom_reach_hi(prev, golden_boom_accel[i] * dt, step_down);
+}
+
+/*
+ * Speed box [lo, hi] of joint i at position q: with an acceleration limit the braking
+ * speed towards each position limit, else tapered in the braking zone; 0 at a limit.
+ */
 static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, float *hi)
 {
+    float dn = q - golden_boom_lower[i];
+    float dp = golden_boom_upper[i] - q;
+    float vn = golden_boom_speed_neg[i];
+    float vp = golden_boom_speed_pos[i];
     if ((golden_boom_accel[i] > 0.0f) && (dt > 0.0f)) {
         /* braking at the deceleration limit b: the braking speed exceeds v wherever
          * 2 b (d - v dt) >= v^2 (D(v) <= v^2/2b + v dt): skip its square root there */
-        float b = golden_boom_decel_of(i);
+        float b = golden_boom_decel_of(golden_boom_accel[i], golden_boom_decel[i]);
         float a2 = 2.0f * b;
-        float vn = golden_boom_speed_neg[i];
-        float vp = golden_boom_speed_pos[i];
-        float dn = q - golden_boom_lower[i];
-        float dp = golden_boom_upper[i] - q;
-        *lo = ((a2 * (dn - (vn * dt))) >= (vn * vn)) ? -vn
-              : -golden_boom_minf(vn, golden_boom_braking_speed(dn, b, dt));
+        *lo = ((a2 * (dn - (vn * dt))) >= (vn * vn)) ? (-vn)
+            : (-golden_boom_minf(vn, golden_boom_braking_speed(dn, b, dt)));
         *hi = ((a2 * (dp - (vp * dt))) >= (vp * vp)) ? vp
-              : golden_boom_minf(vp, golden_boom_braking_speed(dp, b, dt));
+            : golden_boom_minf(vp, golden_boom_braking_speed(dp, b, dt));
     } else {
         /* the braking zone, and at most to the limit in one period (distance / dt) */
-        float dn = q - golden_boom_lower[i];
-        float dp = golden_boom_upper[i] - q;
-        float vn = golden_boom_speed_neg[i] * golden_boom_taper(dn, golden_boom_braking[i]);
-        float vp = golden_boom_speed_pos[i] * golden_boom_taper(dp, golden_boom_braking[i]);
+        vn = vn * golden_boom_taper(dn, golden_boom_braking[i]);
+        vp = vp * golden_boom_taper(dp, golden_boom_braking[i]);
         if (dn < (vn * dt)) {
             vn = ((dn > 0.0f) && (dt > 0.0f)) ? (dn / dt) : 0.0f;
         }
@@ -278,54 +335,50 @@ static void golden_boom_speed_box(uint32_t i, float q, float dt, float *lo, floa
     }
 }
 
-/* 1 when a measured position lies beyond its joint's limits by more than range_margin of
- * the travel (control.Controller.sensor_window): a sensor fault */
+/*
+ * True when a measured position lies beyond its joint's limits by more than
+ * K.range_margin of the travel (control.Controller.sensor_window): a sensor fault.
+ */
 static uint8_t golden_boom_sensor_fault(const golden_boom_state_t *state)
 {
-    uint8_t fault = 0U;
     uint32_t i;
+    uint8_t fault = 0U;
     for (i = 0U; i < 4U; i++) {
         float margin = golden_boom_range_margin * (golden_boom_upper[i] - golden_boom_lower[i]);
-        if ((state->q[i] < (golden_boom_lower[i] - margin)) ||
-            (state->q[i] > (golden_boom_upper[i] + margin))) {
+        if ((state->q[i] < (golden_boom_lower[i] - margin))
+            || (state->q[i] > (golden_boom_upper[i] + margin))) {
             fault = 1U;
         }
     }
     return fault;
 }
 
-static uint8_t golden_boom_bit(uint32_t i)
-{
-    return (uint8_t)(1U << i);
-}
-
-#define GOLDEN_BOOM_MAX_LINES 11U
-
 /*
  * Exact saturation: the largest s in [s_min, s_max] with some lambda such that
- * lo <= s p + lambda n <= hi for the three planar joints (and alpha s + beta lambda <= gamma for
- * each extra half-plane, the pump), then the lambda nearest lambda_pref. Every constraint is a
- * lower line lambda >= a + b s, an upper line lambda <= a + b s, or a bound on s; each pair of
- * a lower and an upper line bounds s from above or below (closed form, see docs/control.md).
- * The boxes need not contain 0 (acceleration limits). Returns 0 if no s is feasible.
+ * lo <= s p + lambda n <= hi for the three planar joints (and alpha s + beta lambda <= gamma
+ * for each extra half-plane, the pump), then the lambda nearest lambda_pref. Every
+ * constraint is a lower line lambda >= a + b s, an upper line lambda <= a + b s, or a bound
+ * on s; each pair of a lower and an upper line bounds s from above or below (closed form,
+ * see docs/control.md). The boxes need not contain 0 (acceleration limits). False if no s is
+ * feasible.
  */
 static uint8_t golden_boom_exact(const float p[3], const float n[3], const float lo[3],
-                             const float hi[3], float planes[][3], uint32_t n_planes,
-                             float lambda_pref, float s_min, float s_max, float *s_out,
-                             float *lambda_out)
+                                 const float hi[3], float planes[8][3], uint32_t n_planes,
+                                 float lambda_pref, float s_min, float s_max, float *s_out,
+                                 float *lambda_out)
 {
-    float lower[GOLDEN_BOOM_MAX_LINES][2];
-    float upper[GOLDEN_BOOM_MAX_LINES][2];
+    uint32_t b;
+    uint32_t a;
+    uint32_t i;
+    float lower[11][2];
+    float upper[11][2];
     uint32_t n_lo = 0U;
     uint32_t n_hi = 0U;
-    uint32_t i;
-    uint32_t a;
-    uint32_t b;
     float s = s_max;
     float s_low = s_min;
     float lam_lo = -INFINITY;
     float lam_hi = INFINITY;
-    float lam;
+    float lam = 0.0f;
     uint8_t feasible = 1U;
     for (i = 0U; i < 3U; i++) {
         if (fabsf(n[i]) <= golden_boom_null_eps) {
@@ -359,8 +412,8 @@ static uint8_t golden_boom_exact(const float p[3], const float n[3], const float
                 lower[n_lo][0] = hi[i] / n[i];
                 upper[n_hi][0] = lo[i] / n[i];
             }
-            n_lo++;
-            n_hi++;
+            n_lo += 1U;
+            n_hi += 1U;
         }
     }
     for (i = 0U; i < n_planes; i++) {
@@ -380,11 +433,11 @@ static uint8_t golden_boom_exact(const float p[3], const float n[3], const float
         } else if (beta > 0.0f) {
             upper[n_hi][0] = gamma / beta;
             upper[n_hi][1] = -alpha / beta;
-            n_hi++;
+            n_hi += 1U;
         } else {
             lower[n_lo][0] = gamma / beta;
             lower[n_lo][1] = -alpha / beta;
-            n_lo++;
+            n_lo += 1U;
         }
     }
     for (a = 0U; a < n_lo; a++) {
@@ -396,21 +449,24 @@ static uint8_t golden_boom_exact(const float p[3], const float n[3], const float
                 if (crossing < s) {
                     s = crossing;
                 }
-            } else if (ds < -tol) {
+            } else if (ds < (-tol)) {
                 float crossing = (upper[b][0] - lower[a][0]) / ds;
                 if (crossing > s_low) {
                     s_low = crossing;
                 }
-            } else if (lower[a][0] > (upper[b][0] + (golden_boom_feasible_eps *
-                       (1.0f + fabsf(lower[a][0]) + fabsf(upper[b][0]))))) {
+            } else if (lower[a][0] > (upper[b][0]
+                                      + (golden_boom_feasible_eps
+                                         * (1.0f + fabsf(lower[a][0]) + fabsf(upper[b][0]))))) {
                 feasible = 0U;
             } else {
                 /* parallel lines that never cross */
             }
         }
     }
-    if ((feasible == 0U) ||
-        ((s_low <= (s + (golden_boom_feasible_eps * (1.0f + golden_boom_minf(fabsf(s), 1e30f))))) == 0)) {
+    if ((feasible == 0U)
+        || (!(s_low <= (s
+                        + (golden_boom_feasible_eps
+                           * (1.0f + golden_boom_minf(fabsf(s), 1e+30f))))))) {
         *s_out = s_min;
         *lambda_out = 0.0f;
         feasible = 0U;
@@ -449,105 +505,76 @@ static uint8_t golden_boom_exact(const float p[3], const float n[3], const float
 }
 
 /*
- * argmin |J v - t|^2 over lo <= v <= hi (boomtool.core.control.box_least_squares): a face (one joint
- * at a bound, the other two exact) or else an edge (two at bounds, the third by 1-D least
- * squares, clipped); the first exact face ends the search.
+ * argmin |J v - t|^2 over lo <= v <= hi (boomtool.core.control.box_least_squares): a face
+ * (one joint at a bound, the other two exact) or else an edge (two at bounds, the third by
+ * 1-D least squares, clipped); the first exact face ends the search.
  */
 static void golden_boom_box_lsq(float jac[2][3], float tr, float tz, const float lo[3],
-                            const float hi[3], float out[3])
+                                const float hi[3], float best[3])
 {
     uint32_t free_j;
     uint32_t e;
     float best_err = INFINITY;
     uint8_t done = 0U;
     for (free_j = 0U; free_j < 3U; free_j++) {
-        out[free_j] = golden_boom_clampf(0.0f, lo[free_j], hi[free_j]);
+        best[free_j] = golden_boom_clampf(0.0f, lo[free_j], hi[free_j]);
     }
-    for (free_j = 0U; (free_j < 3U) && (done == 0U); free_j++) {
-        uint32_t i = 0U;
-        uint32_t j = 2U;
-        if (free_j == 0U) {
-            i = 1U;
-        }
-        if (free_j == 2U) {
-            j = 1U;
-        }
-        float cr = jac[0][free_j];
-        float cz = jac[1][free_j];
-        float norm = (cr * cr) + (cz * cz);
-        float det = (jac[0][i] * jac[1][j]) - (jac[0][j] * jac[1][i]);
-        if (fabsf(det) > 1e-12f) {
-            for (e = 0U; (e < 2U) && (done == 0U); e++) {
-                float bound = (e == 0U) ? lo[free_j] : hi[free_j];
-                float rr = tr - (cr * bound);
-                float rz = tz - (cz * bound);
-                float vi = ((rr * jac[1][j]) - (jac[0][j] * rz)) / det;
-                float vj = ((jac[0][i] * rz) - (rr * jac[1][i])) / det;
-                if ((vi >= lo[i]) && (vi <= hi[i]) && (vj >= lo[j]) && (vj <= hi[j])) {
-                    out[free_j] = bound;
-                    out[i] = vi;
-                    out[j] = vj;
-                    done = 1U;
+    for (free_j = 0U; free_j < 3U; free_j++) {
+        if (done == 0U) {
+            uint32_t i = 0U;
+            uint32_t j = 2U;
+            if (free_j == 0U) {
+                i = 1U;
+            }
+            if (free_j == 2U) {
+                j = 1U;
+            }
+            float cr = jac[0][free_j];
+            float cz = jac[1][free_j];
+            float norm = (cr * cr) + (cz * cz);
+            float det = (jac[0][i] * jac[1][j]) - (jac[0][j] * jac[1][i]);
+            if (fabsf(det) > 1e-12f) {
+                for (e = 0U; e < 2U; e++) {
+                    if (done == 0U) {
+                        float bound = (e == 0U) ? lo[free_j] : hi[free_j];
+                        float rr = tr - (cr * bound);
+                        float rz = tz - (cz * bound);
+                        float vi = ((rr * jac[1][j]) - (jac[0][j] * rz)) / det;
+                        float vj = ((jac[0][i] * rz) - (rr * jac[1][i])) / det;
+                        if ((vi >= lo[i]) && (vi <= hi[i]) && (vj >= lo[j]) && (vj <= hi[j])) {
+                            best[free_j] = bound;
+                            best[i] = vi;
+                            best[j] = vj;
+                            done = 1U;
+                        }
+                    }
+                }
+            }
+            for (e = 0U; e < 4U; e++) {
+                if (done == 0U) {
+                    float bi = ((e & 2U) == 0U) ? lo[i] : hi[i];
+                    float bj = ((e & 1U) == 0U) ? lo[j] : hi[j];
+                    float rr = tr - (jac[0][i] * bi) - (jac[0][j] * bj);
+                    float rz = tz - (jac[1][i] * bi) - (jac[1][j] * bj);
+                    float v = (norm > 0.0f) ? (((cr * rr) + (cz * rz)) / norm) : 0.0f;
+                    v = golden_boom_clampf(v, lo[free_j], hi[free_j]);
+                    float er = rr - (cr * v);
+                    float ez = rz - (cz * v);
+                    float err = (er * er) + (ez * ez);
+                    if (err < best_err) {
+                        best_err = err;
+                        best[free_j] = v;
+                        best[i] = bi;
+                        best[j] = bj;
+                    }
                 }
             }
         }
-        for (e = 0U; (e < 4U) && (done == 0U); e++) {
-            float bi = ((e & 2U) == 0U) ? lo[i] : hi[i];
-            float bj = ((e & 1U) == 0U) ? lo[j] : hi[j];
-            float rr = tr - (jac[0][i] * bi) - (jac[0][j] * bj);
-            float rz = tz - (jac[1][i] * bi) - (jac[1][j] * bj);
-            float v = (norm > 0.0f) ? (((cr * rr) + (cz * rz)) / norm) : 0.0f;
-            float er;
-            float ez;
-            float err;
-            v = golden_boom_clampf(v, lo[free_j], hi[free_j]);
-            er = rr - (cr * v);
-            ez = rz - (cz * v);
-            err = (er * er) + (ez * ez);
-            if (err < best_err) {
-                best_err = err;
-                out[free_j] = v;
-                out[i] = bi;
-                out[j] = bj;
-            }
-        }
     }
 }
-
-
-static uint8_t golden_boom_at_limit_flag(float v, float lo, float hi)
-{
-    uint8_t out = 0U;
-    if ((v > 0.0f) && (hi > 0.0f) && (v >= (hi * golden_boom_at_limit))) {
-        out = 1U;
-    } else if ((v < 0.0f) && (lo < 0.0f) && (v <= (lo * golden_boom_at_limit))) {
-        out = 1U;
-    } else {
-        out = 0U;
-    }
-    return out;
-}
-
-static uint8_t golden_boom_blocked_flag(float wanted, float lo, float hi)
-{
-    uint8_t out = 0U;
-    if (((wanted > 0.0f) && (hi == 0.0f)) || ((wanted < 0.0f) && (lo == 0.0f))) {
-        out = 1U;
-    }
-    return out;
-}
-
 
 /*
- * One control step (mirrors boomtool.core.control.control_step in exact mode): the P-matrix law with
- * the d3 schedule and its tracking term (limited to share x the commanded tip speed, so a zero
- * command gives zero speeds), exact velocity saturation, position limits, braking zones or
- * braking speeds. mem: the step's memory (previous speeds; golden_boom_memory_init), updated; with it
- * every joint with an acceleration limit changes its speed by at most accel * dt, and when no
- * scale of the command is feasible the planar speeds minimise the tip-velocity error over the
- * boxes (GOLDEN_BOOM_STEP_DEVIATED); NULL: memoryless (no acceleration limit). Reads only its
- * arguments and the constants above. A NaN or infinite input gives zero speeds and
- * GOLDEN_BOOM_STEP_INPUT_INVALID (mem unchanged).
+ * The step's memory at rest: no speed, no ramped command, empty valves.
  */
 void golden_boom_memory_init(golden_boom_memory_t *mem)
 {
@@ -561,23 +588,23 @@ void golden_boom_memory_init(golden_boom_memory_t *mem)
     }
 }
 
+/*
+ * One control step (mirrors boomtool.core.control.control_step in exact mode): the
+ * P-matrix law with the d3 schedule and its tracking term (limited to share x the commanded
+ * tip speed, so a zero command gives zero speeds), exact velocity saturation, position
+ * limits, braking zones or braking speeds. With the memory (has_mem) every joint with an
+ * acceleration limit changes its speed by at most accel * dt, and when no scale of the
+ * command is feasible the planar speeds minimise the tip-velocity error over the boxes
+ * (F.DEVIATED); without it the step is memoryless (no acceleration limit). A NaN or
+ * infinite input, a period outside [K.dt_min, K.dt_max], a position beyond its joint's range
+ * by K.range_margin of the travel or the tip at the jib joint gives zero speeds and
+ * F.INPUT_INVALID (and clears the memory's speeds).
+ */
 void golden_boom_control_step(const golden_boom_state_t *state, const golden_boom_command_t *cmd,
-                          golden_boom_memory_t *mem, golden_boom_output_t *out)
+                              golden_boom_memory_t *mem, golden_boom_output_t *out)
 {
-    const float *q = state->q;
-    float reach = golden_boom_d2 + q[3];
-    float s1 = sinf(q[1]);
-    float c1 = cosf(q[1]);
-    float s12 = sinf(q[1] + q[2]);
-    float c12 = cosf(q[1] + q[2]);
-    float s2 = sinf(q[2]);
-    float c2 = cosf(q[2]);
-    float r = (golden_boom_d1 * s1) + (reach * s12);
-    float z = golden_boom_d0 + (golden_boom_d1 * c1) + (reach * c12);
-    float rd = cmd->r_dot;
-    float zd = cmd->z_dot;
-    float slew_rate = cmd->slew_rate;
-    float dt = cmd->dt;
+    uint32_t i;
+    float qp[4];
     float p[3];
     float n[3];
     float lo[4];
@@ -586,42 +613,53 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     float box_hi[4];
     float wanted[3];
     float planar[3];
-    float den;
-    float k;
-    float norm;
-    float lambda_pref;
-    float track;
-    float cap;
-    float tangential;
+    float planes[8][3];
+    golden_boom_schedule_t sch;
+    /* the law runs at the predicted joints, measured + what the valves still deliver: its
+     * commands add up along the commanded path (a Smith predictor; control.control_step) */
+    for (i = 0U; i < 4U; i++) {
+        qp[i] = state->q[i];
+    }
+    float reach = golden_boom_d2 + qp[3];
+    float s1 = sinf(qp[1]);
+    float c1 = cosf(qp[1]);
+    float s12 = sinf(qp[1] + qp[2]);
+    float c12 = cosf(qp[1] + qp[2]);
+    float s2 = sinf(qp[2]);
+    float c2 = cosf(qp[2]);
+    float r = (golden_boom_d1 * s1) + (reach * s12);
+    float z = golden_boom_d0 + (golden_boom_d1 * c1) + (reach * c12);
+    float rd = cmd->r_dot;
+    float zd = cmd->z_dot;
+    float sr = cmd->slew_rate;
+    float dt = cmd->dt;
+    float den = 0.0f;
+    float k = 0.0f;
     float slew_cap = 1.0f;
     float slew_min = 0.0f;
-    float scale = 0.0f;
+    float scale_now = 0.0f;
     float s_line = 0.0f;
     float lam = 0.0f;
-    float slew;
-    float slew_flow_fixed = 0.0f;
-    float planes[8][3];
     uint32_t n_planes = 0U;
-    uint8_t flags = 0U;
+    uint8_t step_flags = 0U;
     uint8_t ok = 1U;
     uint8_t limited = 0U;
     uint8_t deviated = 0U;
-    uint8_t released;
-    uint32_t i;
-    golden_boom_schedule_t sch;
-
+    uint8_t feasible = 1U;
     out->saturated = 0U;
     out->blocked = 0U;
-    if ((isfinite(q[0]) == 0) || (isfinite(q[1]) == 0) || (isfinite(q[2]) == 0) ||
-        (isfinite(q[3]) == 0) || (isfinite(rd) == 0) || (isfinite(zd) == 0) ||
-        (isfinite(cmd->slew_rate) == 0) || (isfinite(dt) == 0) ||
-        (dt < golden_boom_dt_min) || (dt > golden_boom_dt_max) ||  /* a clock fault, a stalled task */
-        (golden_boom_sensor_fault(state) != 0U) ||
-        ((golden_boom_d2 + q[3]) < golden_boom_min_reach)) {  /* a sensor fault: the tip at the jib joint */
+    uint8_t fault = golden_boom_sensor_fault(state);
+    if ((isfinite(qp[0]) == 0) || (isfinite(qp[1]) == 0) || (isfinite(qp[2]) == 0)
+        || (isfinite(qp[3]) == 0) || (isfinite(rd) == 0) || (isfinite(zd) == 0)
+        || (isfinite(sr) == 0) || (isfinite(dt) == 0) || (dt < golden_boom_dt_min)
+        || (dt > golden_boom_dt_max) || (fault != 0U)
+        || ((golden_boom_d2 + qp[3]) < golden_boom_min_reach)) {
+        /* a bad input, a clock fault, a stalled task, a sensor fault (or the tip at the jib
+         * joint): stop; the next step starts from rest */
         for (i = 0U; i < 4U; i++) {
             out->speed[i] = 0.0f;
             if (mem != NULL) {
-                mem->speed[i] = 0.0f;  /* stopped: the next step starts from rest */
+                mem->speed[i] = 0.0f;
             }
         }
         out->scale = 0.0f;
@@ -629,12 +667,12 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
         out->flags = GOLDEN_BOOM_STEP_INPUT_INVALID;
         return;
     }
-    released = ((rd == 0.0f) && (zd == 0.0f) && (slew_rate == 0.0f)) ? 1U : 0U;
+    uint8_t released = ((rd == 0.0f) && (zd == 0.0f) && (sr == 0.0f)) ? 1U : 0U;
     golden_boom_schedule_law(r, z, &sch);
-    flags = sch.flags;
+    step_flags = sch.flags;
     if (fabsf(s2) < golden_boom_singular_sin) {
-        flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_SINGULAR);
-        s2 = (s2 >= 0.0f) ? golden_boom_singular_sin : -golden_boom_singular_sin;
+        step_flags = (uint8_t)(step_flags | GOLDEN_BOOM_STEP_SINGULAR);
+        s2 = (s2 >= 0.0f) ? golden_boom_singular_sin : (-golden_boom_singular_sin);
     }
     den = golden_boom_d1 * s2;
     k = (golden_boom_d1 * c2) + reach;
@@ -645,40 +683,42 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     n[0] = reach;
     n[1] = -k;
     n[2] = -golden_boom_d1 * reach * s2;
-    norm = sqrtf((n[0] * n[0]) + (n[1] * n[1]) + (n[2] * n[2]));
+    float norm = sqrtf((n[0] * n[0]) + (n[1] * n[1]) + (n[2] * n[2]));
     n[0] = n[0] / norm;
     n[1] = n[1] / norm;
     n[2] = n[2] / norm;
     for (i = 0U; i < 4U; i++) {
-        golden_boom_speed_box(i, q[i], dt, &box_lo[i], &box_hi[i]);
+        float at_q = qp[i];
+        golden_boom_speed_box(i, at_q, dt, &box_lo[i], &box_hi[i]);
         lo[i] = box_lo[i];
         hi[i] = box_hi[i];
         if ((mem != NULL) && (golden_boom_accel[i] > 0.0f)) {
             float a = 0.0f;
             float b = 0.0f;
-            golden_boom_reachable(mem->speed[i], golden_boom_accel[i] * dt, golden_boom_decel_of(i) * dt, &a, &b);
+            golden_boom_reachable(i, mem->speed[i], dt, released, &a, &b);
             limited = 1U;
             lo[i] = (a > lo[i]) ? a : lo[i];
             hi[i] = (b < hi[i]) ? b : hi[i];
-            if (lo[i] > hi[i]) {  /* the box moved further than a step: the reach's nearest
-                                   * side (never a step over the limits) */
+            if (lo[i] > hi[i]) {
+                /* the box moved further than a step: the reach's nearest side (never a step
+                 * over the limits) */
                 float side = (mem->speed[i] > box_hi[i]) ? a : b;
                 lo[i] = side;
                 hi[i] = side;
             }
         }
     }
-    tangential = r * slew_rate;
-    cap = golden_boom_share * sqrtf((rd * rd) + (zd * zd) + (tangential * tangential));
-    track = golden_boom_clampf(golden_boom_gain * (sch.d3 - q[3]), -cap, cap);
-    lambda_pref = track / n[2];
+    float tangential = r * sr;
+    float cap = golden_boom_share * sqrtf((rd * rd) + (zd * zd) + (tangential * tangential));
+    float track = golden_boom_clampf(golden_boom_gain * (sch.d3 - qp[3]), -cap, cap);
+    float lambda_pref = track / n[2];
     if (cmd->couple_slew != 0U) {
-        if (slew_rate > 0.0f) {
-            slew_cap = golden_boom_minf(1.0f, hi[0] / slew_rate);
-            slew_min = lo[0] / slew_rate;
-        } else if (slew_rate < 0.0f) {
-            slew_cap = golden_boom_minf(1.0f, lo[0] / slew_rate);
-            slew_min = hi[0] / slew_rate;
+        if (sr > 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, hi[0] / sr);
+            slew_min = lo[0] / sr;
+        } else if (sr < 0.0f) {
+            slew_cap = golden_boom_minf(1.0f, lo[0] / sr);
+            slew_min = hi[0] / sr;
         } else if ((lo[0] > 0.0f) || (hi[0] < 0.0f)) {
             ok = 0U;
         } else {
@@ -689,44 +729,51 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
     for (i = 0U; i < 3U; i++) {
         wanted[i] = p[i] + (lambda_pref * n[i]);
     }
-    slew = golden_boom_clampf(slew_rate, lo[0], hi[0]);
-    if (golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
-                      slew_min, slew_cap, &scale, &lam) == 0U) {
+    float slew = golden_boom_clampf(sr, lo[0], hi[0]);
+    feasible = golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref, slew_min,
+                                 slew_cap, &scale_now, &lam);
+    if (feasible == 0U) {
         ok = 0U;
     }
-    s_line = scale;
+    s_line = scale_now;
     if ((ok == 0U) && (limited != 0U) && (released == 0U) && (cmd->couple_slew == 0U)) {
         /* no progress along the command is reachable: stay on the line through the tip, the
          * nearest s below 0 (braking the old way) or above 1 (control.saturate) */
-        if (golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
-                          -golden_boom_on_line_scale, 0.0f, &s_line, &lam) != 0U) {
+        feasible = golden_boom_exact(p, n, &lo[1], &hi[1], planes, n_planes, lambda_pref,
+                                     -golden_boom_on_line_scale, 0.0f, &s_line, &lam);
+        if (feasible != 0U) {
             ok = 1U;
         } else {
-            const float minus_p[3] = { -p[0], -p[1], -p[2] };
-            float minus_planes[8][3];  /* s' = -s: the half-planes' s coefficient flips */
+            /* s' = -s: the half-planes' s coefficient flips */
+            float minus_p[3] = { -p[0], -p[1], -p[2] };
+            float minus_planes[8][3];
             for (i = 0U; i < n_planes; i++) {
                 minus_planes[i][0] = -planes[i][0];
                 minus_planes[i][1] = planes[i][1];
                 minus_planes[i][2] = planes[i][2];
             }
-            if (golden_boom_exact(minus_p, n, &lo[1], &hi[1], minus_planes, n_planes, lambda_pref,
-                              -golden_boom_on_line_scale, -1.0f, &s_line, &lam) != 0U) {
+            feasible = golden_boom_exact(minus_p, n, &lo[1], &hi[1], minus_planes, n_planes,
+                                         lambda_pref, -golden_boom_on_line_scale, -1.0f, &s_line,
+                                         &lam);
+            if (feasible != 0U) {
                 ok = 1U;
                 s_line = -s_line;
             }
         }
-        scale = (s_line < 0.0f) ? 0.0f : 1.0f;  /* the progress reported: none, or all */
+        /* the progress reported: none, or all */
+        scale_now = (s_line < 0.0f) ? 0.0f : 1.0f;
     }
     if ((ok == 0U) && (limited != 0U)) {
         deviated = 1U;
-        scale = 0.0f;
-        if ((rd == 0.0f) && (zd == 0.0f) && (slew_rate == 0.0f)) {
+        scale_now = 0.0f;
+        if ((rd == 0.0f) && (zd == 0.0f) && (sr == 0.0f)) {
             /* released: brake all joints in proportion, the tip stops along its path */
             float steps = 0.0f;
             float keep = 0.0f;
             for (i = 0U; i < 4U; i++) {
                 if (golden_boom_accel[i] > 0.0f) {
-                    float m = fabsf(mem->speed[i]) / (golden_boom_decel_of(i) * dt);
+                    float m = fabsf(mem->speed[i])
+                        / (golden_boom_decel_of(golden_boom_accel[i], golden_boom_decel[i]) * dt);
                     steps = (m > steps) ? m : steps;
                 }
             }
@@ -746,36 +793,37 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             jac[1][0] = (-golden_boom_d1 * s1) - (reach * s12);
             jac[1][1] = -reach * s12;
             jac[1][2] = c12;
-            if (cmd->couple_slew != 0U) {  /* the slew leaves the tip command */
-                slew = golden_boom_clampf(slew_rate, lo[0], hi[0]);
+            if (cmd->couple_slew != 0U) {
+                /* the slew leaves the tip command */
+                slew = golden_boom_clampf(sr, lo[0], hi[0]);
             }
-            {  /* along the command and across it, the across weighted (control._line_rows) */
-                float speed = sqrtf((rd * rd) + (zd * zd));
-                if (speed > 0.0f) {
-                    float rows[2][3];
-                    float ur = rd / speed;
-                    float uz = zd / speed;
-                    for (i = 0U; i < 3U; i++) {
-                        rows[0][i] = (ur * jac[0][i]) + (uz * jac[1][i]);
-                        rows[1][i] = golden_boom_off_line_weight * ((uz * jac[0][i]) - (ur * jac[1][i]));
-                    }
-                    golden_boom_box_lsq(rows, speed, 0.0f, &lo[1], &hi[1], planar);
-                } else {
-                    golden_boom_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
+            /* along the command and across it, the across weighted (control._line_rows) */
+            float tip_speed = sqrtf((rd * rd) + (zd * zd));
+            if (tip_speed > 0.0f) {
+                float rows[2][3];
+                float ur = rd / tip_speed;
+                float uz = zd / tip_speed;
+                for (i = 0U; i < 3U; i++) {
+                    rows[0][i] = (ur * jac[0][i]) + (uz * jac[1][i]);
+                    rows[1][i] = golden_boom_off_line_weight
+                        * ((uz * jac[0][i]) - (ur * jac[1][i]));
                 }
+                golden_boom_box_lsq(rows, tip_speed, 0.0f, &lo[1], &hi[1], planar);
+            } else {
+                golden_boom_box_lsq(jac, rd, zd, &lo[1], &hi[1], planar);
             }
         }
     } else {
         for (i = 0U; i < 3U; i++) {
             planar[i] = golden_boom_clampf((s_line * p[i]) + (lam * n[i]), lo[i + 1U], hi[i + 1U]);
         }
-        if (((flags & GOLDEN_BOOM_STEP_SINGULAR) != 0U) && (((rd * rd) + (zd * zd)) > 0.0f)) {
+        if (((step_flags & GOLDEN_BOOM_STEP_SINGULAR) != 0U) && (((rd * rd) + (zd * zd)) > 0.0f)) {
             /* P is only approximate in the singular band: never move the tip against the
              * command; the scale is the progress along it actually made */
-            float tr = ((((golden_boom_d1 * c1) + (reach * c12)) * planar[0]) +
-                        ((reach * c12) * planar[1]) + (s12 * planar[2]));
-            float tz = ((((-golden_boom_d1 * s1) - (reach * s12)) * planar[0]) +
-                        ((-reach * s12) * planar[1]) + (c12 * planar[2]));
+            float tr = (((golden_boom_d1 * c1) + (reach * c12)) * planar[0])
+                + (reach * c12 * planar[1]) + (s12 * planar[2]);
+            float tz = (((-golden_boom_d1 * s1) - (reach * s12)) * planar[0])
+                + (-reach * s12 * planar[1]) + (c12 * planar[2]);
             float along = ((tr * rd) + (tz * zd)) / ((rd * rd) + (zd * zd));
             if (along < 0.0f) {
                 for (i = 0U; i < 3U; i++) {
@@ -786,35 +834,37 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
                 }
                 along = 0.0f;
             }
-            scale = golden_boom_minf(scale, along);
+            scale_now = golden_boom_minf(scale_now, along);
         }
         if ((cmd->couple_slew != 0U) && (deviated == 0U)) {
-            slew = golden_boom_clampf(scale * slew_rate, lo[0], hi[0]);  /* rounding */
+            /* rounding */
+            slew = golden_boom_clampf(scale_now * sr, lo[0], hi[0]);
         }
     }
-    (void)slew_flow_fixed;
     out->speed[0] = slew;
     out->speed[1] = planar[0];
     out->speed[2] = planar[1];
     out->speed[3] = planar[2];
-    out->scale = scale;
+    out->scale = scale_now;
+    uint8_t finite = 1U;
     for (i = 0U; i < 4U; i++) {
         if (isfinite(out->speed[i]) == 0) {
-            out->speed[0] = 0.0f;
-            out->speed[1] = 0.0f;
-            out->speed[2] = 0.0f;
-            out->speed[3] = 0.0f;
-            out->scale = 0.0f;
-            flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_SINGULAR);
-            break;
+            finite = 0U;
         }
+    }
+    if (finite == 0U) {
+        for (i = 0U; i < 4U; i++) {
+            out->speed[i] = 0.0f;
+        }
+        out->scale = 0.0f;
+        step_flags = (uint8_t)(step_flags | GOLDEN_BOOM_STEP_SINGULAR);
     }
     for (i = 0U; i < 4U; i++) {
         if (golden_boom_at_limit_flag(out->speed[i], box_lo[i], box_hi[i]) != 0U) {
             out->saturated = (uint8_t)(out->saturated | golden_boom_bit(i));
         }
     }
-    if (golden_boom_blocked_flag(slew_rate, box_lo[0], box_hi[0]) != 0U) {
+    if (golden_boom_blocked_flag(sr, box_lo[0], box_hi[0]) != 0U) {
         out->blocked = (uint8_t)(out->blocked | golden_boom_bit(0U));
     }
     for (i = 0U; i < 3U; i++) {
@@ -827,24 +877,22 @@ void golden_boom_control_step(const golden_boom_state_t *state, const golden_boo
             if (golden_boom_accel[i] > 0.0f) {
                 float a = 0.0f;
                 float b = 0.0f;
+                golden_boom_reachable(i, mem->speed[i], dt, released, &a, &b);
                 float change = out->speed[i] - mem->speed[i];
-                golden_boom_reachable(mem->speed[i], golden_boom_accel[i] * dt, golden_boom_decel_of(i) * dt,
-                                  &a, &b);
-                if ((change >= ((b - mem->speed[i]) * golden_boom_at_limit)) ||
-                    (-change >= ((mem->speed[i] - a) * golden_boom_at_limit))) {
-                    flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_ACCEL_LIMITED);
+                if ((change >= ((b - mem->speed[i]) * golden_boom_at_limit))
+                    || ((-change) >= ((mem->speed[i] - a) * golden_boom_at_limit))) {
+                    step_flags = (uint8_t)(step_flags | GOLDEN_BOOM_STEP_ACCEL_LIMITED);
                 }
             }
             mem->speed[i] = out->speed[i];
         }
     }
     if (deviated != 0U) {
-        flags = (uint8_t)(flags | GOLDEN_BOOM_STEP_DEVIATED);
+        step_flags = (uint8_t)(step_flags | GOLDEN_BOOM_STEP_DEVIATED);
     }
     out->d3_schedule = sch.d3;
-    out->flags = flags;
+    out->flags = step_flags;
 }
-
 
 /* ------------------------------------------------------------------ joystick */
 

@@ -214,49 +214,71 @@ END_VAR
 golden_boom_finite := (x = x) AND (ABS(x) <= 3.40282347E+38);
 END_FUNCTION
 
+FUNCTION golden_boom_floor : REAL
+(* The largest integer <= x, as C's floorf: TRUNC below 1E7 in magnitude, x itself above (every
+ * REAL of that size is an integer), NaN and infinities as they come. *)
+VAR_INPUT
+    x : REAL;
+END_VAR
+VAR
+    t : REAL;
+END_VAR
+golden_boom_floor := x;
+IF ABS(x) < 1.0E+07 THEN
+    t := DINT_TO_REAL(TRUNC(x));
+    IF t > x THEN
+        t := t - 1.0;
+    END_IF;
+    golden_boom_floor := t;
+END_IF;
+END_FUNCTION
+
+(* The law's pure functions, printed from boomtool/core/control/step.law
+ * (boomtool.adapters.export.law_st), as the C step is: change the law there, not here. *)
+
 FUNCTION golden_boom_taper : REAL
-(* Speed factor in a braking zone of width `width` [rad | m] at `distance` from the limit: 1
- * outside it, distance / width inside (at least CREEP), 0 at or beyond the limit. *)
+(* Speed factor in a braking zone of width `width` [rad | m] at `distance` from the limit:
+ * 1 outside it, distance / width inside (at least K.creep), 0 at or beyond the limit. *)
 VAR_INPUT
     distance : REAL;
     width : REAL;
 END_VAR
+VAR
+    out : REAL;
+END_VAR
+out := 1.0;
 IF distance <= 0.0 THEN
-    golden_boom_taper := 0.0;
+    out := 0.0;
 ELSIF (width > 0.0) AND (distance < width) THEN
-    golden_boom_taper := MAX(distance / width, 0.0199999996);
+    out := MAX(distance / width, 0.0199999996);
 ELSE
-    golden_boom_taper := 1.0;
+    out := 1.0;
 END_IF;
+golden_boom_taper := out;
 END_FUNCTION
 
 FUNCTION golden_boom_braking_speed : REAL
-(* Largest speed [rad/s | m/s] from which a joint `distance` from its limit still stops before
- * it when each step of period dt lowers the speed by at most accel * dt
- * (boomtool.core.control.braking_speed): the inverse of the piecewise-linear braking distance, just
- * below SQRT(2 a d). m = floor(x) for x >= 0: TRUNC below 1E7, x itself above (every REAL
- * above 2^23 is an integer). *)
+(* Largest speed from which a joint `distance` from its limit still stops before it when
+ * each step of period dt lowers the speed by at most accel * dt
+ * (boomtool.core.control.braking_speed): the inverse of the piecewise-linear braking
+ * distance, just below sqrt(2 a d). *)
 VAR_INPUT
     distance : REAL;
     accel : REAL;
     dt : REAL;
 END_VAR
 VAR
-    dv : REAL;
-    x : REAL;
     m : REAL;
+    step : REAL;
+    out : REAL;
 END_VAR
-golden_boom_braking_speed := 0.0;
+out := 0.0;
 IF distance > 0.0 THEN
-    dv := accel * dt;
-    x := 0.5 * (SQRT(1.0 + ((8.0 * distance) / (dv * dt))) - 1.0);
-    IF x < 1.0E+07 THEN
-        m := DINT_TO_REAL(TRUNC(x));
-    ELSE
-        m := x;
-    END_IF;
-    golden_boom_braking_speed := ((distance / dt) + (0.5 * dv * m * (m + 1.0))) / (m + 1.0);
+    step := accel * dt;
+    m := golden_boom_floor(0.5 * (SQRT(1.0 + (8.0 * distance / (step * dt))) - 1.0));
+    out := ((distance / dt) + (0.5 * step * m * (m + 1.0))) / (m + 1.0);
 END_IF;
+golden_boom_braking_speed := out;
 END_FUNCTION
 
 FUNCTION golden_boom_decel_of : REAL
@@ -273,53 +295,68 @@ END_IF;
 END_FUNCTION
 
 FUNCTION golden_boom_reach_lo : REAL
-(* Lowest speed one step can reach from prev when |speed| grows by at most up = accel * dt and
- * shrinks by at most down = decel * dt (boomtool.core.control.reachable_speeds): towards zero at
- * the deceleration, past zero at the acceleration for the rest of the period. *)
+(* Lowest speed one step can reach from prev when |speed| grows by at most up = accel * dt
+ * and shrinks by at most down = decel * dt (boomtool.core.control.reachable_speeds): towards
+ * zero at the deceleration, past zero at the acceleration for the rest of the period. *)
 VAR_INPUT
     prev : REAL;
     up : REAL;
     down : REAL;
 END_VAR
+VAR
+    out : REAL;
+END_VAR
+out := prev - up;
 IF prev >= 0.0 THEN
     IF prev >= down THEN
-        golden_boom_reach_lo := prev - down;
+        out := prev - down;
     ELSE
-        golden_boom_reach_lo := -up * (1.0 - (prev / down));
+        out := -up * (1.0 - (prev / down));
     END_IF;
-ELSE
-    golden_boom_reach_lo := prev - up;
 END_IF;
+golden_boom_reach_lo := out;
 END_FUNCTION
 
 FUNCTION golden_boom_reach_hi : REAL
-(* Highest speed one step can reach from prev (see golden_boom_reach_lo). *)
+(* Highest speed one step can reach from prev (see reach_lo). *)
 VAR_INPUT
     prev : REAL;
     up : REAL;
     down : REAL;
 END_VAR
-IF prev >= 0.0 THEN
-    golden_boom_reach_hi := prev + up;
-ELSIF -prev >= down THEN
-    golden_boom_reach_hi := prev + down;
-ELSE
-    golden_boom_reach_hi := up * (1.0 + (prev / down));
+VAR
+    out : REAL;
+END_VAR
+out := prev + up;
+IF prev < 0.0 THEN
+    IF (-prev) >= down THEN
+        out := prev + down;
+    ELSE
+        out := up * (1.0 + (prev / down));
+    END_IF;
 END_IF;
+golden_boom_reach_hi := out;
 END_FUNCTION
 
-FUNCTION golden_boom_joint_flow : REAL
-(* Flow of one joint at speed v [m^3/s]: pos * v forwards, -neg * v backwards. *)
+FUNCTION golden_boom_at_limit_flag : BOOL
+(* True when the speed v is at its box's bound (within K.at_limit). *)
 VAR_INPUT
     v : REAL;
-    pos : REAL;
-    neg : REAL;
+    lo : REAL;
+    hi : REAL;
 END_VAR
-IF v > 0.0 THEN
-    golden_boom_joint_flow := pos * v;
-ELSE
-    golden_boom_joint_flow := -neg * v;
-END_IF;
+golden_boom_at_limit_flag := ((v > 0.0) AND (hi > 0.0) AND (v >= (hi * 0.999998987)))
+    OR ((v < 0.0) AND (lo < 0.0) AND (v <= (lo * 0.999998987)));
+END_FUNCTION
+
+FUNCTION golden_boom_blocked_flag : BOOL
+(* True when a position limit stops the wanted speed. *)
+VAR_INPUT
+    wanted : REAL;
+    lo : REAL;
+    hi : REAL;
+END_VAR
+golden_boom_blocked_flag := ((wanted > 0.0) AND (hi = 0.0)) OR ((wanted < 0.0) AND (lo = 0.0));
 END_FUNCTION
 
 FUNCTION_BLOCK golden_boom_step
@@ -387,27 +424,41 @@ VAR CONSTANT
     FLAG_ACCEL_LIMITED : BYTE := 16;
     FLAG_DEVIATED : BYTE := 32;
     BITS : ARRAY[0..3] OF BYTE := [1, 2, 4, 8];
-    D0 : REAL := 1.60000002; (* column height [m] *)
-    D1 : REAL := 3.70000005; (* boom length [m] *)
+    BIG : REAL := 3.0E+38; (* stands for infinity *)
     D2 : REAL := 3.24000001; (* jib length [m] *)
-    SINGULAR_SIN : REAL := 0.00872653536;
+    D1 : REAL := 3.70000005; (* boom length [m] *)
+    D0 : REAL := 1.60000002; (* column height [m] *)
+    RANGE_MARGIN : REAL := 0.0500000007; (* share of a joint's travel a position may lie beyond its limits *)
+    DT_MIN : REAL := 9.99999975E-06; (* the shortest period the step accepts [s] *)
+    DT_MAX : REAL := 0.100000001; (* the longest period the step accepts [s] *)
     MIN_REACH : REAL := 0.00100000005; (* tip to jib joint, at least [m] *)
+    SINGULAR_SIN : REAL := 0.00872653536; (* |sin(elbow)| below which P is guarded *)
     NULL_EPS : REAL := 1.00000001E-07;
     PARALLEL_EPS : REAL := 9.99999997E-07;
-    AT_LIMIT : REAL := 0.999998987;
     FEASIBLE_EPS : REAL := 9.99999997E-07;
-    BIG : REAL := 3.0E+38; (* stands for infinity *)
-    DT_MIN : REAL := 9.99999975E-06; (* the periods the step accepts [s] *)
-    DT_MAX : REAL := 0.100000001;
-    RANGE_MARGIN : REAL := 0.0500000007; (* control.RANGE_MARGIN *)
-    ON_LINE_SCALE : REAL := 2.0; (* boomtool.core.control.ON_LINE_SCALE *)
+    ON_LINE_SCALE : REAL := 2.0; (* control.ON_LINE_SCALE *)
     OFF_LINE_WEIGHT : REAL := 10.0; (* control.OFF_LINE_WEIGHT *)
+    AT_LIMIT : REAL := 0.999998987;
 END_VAR
 VAR
     (* the step memory *)
     mem_speed : ARRAY[0..3] OF REAL;
+    mem_tip : ARRAY[0..2] OF REAL; (* the ramped tip command *)
+    mem_tip_rate : ARRAY[0..2] OF REAL; (* its rate of change *)
+    memory : BOOL; (* use_memory, for this call *)
     sched : golden_boom_schedule;
-    (* scratch *)
+    (* the law's variables *)
+    qp : ARRAY[0..3] OF REAL;
+    p : ARRAY[0..2] OF REAL;
+    n : ARRAY[0..2] OF REAL;
+    lo : ARRAY[0..3] OF REAL;
+    hi : ARRAY[0..3] OF REAL;
+    box_lo : ARRAY[0..3] OF REAL;
+    box_hi : ARRAY[0..3] OF REAL;
+    wanted : ARRAY[0..2] OF REAL;
+    planar : ARRAY[0..2] OF REAL;
+    planes : ARRAY[0..23] OF REAL;
+    i : DINT;
     reach : REAL;
     s1 : REAL;
     c1 : REAL;
@@ -420,134 +471,124 @@ VAR
     rd : REAL;
     zd : REAL;
     sr : REAL;
-    qp : ARRAY[0..3] OF REAL; (* the joints as the law sees them (predicted) *)
-    q_box : REAL;
-    p : ARRAY[0..2] OF REAL;
-    pp : ARRAY[0..2] OF REAL;
-    sgn : REAL;
-    s_line : REAL;
-    attempt : DINT;
-    released : BOOL;
-    sensor_ok : BOOL;
-    n : ARRAY[0..2] OF REAL;
-    lo : ARRAY[0..3] OF REAL;
-    hi : ARRAY[0..3] OF REAL;
-    box_lo : ARRAY[0..3] OF REAL;
-    box_hi : ARRAY[0..3] OF REAL;
-    wanted : ARRAY[0..2] OF REAL;
-    planar : ARRAY[0..2] OF REAL;
     den : REAL;
-    kk : REAL;
-    norm : REAL;
-    lambda_pref : REAL;
-    track : REAL;
-    cap : REAL;
-    tangential : REAL;
+    k : REAL;
     slew_cap : REAL;
     slew_min : REAL;
+    scale_now : REAL;
+    s_line : REAL;
     lam : REAL;
-    slew : REAL;
-    slew_flow_fixed : REAL;
-    plane_a : ARRAY[0..7] OF REAL;
-    plane_b : ARRAY[0..7] OF REAL;
-    plane_c : ARRAY[0..7] OF REAL;
     n_planes : DINT;
+    step_flags : BYTE;
     ok : BOOL;
     limited : BOOL;
     deviated : BOOL;
-    memory : BOOL;
-    i : DINT;
-    j : DINT;
-    u : REAL;
-    v : REAL;
-    w : REAL;
-    bdec : REAL;
-    (* exact saturation *)
-    low_a : ARRAY[0..10] OF REAL;
-    low_b : ARRAY[0..10] OF REAL;
-    up_a : ARRAY[0..10] OF REAL;
-    up_b : ARRAY[0..10] OF REAL;
-    n_lo : DINT;
-    n_hi : DINT;
-    s_top : REAL;
-    s_low : REAL;
-    lam_lo : REAL;
-    lam_hi : REAL;
     feasible : BOOL;
-    top : REAL;
-    bottom : REAL;
-    ds : REAL;
-    tol : REAL;
-    line : REAL;
-    (* least squares and release *)
-    jac0 : ARRAY[0..2] OF REAL;
-    jac1 : ARRAY[0..2] OF REAL;
-    free_j : DINT;
-    ji : DINT;
-    jj : DINT;
-    e : DINT;
-    ei : DINT;
-    ej : DINT;
-    done : BOOL;
-    cr : REAL;
-    cz : REAL;
-    cn : REAL;
-    det : REAL;
-    bound : REAL;
-    rr : REAL;
-    rz : REAL;
-    vi : REAL;
-    vj : REAL;
-    bi : REAL;
-    bj : REAL;
-    er : REAL;
-    ez : REAL;
-    err : REAL;
-    best_err : REAL;
-    steps_max : REAL;
+    fault : BOOL;
+    sensor_fault_fault : BOOL;
+    sensor_fault_i : DINT;
+    sensor_fault_margin : REAL;
+    released : BOOL;
+    norm : REAL;
+    at_q : REAL;
+    speed_box_dn : REAL;
+    speed_box_dp : REAL;
+    speed_box_vn : REAL;
+    speed_box_vp : REAL;
+    speed_box_b : REAL;
+    speed_box_a2 : REAL;
+    a : REAL;
+    b : REAL;
+    reachable_prev : REAL;
+    reachable_step_down : REAL;
+    side : REAL;
+    tangential : REAL;
+    cap : REAL;
+    track : REAL;
+    lambda_pref : REAL;
+    slew : REAL;
+    exact_lower : ARRAY[0..21] OF REAL;
+    exact_upper : ARRAY[0..21] OF REAL;
+    exact_n_lo : DINT;
+    exact_n_hi : DINT;
+    exact_s : REAL;
+    exact_s_low : REAL;
+    exact_lam_lo : REAL;
+    exact_lam_hi : REAL;
+    exact_lam : REAL;
+    exact_feasible : BOOL;
+    exact_i : DINT;
+    exact_top : REAL;
+    exact_bottom : REAL;
+    exact_slope : REAL;
+    exact_alpha : REAL;
+    exact_beta : REAL;
+    exact_gamma : REAL;
+    exact_a : DINT;
+    exact_b : DINT;
+    exact_ds : REAL;
+    exact_tol : REAL;
+    exact_crossing : REAL;
+    exact_line : REAL;
+    exact_s_min : REAL;
+    minus_p : ARRAY[0..2] OF REAL;
+    minus_planes : ARRAY[0..23] OF REAL;
+    exact_s_max : REAL;
+    steps : REAL;
     keep : REAL;
+    m : REAL;
+    jac : ARRAY[0..5] OF REAL;
+    tip_speed : REAL;
+    rows : ARRAY[0..5] OF REAL;
+    ur : REAL;
+    uz : REAL;
+    box_lsq_best_err : REAL;
+    box_lsq_done : BOOL;
+    box_lsq_free_j : DINT;
+    box_lsq_i : DINT;
+    box_lsq_j : DINT;
+    box_lsq_cr : REAL;
+    box_lsq_cz : REAL;
+    box_lsq_norm : REAL;
+    box_lsq_det : REAL;
+    box_lsq_e : DINT;
+    box_lsq_bound : REAL;
+    box_lsq_rr : REAL;
+    box_lsq_rz : REAL;
+    box_lsq_vi : REAL;
+    box_lsq_vj : REAL;
+    box_lsq_bi : REAL;
+    box_lsq_bj : REAL;
+    box_lsq_v : REAL;
+    box_lsq_er : REAL;
+    box_lsq_ez : REAL;
+    box_lsq_err : REAL;
     tr : REAL;
     tz : REAL;
     along : REAL;
+    finite : BOOL;
+    change : REAL;
+    memory_init_i : DINT;
 END_VAR
 memory := use_memory;
 IF memory AND reset THEN
-    FOR i := 0 TO 3 DO
-        mem_speed[i] := 0.0;
+    (* memory_init *)
+    FOR memory_init_i := 0 TO 3 DO
+        mem_speed[memory_init_i] := 0.0;
+    END_FOR;
+    FOR memory_init_i := 0 TO 2 DO
+        mem_tip[memory_init_i] := 0.0;
+        mem_tip_rate[memory_init_i] := 0.0;
     END_FOR;
 END_IF;
 saturated := 0;
 blocked := 0;
 flags := 0;
+(* the law runs at the predicted joints, measured + what the valves still deliver: its
+ * commands add up along the commanded path (a Smith predictor; control.control_step) *)
 FOR i := 0 TO 3 DO
     qp[i] := q[i];
 END_FOR;
-(* a measured position beyond its joint's limits by more than RANGE_MARGIN of the travel is a
- * sensor fault (control.Controller.sensor_window) *)
-sensor_ok := TRUE;
-FOR i := 0 TO 3 DO
-    u := RANGE_MARGIN * (upper[i] - lower[i]);
-    IF NOT ((q[i] >= (lower[i] - u)) AND (q[i] <= (upper[i] + u))) THEN
-        sensor_ok := FALSE;
-    END_IF;
-END_FOR;
-IF NOT (golden_boom_finite(q[0]) AND golden_boom_finite(q[1]) AND golden_boom_finite(q[2])
-        AND golden_boom_finite(q[3]) AND golden_boom_finite(r_dot) AND golden_boom_finite(z_dot)
-        AND golden_boom_finite(slew_rate) AND golden_boom_finite(dt) AND (dt >= DT_MIN)
-        AND (dt <= DT_MAX) AND sensor_ok)
-        OR ((D2 + qp[3]) < MIN_REACH) THEN
-    (* a sensor fault (the tip at the jib joint) or a bad input: stop *)
-    FOR i := 0 TO 3 DO
-        speed[i] := 0.0;
-        IF memory THEN
-            mem_speed[i] := 0.0; (* stopped: the next step starts from rest *)
-        END_IF;
-    END_FOR;
-    scale := 0.0;
-    d3_schedule := 0.0;
-    flags := FLAG_INPUT_INVALID;
-    RETURN;
-END_IF;
 reach := D2 + qp[3];
 s1 := SIN(qp[1]);
 c1 := COS(qp[1]);
@@ -560,104 +601,160 @@ z := D0 + (D1 * c1) + (reach * c12);
 rd := r_dot;
 zd := z_dot;
 sr := slew_rate;
+den := 0.0;
+k := 0.0;
 slew_cap := 1.0;
 slew_min := 0.0;
-scale := 0.0;
+scale_now := 0.0;
+s_line := 0.0;
 lam := 0.0;
-slew_flow_fixed := 0.0;
 n_planes := 0;
+step_flags := 0;
 ok := TRUE;
 limited := FALSE;
 deviated := FALSE;
+feasible := TRUE;
+saturated := 0;
+blocked := 0;
+(* sensor_fault *)
+sensor_fault_fault := FALSE;
+FOR sensor_fault_i := 0 TO 3 DO
+    sensor_fault_margin := RANGE_MARGIN * (upper[sensor_fault_i] - lower[sensor_fault_i]);
+    IF (q[sensor_fault_i] < (lower[sensor_fault_i] - sensor_fault_margin))
+        OR (q[sensor_fault_i] > (upper[sensor_fault_i] + sensor_fault_margin)) THEN
+        sensor_fault_fault := TRUE;
+    END_IF;
+END_FOR;
+fault := sensor_fault_fault;
+IF (NOT golden_boom_finite(qp[0])) OR (NOT golden_boom_finite(qp[1]))
+    OR (NOT golden_boom_finite(qp[2])) OR (NOT golden_boom_finite(qp[3]))
+    OR (NOT golden_boom_finite(rd)) OR (NOT golden_boom_finite(zd)) OR (NOT golden_boom_finite(sr))
+    OR (NOT golden_boom_finite(dt)) OR (dt < DT_MIN) OR (dt > DT_MAX) OR fault
+    OR ((D2 + qp[3]) < MIN_REACH) THEN
+    (* a bad input, a clock fault, a stalled task, a sensor fault (or the tip at the jib
+     * joint): stop; the next step starts from rest *)
+    FOR i := 0 TO 3 DO
+        speed[i] := 0.0;
+        IF memory THEN
+            mem_speed[i] := 0.0;
+        END_IF;
+    END_FOR;
+    scale := 0.0;
+    d3_schedule := 0.0;
+    flags := FLAG_INPUT_INVALID;
+    RETURN;
+END_IF;
 released := (rd = 0.0) AND (zd = 0.0) AND (sr = 0.0);
-(* the law's schedule: d3 and the gradient of the d3 table's bilinear surface *)
 sched(r := r, z := z);
-flags := sched.flags;
+step_flags := sched.flags;
 IF ABS(s2) < SINGULAR_SIN THEN
-    flags := flags OR FLAG_SINGULAR;
+    step_flags := step_flags OR FLAG_SINGULAR;
     IF s2 >= 0.0 THEN
         s2 := SINGULAR_SIN;
     ELSE
         s2 := -SINGULAR_SIN;
     END_IF;
 END_IF;
-(* the particular solution p = P (r_dot, z_dot) and the unit null vector n of J *)
 den := D1 * s2;
-kk := (D1 * c2) + reach;
+k := (D1 * c2) + reach;
 p[0] := (((s12 - sched.law_dr) * rd) + ((c12 - sched.law_dz) * zd)) / den;
-p[1] := ((((sched.law_dr * kk) - (D1 * s1) - (reach * s12)) * rd)
-         + (((sched.law_dz * kk) - (D1 * c1) - (reach * c12)) * zd)) / (den * reach);
+p[1] := ((((sched.law_dr * k) - (D1 * s1) - (reach * s12)) * rd)
+         + (((sched.law_dz * k) - (D1 * c1) - (reach * c12)) * zd)) / (den * reach);
 p[2] := (sched.law_dr * rd) + (sched.law_dz * zd);
 n[0] := reach;
-n[1] := -kk;
+n[1] := -k;
 n[2] := -D1 * reach * s2;
 norm := SQRT((n[0] * n[0]) + (n[1] * n[1]) + (n[2] * n[2]));
 n[0] := n[0] / norm;
 n[1] := n[1] / norm;
 n[2] := n[2] / norm;
-(* speed boxes: braking speed (with an acceleration limit) or braking zone; then the
- * acceleration boxes around the previous speeds *)
 FOR i := 0 TO 3 DO
-    q_box := qp[i];
+    at_q := qp[i];
+    (* speed_box *)
+    speed_box_dn := at_q - lower[i];
+    speed_box_dp := upper[i] - at_q;
+    speed_box_vn := speed_neg[i];
+    speed_box_vp := speed_pos[i];
     IF (accel[i] > 0.0) AND (dt > 0.0) THEN
         (* braking at the deceleration limit b: the braking speed exceeds v wherever
-         * 2 b (d - v dt) >= v^2: skip its root there *)
-        bdec := golden_boom_decel_of(accel := accel[i], decel := decel[i]);
-        w := 2.0 * bdec;
-        u := q_box - lower[i];
-        v := speed_neg[i];
-        IF (w * (u - (v * dt))) >= (v * v) THEN
-            box_lo[i] := -v;
+         * 2 b (d - v dt) >= v^2 (D(v) <= v^2/2b + v dt): skip its square root there *)
+        speed_box_b := golden_boom_decel_of(accel := accel[i], decel := decel[i]);
+        speed_box_a2 := 2.0 * speed_box_b;
+        IF (speed_box_a2 * (speed_box_dn - (speed_box_vn * dt))) >= (speed_box_vn
+                                                                     * speed_box_vn) THEN
+            box_lo[i] := -speed_box_vn;
         ELSE
-            box_lo[i] := -MIN(v, golden_boom_braking_speed(distance := u, accel := bdec, dt := dt));
+            box_lo[i] := -MIN(speed_box_vn,
+                              golden_boom_braking_speed(distance := speed_box_dn,
+                                                        accel := speed_box_b, dt := dt));
         END_IF;
-        u := upper[i] - q_box;
-        v := speed_pos[i];
-        IF (w * (u - (v * dt))) >= (v * v) THEN
-            box_hi[i] := v;
+        IF (speed_box_a2 * (speed_box_dp - (speed_box_vp * dt))) >= (speed_box_vp
+                                                                     * speed_box_vp) THEN
+            box_hi[i] := speed_box_vp;
         ELSE
-            box_hi[i] := MIN(v, golden_boom_braking_speed(distance := u, accel := bdec, dt := dt));
+            box_hi[i] := MIN(speed_box_vp,
+                             golden_boom_braking_speed(distance := speed_box_dp,
+                                                       accel := speed_box_b, dt := dt));
         END_IF;
     ELSE
         (* the braking zone, and at most to the limit in one period (distance / dt) *)
-        u := q_box - lower[i];
-        v := speed_neg[i] * golden_boom_taper(distance := u, width := braking[i]);
-        IF u < (v * dt) THEN
-            v := MAX(u, 0.0) / dt;
+        speed_box_vn := speed_box_vn
+            * golden_boom_taper(distance := speed_box_dn, width := braking[i]);
+        speed_box_vp := speed_box_vp
+            * golden_boom_taper(distance := speed_box_dp, width := braking[i]);
+        IF speed_box_dn < (speed_box_vn * dt) THEN
+            IF (speed_box_dn > 0.0) AND (dt > 0.0) THEN
+                speed_box_vn := speed_box_dn / dt;
+            ELSE
+                speed_box_vn := 0.0;
+            END_IF;
         END_IF;
-        box_lo[i] := -v;
-        u := upper[i] - q_box;
-        v := speed_pos[i] * golden_boom_taper(distance := u, width := braking[i]);
-        IF u < (v * dt) THEN
-            v := MAX(u, 0.0) / dt;
+        IF speed_box_dp < (speed_box_vp * dt) THEN
+            IF (speed_box_dp > 0.0) AND (dt > 0.0) THEN
+                speed_box_vp := speed_box_dp / dt;
+            ELSE
+                speed_box_vp := 0.0;
+            END_IF;
         END_IF;
-        box_hi[i] := v;
+        box_lo[i] := -speed_box_vn;
+        box_hi[i] := speed_box_vp;
     END_IF;
     lo[i] := box_lo[i];
     hi[i] := box_hi[i];
     IF memory AND (accel[i] > 0.0) THEN
-        w := accel[i] * dt;
-        bdec := golden_boom_decel_of(accel := accel[i], decel := decel[i]) * dt;
-        u := golden_boom_reach_lo(prev := mem_speed[i], up := w, down := bdec);
-        v := golden_boom_reach_hi(prev := mem_speed[i], up := w, down := bdec);
+        a := 0.0;
+        b := 0.0;
+        (* reachable *)
+        reachable_prev := mem_speed[i];
+        reachable_step_down := golden_boom_decel_of(accel := accel[i], decel := decel[i]) * dt;
+        a := golden_boom_reach_lo(prev := reachable_prev, up := accel[i] * dt,
+                                  down := reachable_step_down);
+        b := golden_boom_reach_hi(prev := reachable_prev, up := accel[i] * dt,
+                                  down := reachable_step_down);
         limited := TRUE;
-        IF u > lo[i] THEN
-            lo[i] := u;
+        IF a > lo[i] THEN
+            lo[i] := a;
+        ELSE
+            lo[i] := lo[i];
         END_IF;
-        IF v < hi[i] THEN
-            hi[i] := v;
+        IF b < hi[i] THEN
+            hi[i] := b;
+        ELSE
+            hi[i] := hi[i];
         END_IF;
-        IF lo[i] > hi[i] THEN (* the box moved further than a step: the reach's nearest side *)
+        IF lo[i] > hi[i] THEN
+            (* the box moved further than a step: the reach's nearest side (never a step
+             * over the limits) *)
             IF mem_speed[i] > box_hi[i] THEN
-                lo[i] := u;
+                side := a;
             ELSE
-                lo[i] := v;
+                side := b;
             END_IF;
-            hi[i] := lo[i];
+            lo[i] := side;
+            hi[i] := side;
         END_IF;
     END_IF;
 END_FOR;
-(* the d3 tracking term, limited to share x the commanded tip speed (stop on release) *)
 tangential := r * sr;
 cap := share * SQRT((rd * rd) + (zd * zd) + (tangential * tangential));
 track := LIMIT(-cap, gain * (sched.d3 - qp[3]), cap);
@@ -672,7 +769,9 @@ IF couple_slew THEN
     ELSIF (lo[0] > 0.0) OR (hi[0] < 0.0) THEN
         ok := FALSE;
     END_IF;
-    IF NOT (slew_min > 0.0) THEN
+    IF slew_min > 0.0 THEN
+        slew_min := slew_min;
+    ELSE
         slew_min := 0.0;
     END_IF;
 END_IF;
@@ -680,296 +779,653 @@ FOR i := 0 TO 2 DO
     wanted[i] := p[i] + (lambda_pref * n[i]);
 END_FOR;
 slew := LIMIT(lo[0], sr, hi[0]);
-(* exact saturation: the largest s in [slew_min, slew_cap] with some lambda such that
- * lo <= s p + lambda n <= hi (and the half-planes), then the lambda nearest lambda_pref; each
- * constraint is a lower line lambda >= a + b s, an upper line lambda <= a + b s or a bound on s,
- * and each (lower, upper) pair bounds s from above or below (docs/control.md) *)
-s_line := 0.0;
-FOR attempt := 0 TO 2 DO
-    (* 0: the largest s in [slew_min, slew_cap]; when none is feasible with acceleration
-     * limits (a reversal, a command cut faster than the joints brake) the tip stays on the
-     * line through it: 1, the nearest s below 0; 2, the nearest above 1 (-p, s in [-big, -1]) *)
-    IF (attempt = 0) OR ((NOT ok) AND limited AND (NOT released) AND (NOT couple_slew)) THEN
-        sgn := 1.0;
-        IF attempt = 0 THEN
-            s_top := slew_cap;
-            s_low := slew_min;
-        ELSIF attempt = 1 THEN
-            s_top := 0.0;
-            s_low := -ON_LINE_SCALE;
+(* exact *)
+exact_n_lo := 0;
+exact_n_hi := 0;
+exact_s := slew_cap;
+exact_s_low := slew_min;
+exact_lam_lo := -BIG;
+exact_lam_hi := BIG;
+exact_lam := 0.0;
+exact_feasible := TRUE;
+FOR exact_i := 0 TO 2 DO
+    IF ABS(n[exact_i]) <= NULL_EPS THEN
+        exact_top := exact_s;
+        exact_bottom := exact_s_low;
+        IF p[exact_i] > 0.0 THEN
+            exact_top := hi[exact_i + 1] / p[exact_i];
+            exact_bottom := lo[exact_i + 1] / p[exact_i];
+        ELSIF p[exact_i] < 0.0 THEN
+            exact_top := lo[exact_i + 1] / p[exact_i];
+            exact_bottom := hi[exact_i + 1] / p[exact_i];
+        ELSIF (lo[exact_i + 1] > 0.0) OR (hi[exact_i + 1] < 0.0) THEN
+            exact_feasible := FALSE;
+        END_IF;
+        IF exact_top < exact_s THEN
+            exact_s := exact_top;
+        END_IF;
+        IF exact_bottom > exact_s_low THEN
+            exact_s_low := exact_bottom;
+        END_IF;
+    ELSE
+        exact_slope := -p[exact_i] / n[exact_i];
+        exact_lower[(exact_n_lo * 2) + 1] := exact_slope;
+        exact_upper[(exact_n_hi * 2) + 1] := exact_slope;
+        IF n[exact_i] > 0.0 THEN
+            exact_lower[exact_n_lo * 2] := lo[exact_i + 1] / n[exact_i];
+            exact_upper[exact_n_hi * 2] := hi[exact_i + 1] / n[exact_i];
         ELSE
-            sgn := -1.0;
-            s_top := -1.0;
-            s_low := -ON_LINE_SCALE;
+            exact_lower[exact_n_lo * 2] := hi[exact_i + 1] / n[exact_i];
+            exact_upper[exact_n_hi * 2] := lo[exact_i + 1] / n[exact_i];
         END_IF;
-        FOR i := 0 TO 2 DO
-            pp[i] := sgn * p[i];
-        END_FOR;
-        n_lo := 0;
-        n_hi := 0;
-        lam_lo := -BIG;
-        lam_hi := BIG;
-        feasible := TRUE;
-        FOR i := 0 TO 2 DO
-            IF ABS(n[i]) <= NULL_EPS THEN
-                top := s_top;
-                bottom := s_low;
-                IF pp[i] > 0.0 THEN
-                    top := hi[i + 1] / pp[i];
-                    bottom := lo[i + 1] / pp[i];
-                ELSIF pp[i] < 0.0 THEN
-                    top := lo[i + 1] / pp[i];
-                    bottom := hi[i + 1] / pp[i];
-                ELSIF (lo[i + 1] > 0.0) OR (hi[i + 1] < 0.0) THEN
-                    feasible := FALSE;
-                END_IF;
-                IF top < s_top THEN
-                    s_top := top;
-                END_IF;
-                IF bottom > s_low THEN
-                    s_low := bottom;
-                END_IF;
-            ELSE
-                u := -pp[i] / n[i];
-                low_b[n_lo] := u;
-                up_b[n_hi] := u;
-                IF n[i] > 0.0 THEN
-                    low_a[n_lo] := lo[i + 1] / n[i];
-                    up_a[n_hi] := hi[i + 1] / n[i];
-                ELSE
-                    low_a[n_lo] := hi[i + 1] / n[i];
-                    up_a[n_hi] := lo[i + 1] / n[i];
-                END_IF;
-                n_lo := n_lo + 1;
-                n_hi := n_hi + 1;
-            END_IF;
-        END_FOR;
-        FOR j := 0 TO n_planes - 1 DO
-            IF ABS(plane_b[j]) <= NULL_EPS THEN
-                IF ((sgn * plane_a[j]) > 0.0) AND ((plane_c[j] / (sgn * plane_a[j])) < s_top) THEN
-                    s_top := plane_c[j] / (sgn * plane_a[j]);
-                ELSIF ((sgn * plane_a[j]) < 0.0) AND ((plane_c[j] / (sgn * plane_a[j])) > s_low) THEN
-                    s_low := plane_c[j] / (sgn * plane_a[j]);
-                ELSIF ((sgn * plane_a[j]) = 0.0) AND (plane_c[j] < 0.0) THEN
-                    feasible := FALSE;
-                END_IF;
-            ELSIF plane_b[j] > 0.0 THEN
-                up_a[n_hi] := plane_c[j] / plane_b[j];
-                up_b[n_hi] := -(sgn * plane_a[j]) / plane_b[j];
-                n_hi := n_hi + 1;
-            ELSE
-                low_a[n_lo] := plane_c[j] / plane_b[j];
-                low_b[n_lo] := -(sgn * plane_a[j]) / plane_b[j];
-                n_lo := n_lo + 1;
-            END_IF;
-        END_FOR;
-        FOR i := 0 TO n_lo - 1 DO
-            FOR j := 0 TO n_hi - 1 DO
-                ds := low_b[i] - up_b[j];
-                tol := PARALLEL_EPS * (1.0 + ABS(low_b[i]) + ABS(up_b[j]));
-                IF ds > tol THEN
-                    u := (up_a[j] - low_a[i]) / ds;
-                    IF u < s_top THEN
-                        s_top := u;
-                    END_IF;
-                ELSIF ds < -tol THEN
-                    u := (up_a[j] - low_a[i]) / ds;
-                    IF u > s_low THEN
-                        s_low := u;
-                    END_IF;
-                ELSIF low_a[i] > (up_a[j] + (FEASIBLE_EPS * (1.0 + ABS(low_a[i]) + ABS(up_a[j])))) THEN
-                    feasible := FALSE;
-                END_IF;
-            END_FOR;
-        END_FOR;
-        IF (NOT feasible) OR NOT (s_low <= (s_top + (FEASIBLE_EPS * (1.0 + MIN(ABS(s_top), 1.0E+30)))))
-                THEN
-            feasible := FALSE;
-        ELSE
-            IF s_top < s_low THEN
-                s_top := s_low;
-            END_IF;
-            FOR i := 0 TO n_lo - 1 DO
-                line := low_a[i] + (low_b[i] * s_top);
-                IF line > lam_lo THEN
-                    lam_lo := line;
-                END_IF;
-            END_FOR;
-            FOR j := 0 TO n_hi - 1 DO
-                line := up_a[j] + (up_b[j] * s_top);
-                IF line < lam_hi THEN
-                    lam_hi := line;
-                END_IF;
-            END_FOR;
-            IF lam_lo > lam_hi THEN
-                lam := 0.5 * (lam_lo + lam_hi);
-            ELSIF lambda_pref < lam_lo THEN
-                lam := lam_lo;
-            ELSIF lambda_pref > lam_hi THEN
-                lam := lam_hi;
-            ELSE
-                lam := lambda_pref;
-            END_IF;
-            IF NOT golden_boom_finite(lam) THEN
-                lam := 0.0;
-            END_IF;
-            s_line := sgn * s_top;
-        END_IF;
-        IF attempt = 0 THEN
-            IF feasible THEN
-                scale := s_line;
-            ELSE
-                scale := slew_min;
-                lam := 0.0;
-                ok := FALSE;
-            END_IF;
-        ELSIF feasible THEN
-            ok := TRUE;
-            IF s_line < 0.0 THEN (* the progress reported: none, or all of it *)
-                scale := 0.0;
-            ELSE
-                scale := 1.0;
-            END_IF;
-        END_IF;
+        exact_n_lo := exact_n_lo + 1;
+        exact_n_hi := exact_n_hi + 1;
     END_IF;
 END_FOR;
-jac0[0] := (D1 * c1) + (reach * c12);
-jac0[1] := reach * c12;
-jac0[2] := s12;
-jac1[0] := (-D1 * s1) - (reach * s12);
-jac1[1] := -reach * s12;
-jac1[2] := c12;
+FOR exact_i := 0 TO n_planes - 1 DO
+    exact_alpha := planes[exact_i * 3];
+    exact_beta := planes[(exact_i * 3) + 1];
+    exact_gamma := planes[(exact_i * 3) + 2];
+    IF ABS(exact_beta) <= NULL_EPS THEN
+        IF (exact_alpha > 0.0) AND ((exact_gamma / exact_alpha) < exact_s) THEN
+            exact_s := exact_gamma / exact_alpha;
+        ELSIF (exact_alpha < 0.0) AND ((exact_gamma / exact_alpha) > exact_s_low) THEN
+            exact_s_low := exact_gamma / exact_alpha;
+        ELSIF (exact_alpha = 0.0) AND (exact_gamma < 0.0) THEN
+            exact_feasible := FALSE;
+        END_IF;
+    ELSIF exact_beta > 0.0 THEN
+        exact_upper[exact_n_hi * 2] := exact_gamma / exact_beta;
+        exact_upper[(exact_n_hi * 2) + 1] := -exact_alpha / exact_beta;
+        exact_n_hi := exact_n_hi + 1;
+    ELSE
+        exact_lower[exact_n_lo * 2] := exact_gamma / exact_beta;
+        exact_lower[(exact_n_lo * 2) + 1] := -exact_alpha / exact_beta;
+        exact_n_lo := exact_n_lo + 1;
+    END_IF;
+END_FOR;
+FOR exact_a := 0 TO exact_n_lo - 1 DO
+    FOR exact_b := 0 TO exact_n_hi - 1 DO
+        exact_ds := exact_lower[(exact_a * 2) + 1] - exact_upper[(exact_b * 2) + 1];
+        exact_tol := PARALLEL_EPS
+            * (1.0 + ABS(exact_lower[(exact_a * 2) + 1]) + ABS(exact_upper[(exact_b * 2) + 1]));
+        IF exact_ds > exact_tol THEN
+            exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2]) / exact_ds;
+            IF exact_crossing < exact_s THEN
+                exact_s := exact_crossing;
+            END_IF;
+        ELSIF exact_ds < (-exact_tol) THEN
+            exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2]) / exact_ds;
+            IF exact_crossing > exact_s_low THEN
+                exact_s_low := exact_crossing;
+            END_IF;
+        ELSIF exact_lower[exact_a * 2] > (exact_upper[exact_b * 2]
+                                          + (FEASIBLE_EPS
+                                             * (1.0 + ABS(exact_lower[exact_a * 2]) + ABS(exact_upper[exact_b * 2])))) THEN
+            exact_feasible := FALSE;
+        END_IF;
+    END_FOR;
+END_FOR;
+IF (NOT exact_feasible)
+    OR (NOT (exact_s_low <= (exact_s
+                             + (FEASIBLE_EPS * (1.0 + MIN(ABS(exact_s), 1.00000002E+30)))))) THEN
+    scale_now := slew_min;
+    lam := 0.0;
+    exact_feasible := FALSE;
+ELSE
+    IF exact_s < exact_s_low THEN
+        exact_s := exact_s_low;
+    END_IF;
+    FOR exact_a := 0 TO exact_n_lo - 1 DO
+        exact_line := exact_lower[exact_a * 2] + (exact_lower[(exact_a * 2) + 1] * exact_s);
+        IF exact_line > exact_lam_lo THEN
+            exact_lam_lo := exact_line;
+        END_IF;
+    END_FOR;
+    FOR exact_b := 0 TO exact_n_hi - 1 DO
+        exact_line := exact_upper[exact_b * 2] + (exact_upper[(exact_b * 2) + 1] * exact_s);
+        IF exact_line < exact_lam_hi THEN
+            exact_lam_hi := exact_line;
+        END_IF;
+    END_FOR;
+    IF exact_lam_lo > exact_lam_hi THEN
+        exact_lam := 0.5 * (exact_lam_lo + exact_lam_hi);
+    ELSIF lambda_pref < exact_lam_lo THEN
+        exact_lam := exact_lam_lo;
+    ELSIF lambda_pref > exact_lam_hi THEN
+        exact_lam := exact_lam_hi;
+    ELSE
+        exact_lam := lambda_pref;
+    END_IF;
+    IF NOT golden_boom_finite(exact_lam) THEN
+        exact_lam := 0.0;
+    END_IF;
+    scale_now := exact_s;
+    lam := exact_lam;
+END_IF;
+feasible := exact_feasible;
+IF NOT feasible THEN
+    ok := FALSE;
+END_IF;
+s_line := scale_now;
+IF (NOT ok) AND limited AND (NOT released) AND (NOT couple_slew) THEN
+    (* no progress along the command is reachable: stay on the line through the tip, the
+     * nearest s below 0 (braking the old way) or above 1 (control.saturate) *)
+    (* exact *)
+    exact_s_min := -ON_LINE_SCALE;
+    exact_n_lo := 0;
+    exact_n_hi := 0;
+    exact_s := 0.0;
+    exact_s_low := exact_s_min;
+    exact_lam_lo := -BIG;
+    exact_lam_hi := BIG;
+    exact_lam := 0.0;
+    exact_feasible := TRUE;
+    FOR exact_i := 0 TO 2 DO
+        IF ABS(n[exact_i]) <= NULL_EPS THEN
+            exact_top := exact_s;
+            exact_bottom := exact_s_low;
+            IF p[exact_i] > 0.0 THEN
+                exact_top := hi[exact_i + 1] / p[exact_i];
+                exact_bottom := lo[exact_i + 1] / p[exact_i];
+            ELSIF p[exact_i] < 0.0 THEN
+                exact_top := lo[exact_i + 1] / p[exact_i];
+                exact_bottom := hi[exact_i + 1] / p[exact_i];
+            ELSIF (lo[exact_i + 1] > 0.0) OR (hi[exact_i + 1] < 0.0) THEN
+                exact_feasible := FALSE;
+            END_IF;
+            IF exact_top < exact_s THEN
+                exact_s := exact_top;
+            END_IF;
+            IF exact_bottom > exact_s_low THEN
+                exact_s_low := exact_bottom;
+            END_IF;
+        ELSE
+            exact_slope := -p[exact_i] / n[exact_i];
+            exact_lower[(exact_n_lo * 2) + 1] := exact_slope;
+            exact_upper[(exact_n_hi * 2) + 1] := exact_slope;
+            IF n[exact_i] > 0.0 THEN
+                exact_lower[exact_n_lo * 2] := lo[exact_i + 1] / n[exact_i];
+                exact_upper[exact_n_hi * 2] := hi[exact_i + 1] / n[exact_i];
+            ELSE
+                exact_lower[exact_n_lo * 2] := hi[exact_i + 1] / n[exact_i];
+                exact_upper[exact_n_hi * 2] := lo[exact_i + 1] / n[exact_i];
+            END_IF;
+            exact_n_lo := exact_n_lo + 1;
+            exact_n_hi := exact_n_hi + 1;
+        END_IF;
+    END_FOR;
+    FOR exact_i := 0 TO n_planes - 1 DO
+        exact_alpha := planes[exact_i * 3];
+        exact_beta := planes[(exact_i * 3) + 1];
+        exact_gamma := planes[(exact_i * 3) + 2];
+        IF ABS(exact_beta) <= NULL_EPS THEN
+            IF (exact_alpha > 0.0) AND ((exact_gamma / exact_alpha) < exact_s) THEN
+                exact_s := exact_gamma / exact_alpha;
+            ELSIF (exact_alpha < 0.0) AND ((exact_gamma / exact_alpha) > exact_s_low) THEN
+                exact_s_low := exact_gamma / exact_alpha;
+            ELSIF (exact_alpha = 0.0) AND (exact_gamma < 0.0) THEN
+                exact_feasible := FALSE;
+            END_IF;
+        ELSIF exact_beta > 0.0 THEN
+            exact_upper[exact_n_hi * 2] := exact_gamma / exact_beta;
+            exact_upper[(exact_n_hi * 2) + 1] := -exact_alpha / exact_beta;
+            exact_n_hi := exact_n_hi + 1;
+        ELSE
+            exact_lower[exact_n_lo * 2] := exact_gamma / exact_beta;
+            exact_lower[(exact_n_lo * 2) + 1] := -exact_alpha / exact_beta;
+            exact_n_lo := exact_n_lo + 1;
+        END_IF;
+    END_FOR;
+    FOR exact_a := 0 TO exact_n_lo - 1 DO
+        FOR exact_b := 0 TO exact_n_hi - 1 DO
+            exact_ds := exact_lower[(exact_a * 2) + 1] - exact_upper[(exact_b * 2) + 1];
+            exact_tol := PARALLEL_EPS
+                * (1.0 + ABS(exact_lower[(exact_a * 2) + 1]) + ABS(exact_upper[(exact_b * 2) + 1]));
+            IF exact_ds > exact_tol THEN
+                exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2]) / exact_ds;
+                IF exact_crossing < exact_s THEN
+                    exact_s := exact_crossing;
+                END_IF;
+            ELSIF exact_ds < (-exact_tol) THEN
+                exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2]) / exact_ds;
+                IF exact_crossing > exact_s_low THEN
+                    exact_s_low := exact_crossing;
+                END_IF;
+            ELSIF exact_lower[exact_a * 2] > (exact_upper[exact_b * 2]
+                                              + (FEASIBLE_EPS
+                                                 * (1.0 + ABS(exact_lower[exact_a * 2]) + ABS(exact_upper[exact_b * 2])))) THEN
+                exact_feasible := FALSE;
+            END_IF;
+        END_FOR;
+    END_FOR;
+    IF (NOT exact_feasible)
+        OR (NOT (exact_s_low <= (exact_s
+                                 + (FEASIBLE_EPS
+                                    * (1.0 + MIN(ABS(exact_s), 1.00000002E+30)))))) THEN
+        s_line := exact_s_min;
+        lam := 0.0;
+        exact_feasible := FALSE;
+    ELSE
+        IF exact_s < exact_s_low THEN
+            exact_s := exact_s_low;
+        END_IF;
+        FOR exact_a := 0 TO exact_n_lo - 1 DO
+            exact_line := exact_lower[exact_a * 2] + (exact_lower[(exact_a * 2) + 1] * exact_s);
+            IF exact_line > exact_lam_lo THEN
+                exact_lam_lo := exact_line;
+            END_IF;
+        END_FOR;
+        FOR exact_b := 0 TO exact_n_hi - 1 DO
+            exact_line := exact_upper[exact_b * 2] + (exact_upper[(exact_b * 2) + 1] * exact_s);
+            IF exact_line < exact_lam_hi THEN
+                exact_lam_hi := exact_line;
+            END_IF;
+        END_FOR;
+        IF exact_lam_lo > exact_lam_hi THEN
+            exact_lam := 0.5 * (exact_lam_lo + exact_lam_hi);
+        ELSIF lambda_pref < exact_lam_lo THEN
+            exact_lam := exact_lam_lo;
+        ELSIF lambda_pref > exact_lam_hi THEN
+            exact_lam := exact_lam_hi;
+        ELSE
+            exact_lam := lambda_pref;
+        END_IF;
+        IF NOT golden_boom_finite(exact_lam) THEN
+            exact_lam := 0.0;
+        END_IF;
+        s_line := exact_s;
+        lam := exact_lam;
+    END_IF;
+    feasible := exact_feasible;
+    IF feasible THEN
+        ok := TRUE;
+    ELSE
+        (* s' = -s: the half-planes' s coefficient flips *)
+        minus_p[0] := -p[0];
+        minus_p[1] := -p[1];
+        minus_p[2] := -p[2];
+        FOR i := 0 TO n_planes - 1 DO
+            minus_planes[i * 3] := -planes[i * 3];
+            minus_planes[(i * 3) + 1] := planes[(i * 3) + 1];
+            minus_planes[(i * 3) + 2] := planes[(i * 3) + 2];
+        END_FOR;
+        (* exact *)
+        exact_s_min := -ON_LINE_SCALE;
+        exact_s_max := -1.0;
+        exact_n_lo := 0;
+        exact_n_hi := 0;
+        exact_s := exact_s_max;
+        exact_s_low := exact_s_min;
+        exact_lam_lo := -BIG;
+        exact_lam_hi := BIG;
+        exact_lam := 0.0;
+        exact_feasible := TRUE;
+        FOR exact_i := 0 TO 2 DO
+            IF ABS(n[exact_i]) <= NULL_EPS THEN
+                exact_top := exact_s;
+                exact_bottom := exact_s_low;
+                IF minus_p[exact_i] > 0.0 THEN
+                    exact_top := hi[exact_i + 1] / minus_p[exact_i];
+                    exact_bottom := lo[exact_i + 1] / minus_p[exact_i];
+                ELSIF minus_p[exact_i] < 0.0 THEN
+                    exact_top := lo[exact_i + 1] / minus_p[exact_i];
+                    exact_bottom := hi[exact_i + 1] / minus_p[exact_i];
+                ELSIF (lo[exact_i + 1] > 0.0) OR (hi[exact_i + 1] < 0.0) THEN
+                    exact_feasible := FALSE;
+                END_IF;
+                IF exact_top < exact_s THEN
+                    exact_s := exact_top;
+                END_IF;
+                IF exact_bottom > exact_s_low THEN
+                    exact_s_low := exact_bottom;
+                END_IF;
+            ELSE
+                exact_slope := -minus_p[exact_i] / n[exact_i];
+                exact_lower[(exact_n_lo * 2) + 1] := exact_slope;
+                exact_upper[(exact_n_hi * 2) + 1] := exact_slope;
+                IF n[exact_i] > 0.0 THEN
+                    exact_lower[exact_n_lo * 2] := lo[exact_i + 1] / n[exact_i];
+                    exact_upper[exact_n_hi * 2] := hi[exact_i + 1] / n[exact_i];
+                ELSE
+                    exact_lower[exact_n_lo * 2] := hi[exact_i + 1] / n[exact_i];
+                    exact_upper[exact_n_hi * 2] := lo[exact_i + 1] / n[exact_i];
+                END_IF;
+                exact_n_lo := exact_n_lo + 1;
+                exact_n_hi := exact_n_hi + 1;
+            END_IF;
+        END_FOR;
+        FOR exact_i := 0 TO n_planes - 1 DO
+            exact_alpha := minus_planes[exact_i * 3];
+            exact_beta := minus_planes[(exact_i * 3) + 1];
+            exact_gamma := minus_planes[(exact_i * 3) + 2];
+            IF ABS(exact_beta) <= NULL_EPS THEN
+                IF (exact_alpha > 0.0) AND ((exact_gamma / exact_alpha) < exact_s) THEN
+                    exact_s := exact_gamma / exact_alpha;
+                ELSIF (exact_alpha < 0.0) AND ((exact_gamma / exact_alpha) > exact_s_low) THEN
+                    exact_s_low := exact_gamma / exact_alpha;
+                ELSIF (exact_alpha = 0.0) AND (exact_gamma < 0.0) THEN
+                    exact_feasible := FALSE;
+                END_IF;
+            ELSIF exact_beta > 0.0 THEN
+                exact_upper[exact_n_hi * 2] := exact_gamma / exact_beta;
+                exact_upper[(exact_n_hi * 2) + 1] := -exact_alpha / exact_beta;
+                exact_n_hi := exact_n_hi + 1;
+            ELSE
+                exact_lower[exact_n_lo * 2] := exact_gamma / exact_beta;
+                exact_lower[(exact_n_lo * 2) + 1] := -exact_alpha / exact_beta;
+                exact_n_lo := exact_n_lo + 1;
+            END_IF;
+        END_FOR;
+        FOR exact_a := 0 TO exact_n_lo - 1 DO
+            FOR exact_b := 0 TO exact_n_hi - 1 DO
+                exact_ds := exact_lower[(exact_a * 2) + 1] - exact_upper[(exact_b * 2) + 1];
+                exact_tol := PARALLEL_EPS
+                    * (1.0 + ABS(exact_lower[(exact_a * 2) + 1]) + ABS(exact_upper[(exact_b * 2) + 1]));
+                IF exact_ds > exact_tol THEN
+                    exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2])
+                        / exact_ds;
+                    IF exact_crossing < exact_s THEN
+                        exact_s := exact_crossing;
+                    END_IF;
+                ELSIF exact_ds < (-exact_tol) THEN
+                    exact_crossing := (exact_upper[exact_b * 2] - exact_lower[exact_a * 2])
+                        / exact_ds;
+                    IF exact_crossing > exact_s_low THEN
+                        exact_s_low := exact_crossing;
+                    END_IF;
+                ELSIF exact_lower[exact_a * 2] > (exact_upper[exact_b * 2]
+                                                  + (FEASIBLE_EPS
+                                                     * (1.0 + ABS(exact_lower[exact_a * 2]) + ABS(exact_upper[exact_b * 2])))) THEN
+                    exact_feasible := FALSE;
+                END_IF;
+            END_FOR;
+        END_FOR;
+        IF (NOT exact_feasible)
+            OR (NOT (exact_s_low <= (exact_s
+                                     + (FEASIBLE_EPS
+                                        * (1.0 + MIN(ABS(exact_s), 1.00000002E+30)))))) THEN
+            s_line := exact_s_min;
+            lam := 0.0;
+            exact_feasible := FALSE;
+        ELSE
+            IF exact_s < exact_s_low THEN
+                exact_s := exact_s_low;
+            END_IF;
+            FOR exact_a := 0 TO exact_n_lo - 1 DO
+                exact_line := exact_lower[exact_a * 2] + (exact_lower[(exact_a * 2) + 1] * exact_s);
+                IF exact_line > exact_lam_lo THEN
+                    exact_lam_lo := exact_line;
+                END_IF;
+            END_FOR;
+            FOR exact_b := 0 TO exact_n_hi - 1 DO
+                exact_line := exact_upper[exact_b * 2] + (exact_upper[(exact_b * 2) + 1] * exact_s);
+                IF exact_line < exact_lam_hi THEN
+                    exact_lam_hi := exact_line;
+                END_IF;
+            END_FOR;
+            IF exact_lam_lo > exact_lam_hi THEN
+                exact_lam := 0.5 * (exact_lam_lo + exact_lam_hi);
+            ELSIF lambda_pref < exact_lam_lo THEN
+                exact_lam := exact_lam_lo;
+            ELSIF lambda_pref > exact_lam_hi THEN
+                exact_lam := exact_lam_hi;
+            ELSE
+                exact_lam := lambda_pref;
+            END_IF;
+            IF NOT golden_boom_finite(exact_lam) THEN
+                exact_lam := 0.0;
+            END_IF;
+            s_line := exact_s;
+            lam := exact_lam;
+        END_IF;
+        feasible := exact_feasible;
+        IF feasible THEN
+            ok := TRUE;
+            s_line := -s_line;
+        END_IF;
+    END_IF;
+    (* the progress reported: none, or all *)
+    IF s_line < 0.0 THEN
+        scale_now := 0.0;
+    ELSE
+        scale_now := 1.0;
+    END_IF;
+END_IF;
 IF (NOT ok) AND limited THEN
     deviated := TRUE;
-    scale := 0.0;
+    scale_now := 0.0;
     IF (rd = 0.0) AND (zd = 0.0) AND (sr = 0.0) THEN
         (* released: brake all joints in proportion, the tip stops along its path *)
-        steps_max := 0.0;
+        steps := 0.0;
         keep := 0.0;
         FOR i := 0 TO 3 DO
             IF accel[i] > 0.0 THEN
-                u := ABS(mem_speed[i]) / (golden_boom_decel_of(accel := accel[i], decel := decel[i])
-                                         * dt);
-                IF u > steps_max THEN
-                    steps_max := u;
+                m := ABS(mem_speed[i])
+                    / (golden_boom_decel_of(accel := accel[i], decel := decel[i]) * dt);
+                IF m > steps THEN
+                    steps := m;
+                ELSE
+                    steps := steps;
                 END_IF;
             END_IF;
         END_FOR;
-        IF steps_max > 0.0 THEN
-            keep := MAX(1.0 - (1.0 / steps_max), 0.0);
+        IF steps > 0.0 THEN
+            keep := 1.0 - (1.0 / steps);
+            IF keep > 0.0 THEN
+                keep := keep;
+            ELSE
+                keep := 0.0;
+            END_IF;
         END_IF;
         FOR i := 0 TO 2 DO
             planar[i] := LIMIT(lo[i + 1], keep * mem_speed[i + 1], hi[i + 1]);
         END_FOR;
         slew := LIMIT(lo[0], keep * mem_speed[0], hi[0]);
     ELSE
-        IF couple_slew THEN (* the slew leaves the tip command *)
+        jac[0] := (D1 * c1) + (reach * c12);
+        jac[1] := reach * c12;
+        jac[2] := s12;
+        jac[3] := (-D1 * s1) - (reach * s12);
+        jac[4] := -reach * s12;
+        jac[5] := c12;
+        IF couple_slew THEN
+            (* the slew leaves the tip command *)
             slew := LIMIT(lo[0], sr, hi[0]);
         END_IF;
-        (* argmin |J v - (tr, tz)|^2 over lo <= v <= hi (boomtool.core.control.box_least_squares):
-         * a face (one joint at a bound, the other two exact) or else an edge (two at bounds,
-         * the third by 1-D least squares, clipped); the first exact face ends the search *)
         (* along the command and across it, the across weighted (control._line_rows) *)
-        tr := SQRT((rd * rd) + (zd * zd));
-        tz := 0.0;
-        IF tr > 0.0 THEN
-            u := rd / tr;
-            v := zd / tr;
+        tip_speed := SQRT((rd * rd) + (zd * zd));
+        IF tip_speed > 0.0 THEN
+            ur := rd / tip_speed;
+            uz := zd / tip_speed;
             FOR i := 0 TO 2 DO
-                w := (u * jac0[i]) + (v * jac1[i]);
-                jac1[i] := OFF_LINE_WEIGHT * ((v * jac0[i]) - (u * jac1[i]));
-                jac0[i] := w;
+                rows[i] := (ur * jac[i]) + (uz * jac[3 + i]);
+                rows[3 + i] := OFF_LINE_WEIGHT * ((uz * jac[i]) - (ur * jac[3 + i]));
             END_FOR;
-        ELSE
-            tr := rd;
-            tz := zd;
-        END_IF;
-        best_err := BIG;
-        done := FALSE;
-        FOR i := 0 TO 2 DO
-            planar[i] := LIMIT(lo[i + 1], 0.0, hi[i + 1]);
-        END_FOR;
-        FOR free_j := 0 TO 2 DO
-            IF NOT done THEN
-                ji := 0;
-                jj := 2;
-                IF free_j = 0 THEN
-                    ji := 1;
-                END_IF;
-                IF free_j = 2 THEN
-                    jj := 1;
-                END_IF;
-                cr := jac0[free_j];
-                cz := jac1[free_j];
-                cn := (cr * cr) + (cz * cz);
-                det := (jac0[ji] * jac1[jj]) - (jac0[jj] * jac1[ji]);
-                IF ABS(det) > 1.0E-12 THEN
-                    FOR e := 0 TO 1 DO
-                        IF NOT done THEN
-                            IF e = 0 THEN
-                                bound := lo[free_j + 1];
-                            ELSE
-                                bound := hi[free_j + 1];
+            (* box_lsq *)
+            box_lsq_best_err := BIG;
+            box_lsq_done := FALSE;
+            FOR box_lsq_free_j := 0 TO 2 DO
+                planar[box_lsq_free_j] := LIMIT(lo[box_lsq_free_j + 1], 0.0,
+                                                hi[box_lsq_free_j + 1]);
+            END_FOR;
+            FOR box_lsq_free_j := 0 TO 2 DO
+                IF NOT box_lsq_done THEN
+                    box_lsq_i := 0;
+                    box_lsq_j := 2;
+                    IF box_lsq_free_j = 0 THEN
+                        box_lsq_i := 1;
+                    END_IF;
+                    IF box_lsq_free_j = 2 THEN
+                        box_lsq_j := 1;
+                    END_IF;
+                    box_lsq_cr := rows[box_lsq_free_j];
+                    box_lsq_cz := rows[3 + box_lsq_free_j];
+                    box_lsq_norm := (box_lsq_cr * box_lsq_cr) + (box_lsq_cz * box_lsq_cz);
+                    box_lsq_det := (rows[box_lsq_i] * rows[3 + box_lsq_j])
+                        - (rows[box_lsq_j] * rows[3 + box_lsq_i]);
+                    IF ABS(box_lsq_det) > 9.99999996E-13 THEN
+                        FOR box_lsq_e := 0 TO 1 DO
+                            IF NOT box_lsq_done THEN
+                                IF box_lsq_e = 0 THEN
+                                    box_lsq_bound := lo[box_lsq_free_j + 1];
+                                ELSE
+                                    box_lsq_bound := hi[box_lsq_free_j + 1];
+                                END_IF;
+                                box_lsq_rr := tip_speed - (box_lsq_cr * box_lsq_bound);
+                                box_lsq_rz := 0.0 - (box_lsq_cz * box_lsq_bound);
+                                box_lsq_vi := ((box_lsq_rr * rows[3 + box_lsq_j])
+                                               - (rows[box_lsq_j] * box_lsq_rz)) / box_lsq_det;
+                                box_lsq_vj := ((rows[box_lsq_i] * box_lsq_rz)
+                                               - (box_lsq_rr * rows[3 + box_lsq_i])) / box_lsq_det;
+                                IF (box_lsq_vi >= lo[box_lsq_i + 1])
+                                    AND (box_lsq_vi <= hi[box_lsq_i + 1])
+                                    AND (box_lsq_vj >= lo[box_lsq_j + 1])
+                                    AND (box_lsq_vj <= hi[box_lsq_j + 1]) THEN
+                                    planar[box_lsq_free_j] := box_lsq_bound;
+                                    planar[box_lsq_i] := box_lsq_vi;
+                                    planar[box_lsq_j] := box_lsq_vj;
+                                    box_lsq_done := TRUE;
+                                END_IF;
                             END_IF;
-                            rr := tr - (cr * bound);
-                            rz := tz - (cz * bound);
-                            vi := ((rr * jac1[jj]) - (jac0[jj] * rz)) / det;
-                            vj := ((jac0[ji] * rz) - (rr * jac1[ji])) / det;
-                            IF (vi >= lo[ji + 1]) AND (vi <= hi[ji + 1]) AND (vj >= lo[jj + 1])
-                                    AND (vj <= hi[jj + 1]) THEN
-                                planar[free_j] := bound;
-                                planar[ji] := vi;
-                                planar[jj] := vj;
-                                done := TRUE;
+                        END_FOR;
+                    END_IF;
+                    FOR box_lsq_e := 0 TO 3 DO
+                        IF NOT box_lsq_done THEN
+                            IF (box_lsq_e AND 2) = 0 THEN
+                                box_lsq_bi := lo[box_lsq_i + 1];
+                            ELSE
+                                box_lsq_bi := hi[box_lsq_i + 1];
+                            END_IF;
+                            IF (box_lsq_e AND 1) = 0 THEN
+                                box_lsq_bj := lo[box_lsq_j + 1];
+                            ELSE
+                                box_lsq_bj := hi[box_lsq_j + 1];
+                            END_IF;
+                            box_lsq_rr := tip_speed - (rows[box_lsq_i] * box_lsq_bi)
+                                - (rows[box_lsq_j] * box_lsq_bj);
+                            box_lsq_rz := 0.0 - (rows[3 + box_lsq_i] * box_lsq_bi)
+                                - (rows[3 + box_lsq_j] * box_lsq_bj);
+                            IF box_lsq_norm > 0.0 THEN
+                                box_lsq_v := ((box_lsq_cr * box_lsq_rr)
+                                              + (box_lsq_cz * box_lsq_rz)) / box_lsq_norm;
+                            ELSE
+                                box_lsq_v := 0.0;
+                            END_IF;
+                            box_lsq_v := LIMIT(lo[box_lsq_free_j + 1], box_lsq_v,
+                                               hi[box_lsq_free_j + 1]);
+                            box_lsq_er := box_lsq_rr - (box_lsq_cr * box_lsq_v);
+                            box_lsq_ez := box_lsq_rz - (box_lsq_cz * box_lsq_v);
+                            box_lsq_err := (box_lsq_er * box_lsq_er) + (box_lsq_ez * box_lsq_ez);
+                            IF box_lsq_err < box_lsq_best_err THEN
+                                box_lsq_best_err := box_lsq_err;
+                                planar[box_lsq_free_j] := box_lsq_v;
+                                planar[box_lsq_i] := box_lsq_bi;
+                                planar[box_lsq_j] := box_lsq_bj;
                             END_IF;
                         END_IF;
                     END_FOR;
                 END_IF;
-                IF NOT done THEN
-                    FOR ei := 0 TO 1 DO
-                        FOR ej := 0 TO 1 DO
-                            IF ei = 0 THEN
-                                bi := lo[ji + 1];
-                            ELSE
-                                bi := hi[ji + 1];
-                            END_IF;
-                            IF ej = 0 THEN
-                                bj := lo[jj + 1];
-                            ELSE
-                                bj := hi[jj + 1];
-                            END_IF;
-                            rr := tr - (jac0[ji] * bi) - (jac0[jj] * bj);
-                            rz := tz - (jac1[ji] * bi) - (jac1[jj] * bj);
-                            IF cn > 0.0 THEN
-                                v := ((cr * rr) + (cz * rz)) / cn;
-                            ELSE
-                                v := 0.0;
-                            END_IF;
-                            v := LIMIT(lo[free_j + 1], v, hi[free_j + 1]);
-                            er := rr - (cr * v);
-                            ez := rz - (cz * v);
-                            err := (er * er) + (ez * ez);
-                            IF err < best_err THEN
-                                best_err := err;
-                                planar[free_j] := v;
-                                planar[ji] := bi;
-                                planar[jj] := bj;
+            END_FOR;
+        ELSE
+            (* box_lsq *)
+            box_lsq_best_err := BIG;
+            box_lsq_done := FALSE;
+            FOR box_lsq_free_j := 0 TO 2 DO
+                planar[box_lsq_free_j] := LIMIT(lo[box_lsq_free_j + 1], 0.0,
+                                                hi[box_lsq_free_j + 1]);
+            END_FOR;
+            FOR box_lsq_free_j := 0 TO 2 DO
+                IF NOT box_lsq_done THEN
+                    box_lsq_i := 0;
+                    box_lsq_j := 2;
+                    IF box_lsq_free_j = 0 THEN
+                        box_lsq_i := 1;
+                    END_IF;
+                    IF box_lsq_free_j = 2 THEN
+                        box_lsq_j := 1;
+                    END_IF;
+                    box_lsq_cr := jac[box_lsq_free_j];
+                    box_lsq_cz := jac[3 + box_lsq_free_j];
+                    box_lsq_norm := (box_lsq_cr * box_lsq_cr) + (box_lsq_cz * box_lsq_cz);
+                    box_lsq_det := (jac[box_lsq_i] * jac[3 + box_lsq_j])
+                        - (jac[box_lsq_j] * jac[3 + box_lsq_i]);
+                    IF ABS(box_lsq_det) > 9.99999996E-13 THEN
+                        FOR box_lsq_e := 0 TO 1 DO
+                            IF NOT box_lsq_done THEN
+                                IF box_lsq_e = 0 THEN
+                                    box_lsq_bound := lo[box_lsq_free_j + 1];
+                                ELSE
+                                    box_lsq_bound := hi[box_lsq_free_j + 1];
+                                END_IF;
+                                box_lsq_rr := rd - (box_lsq_cr * box_lsq_bound);
+                                box_lsq_rz := zd - (box_lsq_cz * box_lsq_bound);
+                                box_lsq_vi := ((box_lsq_rr * jac[3 + box_lsq_j])
+                                               - (jac[box_lsq_j] * box_lsq_rz)) / box_lsq_det;
+                                box_lsq_vj := ((jac[box_lsq_i] * box_lsq_rz)
+                                               - (box_lsq_rr * jac[3 + box_lsq_i])) / box_lsq_det;
+                                IF (box_lsq_vi >= lo[box_lsq_i + 1])
+                                    AND (box_lsq_vi <= hi[box_lsq_i + 1])
+                                    AND (box_lsq_vj >= lo[box_lsq_j + 1])
+                                    AND (box_lsq_vj <= hi[box_lsq_j + 1]) THEN
+                                    planar[box_lsq_free_j] := box_lsq_bound;
+                                    planar[box_lsq_i] := box_lsq_vi;
+                                    planar[box_lsq_j] := box_lsq_vj;
+                                    box_lsq_done := TRUE;
+                                END_IF;
                             END_IF;
                         END_FOR;
+                    END_IF;
+                    FOR box_lsq_e := 0 TO 3 DO
+                        IF NOT box_lsq_done THEN
+                            IF (box_lsq_e AND 2) = 0 THEN
+                                box_lsq_bi := lo[box_lsq_i + 1];
+                            ELSE
+                                box_lsq_bi := hi[box_lsq_i + 1];
+                            END_IF;
+                            IF (box_lsq_e AND 1) = 0 THEN
+                                box_lsq_bj := lo[box_lsq_j + 1];
+                            ELSE
+                                box_lsq_bj := hi[box_lsq_j + 1];
+                            END_IF;
+                            box_lsq_rr := rd - (jac[box_lsq_i] * box_lsq_bi)
+                                - (jac[box_lsq_j] * box_lsq_bj);
+                            box_lsq_rz := zd - (jac[3 + box_lsq_i] * box_lsq_bi)
+                                - (jac[3 + box_lsq_j] * box_lsq_bj);
+                            IF box_lsq_norm > 0.0 THEN
+                                box_lsq_v := ((box_lsq_cr * box_lsq_rr)
+                                              + (box_lsq_cz * box_lsq_rz)) / box_lsq_norm;
+                            ELSE
+                                box_lsq_v := 0.0;
+                            END_IF;
+                            box_lsq_v := LIMIT(lo[box_lsq_free_j + 1], box_lsq_v,
+                                               hi[box_lsq_free_j + 1]);
+                            box_lsq_er := box_lsq_rr - (box_lsq_cr * box_lsq_v);
+                            box_lsq_ez := box_lsq_rz - (box_lsq_cz * box_lsq_v);
+                            box_lsq_err := (box_lsq_er * box_lsq_er) + (box_lsq_ez * box_lsq_ez);
+                            IF box_lsq_err < box_lsq_best_err THEN
+                                box_lsq_best_err := box_lsq_err;
+                                planar[box_lsq_free_j] := box_lsq_v;
+                                planar[box_lsq_i] := box_lsq_bi;
+                                planar[box_lsq_j] := box_lsq_bj;
+                            END_IF;
+                        END_IF;
                     END_FOR;
                 END_IF;
-            END_IF;
-        END_FOR;
+            END_FOR;
+        END_IF;
     END_IF;
 ELSE
     FOR i := 0 TO 2 DO
         planar[i] := LIMIT(lo[i + 1], (s_line * p[i]) + (lam * n[i]), hi[i + 1]);
     END_FOR;
-    IF ((flags AND FLAG_SINGULAR) <> 0) AND (((rd * rd) + (zd * zd)) > 0.0) THEN
-        (* P is only approximate in the singular band: never move the tip against the command;
-         * the scale is the progress along it actually made *)
-        tr := (jac0[0] * planar[0]) + (jac0[1] * planar[1]) + (jac0[2] * planar[2]);
-        tz := (jac1[0] * planar[0]) + (jac1[1] * planar[1]) + (jac1[2] * planar[2]);
+    IF ((step_flags AND FLAG_SINGULAR) <> 0) AND (((rd * rd) + (zd * zd)) > 0.0) THEN
+        (* P is only approximate in the singular band: never move the tip against the
+         * command; the scale is the progress along it actually made *)
+        tr := (((D1 * c1) + (reach * c12)) * planar[0]) + (reach * c12 * planar[1])
+            + (s12 * planar[2]);
+        tz := (((-D1 * s1) - (reach * s12)) * planar[0]) + (-reach * s12 * planar[1])
+            + (c12 * planar[2]);
         along := ((tr * rd) + (tz * zd)) / ((rd * rd) + (zd * zd));
         IF along < 0.0 THEN
             FOR i := 0 TO 2 DO
@@ -980,57 +1436,68 @@ ELSE
             END_FOR;
             along := 0.0;
         END_IF;
-        scale := MIN(scale, along);
+        scale_now := MIN(scale_now, along);
     END_IF;
-    IF couple_slew AND NOT deviated THEN
-        slew := LIMIT(lo[0], scale * sr, hi[0]); (* rounding *)
+    IF couple_slew AND (NOT deviated) THEN
+        (* rounding *)
+        slew := LIMIT(lo[0], scale_now * sr, hi[0]);
     END_IF;
 END_IF;
 speed[0] := slew;
 speed[1] := planar[0];
 speed[2] := planar[1];
 speed[3] := planar[2];
-IF NOT (golden_boom_finite(speed[0]) AND golden_boom_finite(speed[1]) AND golden_boom_finite(speed[2])
-        AND golden_boom_finite(speed[3])) THEN
+scale := scale_now;
+finite := TRUE;
+FOR i := 0 TO 3 DO
+    IF NOT golden_boom_finite(speed[i]) THEN
+        finite := FALSE;
+    END_IF;
+END_FOR;
+IF NOT finite THEN
     FOR i := 0 TO 3 DO
         speed[i] := 0.0;
     END_FOR;
     scale := 0.0;
-    flags := flags OR FLAG_SINGULAR;
+    step_flags := step_flags OR FLAG_SINGULAR;
 END_IF;
 FOR i := 0 TO 3 DO
-    IF ((speed[i] > 0.0) AND (box_hi[i] > 0.0) AND (speed[i] >= (box_hi[i] * AT_LIMIT)))
-            OR ((speed[i] < 0.0) AND (box_lo[i] < 0.0) AND (speed[i] <= (box_lo[i] * AT_LIMIT)))
-            THEN
+    IF golden_boom_at_limit_flag(v := speed[i], lo := box_lo[i], hi := box_hi[i]) THEN
         saturated := saturated OR BITS[i];
     END_IF;
-    IF i = 0 THEN
-        u := sr;
-    ELSE
-        u := wanted[i - 1];
-    END_IF;
-    IF ((u > 0.0) AND (box_hi[i] = 0.0)) OR ((u < 0.0) AND (box_lo[i] = 0.0)) THEN
-        blocked := blocked OR BITS[i];
+END_FOR;
+IF golden_boom_blocked_flag(wanted := sr, lo := box_lo[0], hi := box_hi[0]) THEN
+    blocked := blocked OR BITS[0];
+END_IF;
+FOR i := 0 TO 2 DO
+    IF golden_boom_blocked_flag(wanted := wanted[i], lo := box_lo[i + 1], hi := box_hi[i + 1]) THEN
+        blocked := blocked OR BITS[i + 1];
     END_IF;
 END_FOR;
 IF memory THEN
     FOR i := 0 TO 3 DO
         IF accel[i] > 0.0 THEN
-            w := accel[i] * dt;
-            bdec := golden_boom_decel_of(accel := accel[i], decel := decel[i]) * dt;
-            u := golden_boom_reach_lo(prev := mem_speed[i], up := w, down := bdec);
-            v := golden_boom_reach_hi(prev := mem_speed[i], up := w, down := bdec);
-            w := speed[i] - mem_speed[i];
-            IF (w >= ((v - mem_speed[i]) * AT_LIMIT)) OR (-w >= ((mem_speed[i] - u) * AT_LIMIT))
-                    THEN
-                flags := flags OR FLAG_ACCEL_LIMITED;
+            a := 0.0;
+            b := 0.0;
+            (* reachable *)
+            reachable_prev := mem_speed[i];
+            reachable_step_down := golden_boom_decel_of(accel := accel[i], decel := decel[i]) * dt;
+            a := golden_boom_reach_lo(prev := reachable_prev, up := accel[i] * dt,
+                                      down := reachable_step_down);
+            b := golden_boom_reach_hi(prev := reachable_prev, up := accel[i] * dt,
+                                      down := reachable_step_down);
+            change := speed[i] - mem_speed[i];
+            IF (change >= ((b - mem_speed[i]) * AT_LIMIT))
+                OR ((-change) >= ((mem_speed[i] - a) * AT_LIMIT)) THEN
+                step_flags := step_flags OR FLAG_ACCEL_LIMITED;
             END_IF;
         END_IF;
         mem_speed[i] := speed[i];
     END_FOR;
 END_IF;
 IF deviated THEN
-    flags := flags OR FLAG_DEVIATED;
+    step_flags := step_flags OR FLAG_DEVIATED;
 END_IF;
 d3_schedule := sched.d3;
+flags := step_flags;
 END_FUNCTION_BLOCK
