@@ -493,9 +493,12 @@ class StPrinter:
         for name in self.used_constants:
             kind = self.law.globals["K"][name]
             note = self.law.comments.get(f"K.{name}")
-            comment = f" (* {note} *)" if note else ""
-            lines.append(f"{INDENT}{name.upper()} : {_decl_type(kind)} := "
-                         f"{self.constants[name]};{comment}")
+            line = f"{INDENT}{name.upper()} : {_decl_type(kind)} := {self.constants[name]};"
+            if note and len(line) + len(note) + 7 <= 100:
+                line += f" (* {note} *)"
+            elif note:
+                lines.append(f"{INDENT}(* {note} *)")
+            lines.append(line)
         return wrap_all(lines, (", ",))
 
 

@@ -428,7 +428,8 @@ VAR CONSTANT
     D2 : REAL := 3.24000001; (* jib length [m] *)
     D1 : REAL := 3.70000005; (* boom length [m] *)
     D0 : REAL := 1.60000002; (* column height [m] *)
-    RANGE_MARGIN : REAL := 0.0500000007; (* share of a joint's travel a position may lie beyond its limits *)
+    (* share of a joint's travel a position may lie beyond its limits *)
+    RANGE_MARGIN : REAL := 0.0500000007;
     DT_MIN : REAL := 9.99999975E-06; (* the shortest period the step accepts [s] *)
     DT_MAX : REAL := 0.100000001; (* the longest period the step accepts [s] *)
     MIN_REACH : REAL := 0.00100000005; (* tip to jib joint, at least [m] *)
