@@ -17,6 +17,7 @@ from boomtool.adapters.export.step_constants import law_options
 from boomtool.adapters.io.loader import load_spec
 from boomtool.core.control.law_source import parse_law
 from boomtool.core.errors import ExportError
+
 from .conftest import BOOMS, require_tool
 
 ALL_ON = dict(valve=True, pump=True, offsets=True, lateral=True, dead_band=True, ramp=True,
