@@ -178,11 +178,11 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
 @pytest.fixture(scope="session")
 def st_parse_cache(tmp_path_factory):
     """One folder of blark parse trees of ST skeletons for the whole session, shared by the
-    xdist workers (boomtool.adapters.export.st_eval.PARSE_CACHE_ENV): texts of one template
+    xdist workers (boomtool.adapters.verify.st_eval.PARSE_CACHE_ENV): texts of one template
     are parsed once per session, not once per test or per worker."""
     import os
 
-    from boomtool.adapters.export.st_eval import PARSE_CACHE_ENV
+    from boomtool.adapters.verify.st_eval import PARSE_CACHE_ENV
 
     base = tmp_path_factory.getbasetemp()
     folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "st-parse-cache"

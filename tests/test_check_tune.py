@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from boomtool.adapters.export.verify import find_compiler
 from boomtool.adapters.io import check_results
+from boomtool.adapters.verify.back_to_back import find_compiler
 from boomtool.app import check as gating
 from boomtool.app.cli import cli
 from boomtool.core import gates as core_gates
@@ -249,7 +249,7 @@ def test_joint_limit_gate(monkeypatch):
 
 @pytest.mark.slow  # a C export with verification
 def test_export_gate(monkeypatch):
-    from boomtool.adapters.export import verify
+    from boomtool.adapters.verify import back_to_back as verify
 
     monkeypatch.setattr(verify, "FLOAT_TWIN_TOL", 0.0)  # any float rounding now fails
     tight = gating.Criteria(defaults={**core_gates.DEFAULT_THRESHOLDS, "table_error_mm": 1.0})

@@ -13,12 +13,12 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.batch import control_steps
 from boomtool.core.control import (
     MIN_REACH,
     SINGULAR_SIN,
     Controller,
     control_step,
-    control_steps,
     exact_saturation,
     planar_law,
     speed_box,
@@ -392,7 +392,7 @@ def _variants(path) -> dict[str, Controller]:
 
 def _rows_left_to_control_step(ctrl: Controller, rows, monkeypatch) -> int:
     """How many rows control_steps hands to control_step (counted calls)."""
-    from boomtool.core.control import batch
+    from boomtool.adapters.verify import batch
 
     calls = []
     one = batch.control_step

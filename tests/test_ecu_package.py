@@ -21,8 +21,13 @@ from hypothesis import strategies as st
 from boomtool.adapters.export.a2l import UNIT_FACTORS
 from boomtool.adapters.export.calibration import calibration_params
 from boomtool.adapters.export.package import export_c, export_target
-from boomtool.adapters.export.verify import STEP_TOL, STRICT_FLAGS, compile_harness, run_harness
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.back_to_back import (
+    STEP_TOL,
+    STRICT_FLAGS,
+    compile_harness,
+    run_harness,
+)
 from boomtool.core.control import Controller, control_step
 from boomtool.core.errors import ExportError
 from boomtool.core.kinematics import forward_3d, forward_planar

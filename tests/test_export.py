@@ -16,14 +16,14 @@ from click.testing import CliRunner
 
 from boomtool.adapters.export.c_code import ExportOptions, build_c_package, c_float, c_identifier
 from boomtool.adapters.export.package import export_c
-from boomtool.adapters.export.verify import (
+from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.io.mapping import spec_from_mapping
+from boomtool.adapters.verify.back_to_back import (
     STRICT_FLAGS,
     compile_harness,
     verify_lookup,
     verify_package,
 )
-from boomtool.adapters.io.loader import load_spec
-from boomtool.adapters.io.mapping import spec_from_mapping
 from boomtool.app.cli import cli
 from boomtool.core.errors import ExportError
 from boomtool.core.tables import fixed_lookup, grid_in_mm, q_format_for
@@ -129,7 +129,7 @@ def test_a_tip_near_a_node_line_is_mirrored_into_the_neighbouring_cell():
     of an inner node line goes to the same distance on its other side (exactly on the line:
     just below, since the lookup takes the upper cell there); farther tips, the grid's outer
     edges (clamps, not cell edges) and NaN stay where they are."""
-    from boomtool.adapters.export.verify import EDGE_CELLS, _mirrored
+    from boomtool.adapters.verify.back_to_back import EDGE_CELLS, _mirrored
     from boomtool.core.tables import Axis
 
     axis = Axis(-0.5, 0.164, 56)
@@ -152,7 +152,7 @@ def test_a_step_at_a_cell_edge_passes_in_the_neighbouring_cell_and_only_there(tm
     speeds there differ from Python's by 0.0031 of a limit (tolerance 0.002) and equal the
     Python step's in the neighbouring cell. verify_memory passes, naming the row; a wrong
     answer at that row is not taken for the neighbouring cell's."""
-    from boomtool.adapters.export import verify
+    from boomtool.adapters.verify import back_to_back as verify
     from boomtool.core.control import Controller
     from boomtool.core.spec import JOINT_NAMES
     from boomtool.core.tables import TableTwinSchedule
@@ -290,7 +290,7 @@ def test_extension_behind_the_jib_joint_stops_without_dividing(paper_spec, tmp_p
     """A sensor reporting d3 at or behind -d2 (reach <= 0: the law would divide by zero) stops
     the C step with INPUT_INVALID and finite zero speeds, and the Python step stops too
     (issue 17); with memory the next step starts from rest."""
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.adapters.verify.back_to_back import STRICT_FLAGS, compile_harness, run_harness
     from boomtool.core.control import MIN_REACH, Controller, StepState, control_step
     from boomtool.core.schedule import make_schedule
 
@@ -316,7 +316,7 @@ def test_cartesian_slew_never_exceeds_its_limit_in_the_c(paper_spec, tmp_path):
     """The Cartesian-mode slew speed s·slew_rate is clipped to the slew's box in the C, so
     rounding cannot push it over the float32 speed limit (issue 17: 2.4k of 10^6 steps were
     over by up to 8.5e-8 relative)."""
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.adapters.verify.back_to_back import STRICT_FLAGS, compile_harness, run_harness
 
     res = export_c(paper_spec, tmp_path, node_values="sampled", max_bytes=3000)
     exe = compile_harness(tmp_path, res.package, tmp_path, STRICT_FLAGS, "harness")
@@ -375,7 +375,7 @@ def test_joystick_shaping_in_the_c_matches_python(paper_mapping, tmp_path):
     control.shape_deflection at float32 precision, NaN and |v| > 1 included (issue 11)."""
     import subprocess
 
-    from boomtool.adapters.export.verify import find_compiler
+    from boomtool.adapters.verify.back_to_back import find_compiler
     from boomtool.core.control import shape_deflection
 
     paper_mapping["control"]["dead_band_percent"] = 8
@@ -406,7 +406,7 @@ def test_released_joystick_gives_exactly_zero_in_the_c(tmp_path):
     """Stop on release in the compiled step with memory (issue 11): after moving at full
     command, a zero command brakes within the acceleration limits and then gives exactly 0.0
     for every joint, and it stays 0.0; memoryless, a zero command is exactly 0.0 at once."""
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, run_harness
+    from boomtool.adapters.verify.back_to_back import STRICT_FLAGS, compile_harness, run_harness
 
     spec = load_spec(BOOMS / "paper-forwarder-accel.yaml")
     res = export_c(spec, tmp_path, node_values="sampled", max_bytes=3000)

@@ -113,10 +113,10 @@ def test_st_tables_equal_c_float32_exactly(small_st, small_c):
 
 def _st_evaluator(pkg):
     """A Python function (r, z) -> outputs that runs the lookup function block through blark's
-    parse tree (boomtool.adapters.export.st_eval: REAL as numpy float32, the same binary32
+    parse tree (boomtool.adapters.verify.st_eval: REAL as numpy float32, the same binary32
     arithmetic). Only the lookup's text is parsed (the step's is much longer:
     test_export_st_step.py)."""
-    from boomtool.adapters.export.st_eval import load_st
+    from boomtool.adapters.verify.st_eval import load_st
 
     text = render_st(pkg.tables, pkg.prefix, "boom", "0" * 64)
     fb = load_st(text, prefix=pkg.prefix).new(pkg.fb_name)
@@ -171,7 +171,7 @@ def test_st_hostile_names_give_valid_files(small_st, name):
     """The first name parsed by blark itself; the others through the lookup's skeleton
     (st_eval.parse_text: the comments found by blark's own scanner in the text itself, each
     replaced; one parse for all of them and the lookup tests')."""
-    from boomtool.adapters.export.st_eval import parse_text
+    from boomtool.adapters.verify.st_eval import parse_text
 
     text = render_st(small_st.tables, "x_end_function_block", name, "0" * 64)
     result = parse_text(text, "x_end_function_block", direct=name == HOSTILE_NAMES[1])
@@ -184,7 +184,7 @@ def test_st_hostile_names_give_valid_files(small_st, name):
 
 
 def test_st_from_hostile_spec_name(spec):
-    from boomtool.adapters.export.st_eval import parse_text
+    from boomtool.adapters.verify.st_eval import parse_text
 
     pkg = build_st_package(_renamed(spec, HOSTILE_NAMES[0]), SMALL)
     assert pkg.fb_name == "x_end_function_block_schedule"

@@ -208,7 +208,7 @@ def test_a_text_is_parsed_once_per_process(monkeypatch):
     """load_st keeps the compiled program of the last texts: the same text again needs no
     blark (a broken blark import is not reached), and each call still gets fresh instances
     (no state shared between programs); a new text is parsed again."""
-    from boomtool.adapters.export import st_eval
+    from boomtool.adapters.verify import st_eval
 
     text = ("FUNCTION_BLOCK memo_t\nVAR\nx : REAL;\na : ARRAY[0..1] OF REAL := [1.0, 2.0];\n"
             "END_VAR\nx := x + a[1];\na[0] := x;\nEND_FUNCTION_BLOCK\n")

@@ -1,5 +1,5 @@
 """The Structured Text control step (issue 13): the generated function block ``<p>_step`` parsed
-with blark and run by boomtool.adapters.export.st_eval (REAL as numpy float32) back to back against
+with blark and run by boomtool.adapters.verify.st_eval (REAL as numpy float32) back to back against
 the Python step on the same tables; the interpreter's subset and its refusals; the CLI's
 ``export --target st --verify`` on every boom in booms/."""
 
@@ -15,18 +15,18 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boomtool.adapters.export import st_eval
 from boomtool.adapters.export.c_code import ExportOptions
 from boomtool.adapters.export.st import build_st_package
-from boomtool.adapters.export.st_eval import load_st, serve
-from boomtool.adapters.export.verify import (
+from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify import st_eval
+from boomtool.adapters.verify.back_to_back import (
     STEP_TOL,
     _accel_excess,
     _memory_sequences,
     verify_cycles,
     verify_lookup,
 )
-from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.st_eval import load_st, serve
 from boomtool.app.cli import cli
 from boomtool.core.control import Controller, control_step
 from boomtool.core.errors import ExportError

@@ -17,7 +17,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from boomtool.adapters.export import verify
 from boomtool.adapters.export.c_code import ExportOptions, build_c_package
 from boomtool.adapters.export.fixed_step import (
     CMD_MAX,
@@ -28,7 +27,9 @@ from boomtool.adapters.export.fixed_step import (
     reference_controller,
 )
 from boomtool.adapters.export.package import export_c
-from boomtool.adapters.export.verify import (
+from boomtool.adapters.io.loader import load_spec, spec_from_mapping
+from boomtool.adapters.verify import back_to_back as verify
+from boomtool.adapters.verify.back_to_back import (
     STRICT_FLAGS,
     compare_fixed_step,
     compile_harness,
@@ -40,7 +41,6 @@ from boomtool.adapters.export.verify import (
     run_harness,
     verify_fixed_step,
 )
-from boomtool.adapters.io.loader import load_spec, spec_from_mapping
 from boomtool.core.control import control_step
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import JOINT_NAMES

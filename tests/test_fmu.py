@@ -15,9 +15,9 @@ import pytest
 from click.testing import CliRunner
 
 from boomtool.adapters.export.fmu import build_fmu, fmi_platform, verify_fmu, write_fmu
-from boomtool.adapters.export.verify import STEP_TOL
 from boomtool.adapters.io.joystick import read_joystick
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.back_to_back import STEP_TOL
 from boomtool.app.cli import cli
 from boomtool.core.backend import PythonOnSchedule
 from boomtool.core.cycles import standard_cycles

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 from boomtool.adapters import sil
 from boomtool.adapters.export.c_code import build_c_package
 from boomtool.adapters.export.package import bounded_options, export_options
-from boomtool.adapters.export.verify import STEP_TOL
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.back_to_back import STEP_TOL
 from boomtool.app.check import JudgedController
 from boomtool.app.cli import cli
 from boomtool.core.backend import PYTHON_STEP

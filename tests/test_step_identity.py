@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from boomtool.adapters.export import verify
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify import back_to_back as verify
 from boomtool.core import simulate as sim
 from boomtool.core.control import (
     FEASIBLE_EPS,

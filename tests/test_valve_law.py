@@ -166,7 +166,7 @@ def _verified(truck, tmp_path, **options):
 def _harness(spec, tmp_path):
     """The float C step of ``spec`` compiled into the verification harness."""
     from boomtool.adapters.export.package import export_target
-    from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness
+    from boomtool.adapters.verify.back_to_back import STRICT_FLAGS, compile_harness
 
     res = export_target(spec, tmp_path / "c", node_values="sampled", max_bytes=3000)
     return compile_harness(tmp_path / "c", res.package, tmp_path, STRICT_FLAGS, "harness")
@@ -208,7 +208,7 @@ def test_a_period_outside_the_window_stops_the_c_and_the_python_step(truck, tmp_
     """Issue 27: the float C step refused no period; dt = -1 ms with the joystick released
     commanded full slew speed, a 1 s stall let the slew jump 0 -> 0.35 rad/s. Outside
     control.DT_MIN .. DT_MAX both steps stop, flag INPUT_INVALID and start again from rest."""
-    from boomtool.adapters.export.verify import run_harness
+    from boomtool.adapters.verify.back_to_back import run_harness
     from boomtool.core.control import DT_MAX, DT_MIN
 
     spec = with_valves(truck, 0.08, 0.03, 0.05)
@@ -242,7 +242,7 @@ def test_a_late_but_valid_period_ramps_within_the_limits(truck):
 def test_a_position_beyond_its_range_is_a_sensor_fault(truck, tmp_path, joint, beyond):
     """A measured position further than control.RANGE_MARGIN of the travel beyond a limit
     stops both steps (INPUT_INVALID in the C); within the margin the step runs."""
-    from boomtool.adapters.export.verify import run_harness
+    from boomtool.adapters.verify.back_to_back import run_harness
     from boomtool.core.control import RANGE_MARGIN
 
     ctrl = Controller.from_spec(truck)

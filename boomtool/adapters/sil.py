@@ -74,7 +74,7 @@ def _code_digest() -> str:
 
 def available() -> bool:
     """Whether a C compiler is on PATH (the C step can be built)."""
-    from boomtool.adapters.export.verify import find_compiler
+    from boomtool.adapters.verify.back_to_back import find_compiler
 
     try:
         find_compiler()
@@ -91,8 +91,8 @@ class CBackend:
     name: str = "c"
 
     def implementation(self, spec: BoomSpec) -> StepImplementation:
-        from boomtool.adapters.export.verify import find_compiler
         from boomtool.adapters.io.loader import spec_to_yaml
+        from boomtool.adapters.verify.back_to_back import find_compiler
 
         cc = find_compiler()
         key = hashlib.sha256("\0".join([spec_to_yaml(spec), _code_digest(), cc, *SIL_FLAGS])

@@ -143,7 +143,7 @@ def build_fmu(spec: BoomSpec, options: ExportOptions | None = None,
               period: float = 1e-3) -> FmuPackage:
     """The FMU of ``spec``'s float C package (``options``: as for the C export, float32;
     :func:`boomtool.adapters.export.package.export_fmu` bounds its table budget first)."""
-    from boomtool.adapters.export.verify import find_compiler
+    from boomtool.adapters.verify.back_to_back import find_compiler
     from boomtool.core.scenarios import scenario_speed
 
     options = options or ExportOptions()
@@ -210,10 +210,10 @@ def verify_fmu(spec: BoomSpec, fmu: FmuPackage, path: Path, traces) -> list:
     """fmpy's validation of the FMU at ``path`` and its simulation by fmpy on each of
     ``traces`` ((name, JoystickTrace, start (r, z), slew) tuples) against the Python step on the
     package's tables, fed the same sensor positions: a list of
-    :class:`boomtool.adapters.export.verify.Check`. Needs fmpy (pip install fmpy)."""
+    :class:`boomtool.adapters.verify.back_to_back.Check`. Needs fmpy (pip install fmpy)."""
     import numpy as np
 
-    from boomtool.adapters.export.verify import STEP_TOL, Check
+    from boomtool.adapters.verify.back_to_back import STEP_TOL, Check
     from boomtool.core.backend import PythonOnSchedule
     from boomtool.core.replay import replay_joystick
     from boomtool.core.simulate import CMD_SPEED_COLUMNS

@@ -13,8 +13,8 @@ from boomtool.adapters.export.fixed_step import check_supported
 from boomtool.adapters.export.fmu import FmuPackage
 from boomtool.adapters.export.options import ExportOptions
 from boomtool.adapters.export.st import StPackage, build_st_package, parameter_list
-from boomtool.adapters.export.verify import VerifyReport, verify_package
 from boomtool.adapters.io.files import StagedFolder, write_atomic
+from boomtool.adapters.verify.back_to_back import VerifyReport, verify_package
 from boomtool.core import budget
 from boomtool.core.errors import ExportError
 from boomtool.core.spec import BoomSpec
@@ -189,7 +189,7 @@ def write_files(folder: Path, files: dict[str, str]) -> None:
 class StExportResult:
     """What :func:`export_st` wrote; the same summary/text interface as :class:`ExportResult`
     (``verification``: the ST run back to back,
-    :func:`boomtool.adapters.export.st_eval.verify_st_package`, when asked)."""
+    :func:`boomtool.adapters.verify.st_eval.verify_st_package`, when asked)."""
 
     package: StPackage
     out_dir: Path
@@ -240,7 +240,7 @@ def export_st(spec: BoomSpec, out_dir: Path, options: ExportOptions | None = Non
     with StagedFolder(out_dir) as stage:
         write_files(stage.path, files)
         if options.verify:
-            from boomtool.adapters.export.st_eval import verify_st_package
+            from boomtool.adapters.verify.st_eval import verify_st_package
 
             report = verify_st_package(spec, pkg, stage.path)
         if report is None or report.passed:

@@ -2,7 +2,7 @@
 block ``<prefix>_schedule`` with the three schedule tables as ``ARRAY OF REAL`` constants and
 the bilinear lookup of the C export, and ``<prefix>_step``, the whole control step of the float
 C export (templates in ``templates/st``; run back to back by
-:mod:`boomtool.adapters.export.st_eval`),
+:mod:`boomtool.adapters.verify.st_eval`),
 with the float C's geometry offsets and general P law when the spec has offsets (the paper's
 closed forms, byte for byte as before, when it has none); :func:`parameter_list` is the
 step's calibratable VAR_INPUTs as CSV. Deterministic: the same spec and options give the

@@ -73,3 +73,8 @@ OFF_LINE_WEIGHT = 10.0
 #: a reversal needs about −1; beyond (a full-speed tip cut to a creep command) the weighted
 #: least squares keeps the tip near its line. 2: the fixed-point step's proved range.
 ON_LINE_SCALE = 2.0
+
+#: The step's tolerances in single precision, for the float32 ports of the step (C, ST): the
+#: counterparts of NULL_EPS, PARALLEL_EPS, AT_LIMIT and FEASIBLE_EPS [1].
+FLOAT32_TOLERANCES = {"null_eps": 1e-7, "parallel_eps": 1e-6, "at_limit": 1.0 - 1e-6,
+                      "feasible_eps": 1e-6}

@@ -29,11 +29,11 @@ from typing import cast
 import numpy as np
 
 from boomtool.adapters.export.c_code import CPackage
+from boomtool.adapters.verify.batch import control_steps
 from boomtool.core.control import (
     Controller,
     StepState,
     control_step,
-    control_steps,
     reachable_speeds,
     speed_box,
 )
@@ -173,7 +173,7 @@ def _run_harness_text(exe: Path, text: str) -> str:
 def run_harness(exe: Path | Callable[[list[str]], list[str]],
                 lines: list[str]) -> list[list[str]]:
     """The harness's answers to ``lines``, split into words. exe: the compiled harness, or an
-    in-process one called with the lines (:class:`boomtool.adapters.export.st_eval.StHarness`)."""
+    in-process one called with the lines (:class:`boomtool.adapters.verify.st_eval.StHarness`)."""
     answers = (exe(lines) if callable(exe)
                else _run_harness_text(exe, "\n".join(lines) + "\n").splitlines())
     out = [line.split() for line in answers]

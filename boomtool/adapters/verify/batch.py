@@ -1,7 +1,8 @@
 """The numpy twin of :func:`boomtool.core.control.step.control_step` for memoryless rows
-(:func:`control_steps`), the float32 tolerances of the exports.
-
-Part of :mod:`boomtool.core.control` (see its docstring for the law).
+(:func:`control_steps`): the verification's reference for many states at once (the back-to-back
+checks of :mod:`boomtool.adapters.verify.back_to_back`), bit for bit the reference step's
+values (tests/test_control.py). It lives with the verification, not in the core: it is a copy of
+the law kept for speed, which a compiled step can replace.
 """
 
 from __future__ import annotations
@@ -26,12 +27,6 @@ from boomtool.core.schedule import Schedule
 
 if TYPE_CHECKING:
     from boomtool.core.control.controller import Controller, PumpModel
-
-
-#: The step's tolerances in single precision, for the float32 ports of the step (C, ST): the
-#: counterparts of NULL_EPS, PARALLEL_EPS, AT_LIMIT and FEASIBLE_EPS [1].
-FLOAT32_TOLERANCES = {"null_eps": 1e-7, "parallel_eps": 1e-6, "at_limit": 1.0 - 1e-6,
-                      "feasible_eps": 1e-6}
 
 
 def control_steps(ctrl: Controller, q: np.ndarray, r_dot: np.ndarray, z_dot: np.ndarray,

@@ -17,9 +17,9 @@ from the text's literal list directly (numpy float32 of each literal, the PLC's 
 
 :func:`serve` answers the C harness's protocol ("L r z", "S ..."/"M ..." steps, "R" reset; see
 ``templates/c/harness.c.j2``) with the ST function blocks ``PREFIX_schedule`` and
-``PREFIX_step``, so :mod:`boomtool.adapters.export.verify`'s back-to-back checks run unchanged
+``PREFIX_step``, so :mod:`boomtool.adapters.verify.back_to_back`'s back-to-back checks run unchanged
 against the ST: in this process (:class:`StHarness`, what :func:`verify_st_package` uses), or on
-stdin and stdout with ``python -m boomtool.adapters.export.st_eval FILE.st PREFIX``.
+stdin and stdout with ``python -m boomtool.adapters.verify.st_eval FILE.st PREFIX``.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from boomtool.core.errors import ExportError
 
 if TYPE_CHECKING:
     from boomtool.adapters.export.st import StPackage
-    from boomtool.adapters.export.verify import VerifyReport
+    from boomtool.adapters.verify.back_to_back import VerifyReport
     from boomtool.core.spec import BoomSpec
 
 #: Array literals longer than this are read from the text instead of blark's tree.
@@ -1004,11 +1004,11 @@ def serve(program: StProgram, prefix: str, lines: Any, write: Any) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m boomtool.adapters.export.st_eval FILE.st PREFIX [CACHE]``: the harness on
+    """``python -m boomtool.adapters.verify.st_eval FILE.st PREFIX [CACHE]``: the harness on
     stdin/stdout (CACHE: see :func:`load_st`)."""
     args = sys.argv[1:] if argv is None else argv
     if len(args) not in (2, 3):
-        sys.stderr.write("usage: python -m boomtool.adapters.export.st_eval FILE.st PREFIX "
+        sys.stderr.write("usage: python -m boomtool.adapters.verify.st_eval FILE.st PREFIX "
                          "[CACHE]\n")
         return 2
     with open(args[0], encoding="utf-8") as handle:
@@ -1032,7 +1032,7 @@ if __name__ == "__main__":  # pragma: no cover - run by the verification as a su
 @dataclass(frozen=True)
 class StHarness:
     """The ST in place of the compiled C harness, in this process:
-    :func:`boomtool.adapters.export.verify.run_harness` calls it with the harness lines and
+    :func:`boomtool.adapters.verify.back_to_back.run_harness` calls it with the harness lines and
     gets the answer lines, as :func:`main` would write them (each run on fresh instances of
     the program, as a new harness process; the text is parsed once: :func:`load_st`)."""
 
@@ -1051,17 +1051,17 @@ class StHarness:
 
 def verify_st_package(spec: BoomSpec, pkg: StPackage, out_dir: Path) -> VerifyReport:
     """Run the written ``<prefix>.st`` (blark + this interpreter, REAL as float32) through the
-    C export's back-to-back checks (:mod:`boomtool.adapters.export.verify`): the lookup on 10,000
-    random and edge points against the numpy float32 twin and the exact schedule, and the control
-    step along the spec's standard cycles and 2,000 random states (and, with acceleration limits,
-    with memory along the cycles and 6 random command sequences) against the Python step on the
-    same tables, with the C's tolerances."""
+    C export's back-to-back checks (:mod:`boomtool.adapters.verify.back_to_back`): the lookup
+    on 10,000 random and edge points against the numpy float32 twin and the exact schedule, and
+    the control step along the spec's standard cycles and 2,000 random states (and, with
+    acceleration limits, with memory along the cycles and 6 random command sequences) against
+    the Python step on the same tables, with the C's tolerances."""
     import blark
 
-    from boomtool.adapters.export import verify
+    from boomtool.adapters.verify import back_to_back as verify
 
     report = verify.VerifyReport(compiler=f"blark {blark.__version__} + "
-                                          f"boomtool.adapters.export.st_eval "
+                                          f"boomtool.adapters.verify.st_eval "
                                           f"(REAL as numpy float32)")
     text = (Path(out_dir) / f"{pkg.prefix}.st").read_text(encoding="utf-8")
     exe = StHarness(text, pkg.prefix)
