@@ -20,8 +20,9 @@ from boomtool.core.errors import ExportError
 
 from .conftest import BOOMS, require_tool
 
-ALL_ON = dict(valve=True, pump=True, offsets=True, lateral=True, dead_band=True, ramp=True,
-              jerk=True)
+ALL_ON = dict(
+    valve=True, pump=True, offsets=True, lateral=True, dead_band=True, ramp=True, jerk=True
+)
 ALL_OFF = {k: False for k in ALL_ON}
 
 
@@ -31,8 +32,9 @@ def _printed(text: str, options: dict[str, bool]) -> tuple[str, str]:
     c = print_c(law, "b")
     constants = {name: "1.0" for name in law.globals["K"]}
     st = StPrinter(law, "b", constants, st_real, {"q", "speed", "flags", "scale", "dt"})
-    functions = "\n".join(line for fn in law.functions.values() if fn.pure
-                          for line in st.function(fn))
+    functions = "\n".join(
+        line for fn in law.functions.values() if fn.pure for line in st.function(fn)
+    )
     return c, functions + "\n" + "\n".join(st.body("control_step"))
 
 
@@ -71,17 +73,22 @@ def test_a_change_in_the_step_body_reaches_the_inlined_st_and_the_c():
     assert "lambda_pref := 0.5 * track / n[2];" in st
 
 
-@pytest.mark.parametrize("bad, message", [
-    ("def f(x) -> f32:\n    return x\n", "parameter x has no type"),
-    ("def f(x: f64) -> f32:\n    return x\n", "unknown type 'f64'"),
-    ("def f(x: f32) -> f32:\n    return y\n", "unknown name 'y'"),
-    ("def f(x: f32) -> f32:\n    return nope(x)\n", "no function 'nope'"),
-    ("def f(x: f32) -> f32:\n    if OPT.warp:\n        x = 1.0\n    return x\n",
-     "unknown switch OPT.warp"),
-    ("x = 1\n", "line 1: only classes and functions"),
-    ("def f(x: f32) -> f32:\n    return sqrt(x, x)\n", "sqrt takes 1 arguments"),
-    ("def f(x: f32) -> f32\n", "line 1"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ("def f(x) -> f32:\n    return x\n", "parameter x has no type"),
+        ("def f(x: f64) -> f32:\n    return x\n", "unknown type 'f64'"),
+        ("def f(x: f32) -> f32:\n    return y\n", "unknown name 'y'"),
+        ("def f(x: f32) -> f32:\n    return nope(x)\n", "no function 'nope'"),
+        (
+            "def f(x: f32) -> f32:\n    if OPT.warp:\n        x = 1.0\n    return x\n",
+            "unknown switch OPT.warp",
+        ),
+        ("x = 1\n", "line 1: only classes and functions"),
+        ("def f(x: f32) -> f32:\n    return sqrt(x, x)\n", "sqrt takes 1 arguments"),
+        ("def f(x: f32) -> f32\n", "line 1"),
+    ],
+)
 def test_what_is_outside_the_language_is_refused_naming_the_line(bad, message):
     with pytest.raises(ExportError, match=message.replace("(", r"\(").replace(")", r"\)")):
         parse_law(bad, ALL_OFF)
@@ -89,8 +96,9 @@ def test_what_is_outside_the_language_is_refused_naming_the_line(bad, message):
 
 def test_a_law_name_that_st_cannot_take_is_refused():
     """ST names are case-insensitive and share the block with its interface."""
-    text = law_text().replace("    rd: f32 = cmd.r_dot\n", "    Q: f32 = cmd.r_dot\n"
-                              "    rd: f32 = Q\n")
+    text = law_text().replace(
+        "    rd: f32 = cmd.r_dot\n", "    Q: f32 = cmd.r_dot\n    rd: f32 = Q\n"
+    )
     with pytest.raises(ExportError, match="'Q' is taken"):
         _printed(text, ALL_OFF)
 
@@ -158,7 +166,22 @@ static uint8_t b_bit(uint32_t i) { return (uint8_t)(1U << i); }
 """
     source = tmp_path / "law.c"
     source.write_text(stub + "\n".join(decls) + "\n" + helpers + print_c(law, "b"))
-    done = subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wshadow",
-                           "-Werror", "-c", str(source), "-o", str(tmp_path / "law.o")],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [
+            gcc,
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Wconversion",
+            "-Wshadow",
+            "-Werror",
+            "-c",
+            str(source),
+            "-o",
+            str(tmp_path / "law.o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr

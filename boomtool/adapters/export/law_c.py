@@ -38,11 +38,23 @@ from boomtool.core.control.law_source import (
 from boomtool.core.errors import ExportError
 
 _CTYPE = {"f32": "float", "u32": "uint32_t", "u8": "uint8_t", "bool": "uint8_t"}
-_STRUCT = {"State": ("state_t", True), "Command": ("command_t", True),
-           "Mem": ("memory_t", False), "Output": ("output_t", False),
-           "Schedule": ("schedule_t", False)}
-_BIN = {ast.Mult: "*", ast.Div: "/", ast.Add: "+", ast.Sub: "-", ast.RShift: ">>",
-        ast.LShift: "<<", ast.BitAnd: "&", ast.BitOr: "|"}
+_STRUCT = {
+    "State": ("state_t", True),
+    "Command": ("command_t", True),
+    "Mem": ("memory_t", False),
+    "Output": ("output_t", False),
+    "Schedule": ("schedule_t", False),
+}
+_BIN = {
+    ast.Mult: "*",
+    ast.Div: "/",
+    ast.Add: "+",
+    ast.Sub: "-",
+    ast.RShift: ">>",
+    ast.LShift: "<<",
+    ast.BitAnd: "&",
+    ast.BitOr: "|",
+}
 _CMP = {ast.Lt: "<", ast.Gt: ">", ast.LtE: "<=", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
 _MATH = {"sqrt": "sqrtf", "sin": "sinf", "cos": "cosf", "abs": "fabsf", "floor": "floorf"}
 _HELPERS = {"min": "minf", "max": "maxf", "clamp": "clampf", "bit": "bit"}
@@ -101,8 +113,9 @@ class CPrinter:
             prec = CMP_PREC[op]
             left, lp = self._expr(node.left)
             right, rp = self._expr(node.comparators[0])
-            return (f"{operand(left, lp, prec, False)} {_CMP[op]} "
-                    f"{operand(right, rp, prec, False)}"), prec
+            return (
+                f"{operand(left, lp, prec, False)} {_CMP[op]} {operand(right, rp, prec, False)}"
+            ), prec
         if isinstance(node, ast.BoolOp):
             prec = LAND if isinstance(node.op, ast.And) else LOR
             sep = " && " if prec == LAND else " || "
@@ -151,14 +164,16 @@ class CPrinter:
             prec = BIN_PREC[op]
             left, lp = self._expr(node.left)
             right, rp = self._expr(node.right)
-            return (f"{operand(left, lp, prec, True)} {_BIN[op]} "
-                    f"{operand(right, rp, prec, False)}"), prec
+            return (
+                f"{operand(left, lp, prec, True)} {_BIN[op]} {operand(right, rp, prec, False)}"
+            ), prec
         if isinstance(node, ast.IfExp):
             test, _ = self.cond(node.test)
             body, bp = self.value(node.body)
             other, op_ = self.value(node.orelse)
-            return (f"({test}) ? {operand(body, bp, COND, False)} : "
-                    f"{operand(other, op_, COND, False)}"), COND
+            return (
+                f"({test}) ? {operand(body, bp, COND, False)} : {operand(other, op_, COND, False)}"
+            ), COND
         if isinstance(node, (ast.Compare, ast.BoolOp)):
             return self.value(node)
         if isinstance(node, ast.Call):
@@ -189,8 +204,13 @@ class CPrinter:
         if owner == "F":
             return f"{self.P}_STEP_{node.attr}"
         kind = self._fn().type_of_name(owner)
-        arrow = "." if kind is not None and kind.mode == "value" and owner not in (
-            n for n, _ in self._fn().params) else "->"
+        arrow = (
+            "."
+            if kind is not None
+            and kind.mode == "value"
+            and owner not in (n for n, _ in self._fn().params)
+            else "->"
+        )
         return f"{owner}{arrow}{node.attr}"
 
     def _subscript(self, node: ast.Subscript) -> str:
@@ -206,11 +226,14 @@ class CPrinter:
         if name in _HELPERS:
             return f"{self.p}_{_HELPERS[name]}({', '.join(self._expr(a)[0] for a in args)})"
         if name == "schedule_law":
-            return (f"{self.p}_schedule_law({self._expr(args[0])[0]}, "
-                    f"{self._expr(args[1])[0]}, &{self._expr(args[2])[0]})")
+            return (
+                f"{self.p}_schedule_law({self._expr(args[0])[0]}, "
+                f"{self._expr(args[1])[0]}, &{self._expr(args[2])[0]})"
+            )
         callee = self.law.function(name)
-        texts = [self._argument(arg, ptype)
-                 for arg, (_, ptype) in zip(args, callee.params, strict=True)]
+        texts = [
+            self._argument(arg, ptype) for arg, (_, ptype) in zip(args, callee.params, strict=True)
+        ]
         return f"{self.p}_{name}({', '.join(texts)})"
 
     def _argument(self, arg: ast.expr, ptype: Type) -> str:
@@ -337,8 +360,11 @@ class CPrinter:
             raise ExportError(f"law line {stmt.lineno}: statement {type(stmt).__name__}")
 
     def _assigned(self, value: ast.expr, kind: Type) -> str:
-        if (kind.scalar == "u8" and isinstance(value, ast.BinOp)
-                and isinstance(value.op, (ast.BitOr, ast.BitAnd))):
+        if (
+            kind.scalar == "u8"
+            and isinstance(value, ast.BinOp)
+            and isinstance(value.op, (ast.BitOr, ast.BitAnd))
+        ):
             return f"(uint8_t)({self._expr(value)[0]})"
         return self.value(value, kind)[0]
 
@@ -380,8 +406,11 @@ def _index(text: str) -> str:
 def _comment(texts: list[str], pad: str) -> list[str]:
     if len(texts) == 1:
         return [f"{pad}/* {texts[0]} */"]
-    return ([f"{pad}/* {texts[0]}"] + [f"{pad} * {t}" for t in texts[1:-1]]
-            + [f"{pad} * {texts[-1]} */"])
+    return (
+        [f"{pad}/* {texts[0]}"]
+        + [f"{pad} * {t}" for t in texts[1:-1]]
+        + [f"{pad} * {texts[-1]} */"]
+    )
 
 
 def print_c(law: Law, prefix: str) -> str:

@@ -14,14 +14,38 @@ from importlib import resources
 
 #: Binding strength: higher binds tighter.
 ATOM, UNARY, MUL, ADD, SHIFT, REL, EQ, BAND, BOR, LAND, LOR, COND = (
-    100, 90, 80, 70, 65, 60, 55, 50, 40, 30, 20, 10)
+    100,
+    90,
+    80,
+    70,
+    65,
+    60,
+    55,
+    50,
+    40,
+    30,
+    20,
+    10,
+)
 
 BIN_PREC: dict[type, int] = {
-    ast.Mult: MUL, ast.Div: MUL, ast.Add: ADD, ast.Sub: ADD, ast.RShift: SHIFT,
-    ast.LShift: SHIFT, ast.BitAnd: BAND, ast.BitOr: BOR,
+    ast.Mult: MUL,
+    ast.Div: MUL,
+    ast.Add: ADD,
+    ast.Sub: ADD,
+    ast.RShift: SHIFT,
+    ast.LShift: SHIFT,
+    ast.BitAnd: BAND,
+    ast.BitOr: BOR,
 }
-CMP_PREC: dict[type, int] = {ast.Lt: REL, ast.Gt: REL, ast.LtE: REL, ast.GtE: REL,
-                             ast.Eq: EQ, ast.NotEq: EQ}
+CMP_PREC: dict[type, int] = {
+    ast.Lt: REL,
+    ast.Gt: REL,
+    ast.LtE: REL,
+    ast.GtE: REL,
+    ast.Eq: EQ,
+    ast.NotEq: EQ,
+}
 
 
 def operand(text: str, prec: int, parent: int, left: bool) -> str:
@@ -44,8 +68,9 @@ def comment_lines(doc: str) -> list[str]:
     return [line.strip() for line in doc.strip().splitlines()]
 
 
-def wrap(line: str, operators: tuple[str, ...], limit: int = 100,
-         level: int | None = None) -> list[str]:
+def wrap(
+    line: str, operators: tuple[str, ...], limit: int = 100, level: int | None = None
+) -> list[str]:
     """``line`` broken into lines of at most ``limit`` characters where it can be: after a
     comma or before one of ``operators`` (each written with its spaces, e.g. " && "), at the
     shallowest parenthesis depth; a continuation lines up after its open parenthesis (or
@@ -63,7 +88,7 @@ def wrap(line: str, operators: tuple[str, ...], limit: int = 100,
         elif ch in ")]" and opens:
             opens.pop()
         cut = None
-        if ch == "," and line[i + 1:i + 2] == " ":
+        if ch == "," and line[i + 1 : i + 2] == " ":
             cut = i + 2
         elif ch == " " and any(line.startswith(op, i) for op in operators):
             cut = i + 1

@@ -43,23 +43,76 @@ from boomtool.core.control.law_source import (
 from boomtool.core.errors import ExportError
 
 _STTYPE = {"f32": "REAL", "u32": "DINT", "u8": "BYTE", "bool": "BOOL"}
-_BIN = {ast.Mult: "*", ast.Div: "/", ast.Add: "+", ast.Sub: "-", ast.BitAnd: "AND",
-        ast.BitOr: "OR"}
+_BIN = {ast.Mult: "*", ast.Div: "/", ast.Add: "+", ast.Sub: "-", ast.BitAnd: "AND", ast.BitOr: "OR"}
 _CMP = {ast.Lt: "<", ast.Gt: ">", ast.LtE: "<=", ast.GtE: ">=", ast.Eq: "=", ast.NotEq: "<>"}
 _CALLS = {"sqrt": "SQRT", "sin": "SIN", "cos": "COS", "abs": "ABS", "min": "MIN", "max": "MAX"}
 _SCHEDULE_FIELDS = {"d3_dr": "law_dr", "d3_dz": "law_dz"}
 INDENT = "    "
 ST_BREAKS = (" AND ", " OR ", " + ", " - ", " * ", " / ")
 #: IEC 61131-3 keywords a law name must not spell (compared upper-case).
-KEYWORDS = frozenset({
-    "AND", "OR", "XOR", "NOT", "MOD", "IF", "THEN", "ELSIF", "ELSE", "END_IF", "FOR", "TO",
-    "BY", "DO", "END_FOR", "WHILE", "REPEAT", "UNTIL", "END_WHILE", "END_REPEAT", "CASE", "OF",
-    "END_CASE", "EXIT", "RETURN", "VAR", "VAR_INPUT", "VAR_OUTPUT", "VAR_IN_OUT", "VAR_TEMP",
-    "VAR_GLOBAL", "CONSTANT", "END_VAR", "FUNCTION", "END_FUNCTION", "FUNCTION_BLOCK",
-    "END_FUNCTION_BLOCK", "PROGRAM", "END_PROGRAM", "TRUE", "FALSE", "AT", "ARRAY", "STRUCT",
-    "END_STRUCT", "TYPE", "END_TYPE", "REAL", "LREAL", "INT", "DINT", "SINT", "BYTE", "WORD",
-    "DWORD", "BOOL", "TIME", "STRING", "ON"
-})
+KEYWORDS = frozenset(
+    {
+        "AND",
+        "OR",
+        "XOR",
+        "NOT",
+        "MOD",
+        "IF",
+        "THEN",
+        "ELSIF",
+        "ELSE",
+        "END_IF",
+        "FOR",
+        "TO",
+        "BY",
+        "DO",
+        "END_FOR",
+        "WHILE",
+        "REPEAT",
+        "UNTIL",
+        "END_WHILE",
+        "END_REPEAT",
+        "CASE",
+        "OF",
+        "END_CASE",
+        "EXIT",
+        "RETURN",
+        "VAR",
+        "VAR_INPUT",
+        "VAR_OUTPUT",
+        "VAR_IN_OUT",
+        "VAR_TEMP",
+        "VAR_GLOBAL",
+        "CONSTANT",
+        "END_VAR",
+        "FUNCTION",
+        "END_FUNCTION",
+        "FUNCTION_BLOCK",
+        "END_FUNCTION_BLOCK",
+        "PROGRAM",
+        "END_PROGRAM",
+        "TRUE",
+        "FALSE",
+        "AT",
+        "ARRAY",
+        "STRUCT",
+        "END_STRUCT",
+        "TYPE",
+        "END_TYPE",
+        "REAL",
+        "LREAL",
+        "INT",
+        "DINT",
+        "SINT",
+        "BYTE",
+        "WORD",
+        "DWORD",
+        "BOOL",
+        "TIME",
+        "STRING",
+        "ON",
+    }
+)
 
 
 @dataclass
@@ -90,8 +143,14 @@ class StPrinter:
     of each K (``K.name`` -> text); reserved: the block's own names (inputs, outputs,
     memory), which no law local may take."""
 
-    def __init__(self, law: Law, prefix: str, constants: dict[str, str],
-                 real: Callable[[float], str], reserved: set[str]):
+    def __init__(
+        self,
+        law: Law,
+        prefix: str,
+        constants: dict[str, str],
+        real: Callable[[float], str],
+        reserved: set[str],
+    ):
         self.law = law
         self.p = prefix
         self.constants = constants
@@ -114,8 +173,10 @@ class StPrinter:
             return
         clash = [n for n in self.declared if n.upper() == name.upper()]
         if clash or name.upper() in self.reserved or name.upper() in KEYWORDS:
-            raise ExportError(f"law: the ST name {name!r} is taken (names are "
-                              "case-insensitive in ST): rename it in step.law")
+            raise ExportError(
+                f"law: the ST name {name!r} is taken (names are "
+                "case-insensitive in ST): rename it in step.law"
+            )
         self.declared[name] = Type(kind.scalar, kind.dims)
 
     def local(self, name: str) -> str:
@@ -225,8 +286,10 @@ class StPrinter:
                 name = "SHR" if op is ast.RShift else "SHL"
                 return f"{name}({left[0]}, {right[0]})", ATOM
             prec = BIN_PREC[op]
-            return (f"{operand(left[0], left[1], prec, True)} {_BIN[op]} "
-                    f"{operand(right[0], right[1], prec, False)}"), prec
+            return (
+                f"{operand(left[0], left[1], prec, True)} {_BIN[op]} "
+                f"{operand(right[0], right[1], prec, False)}"
+            ), prec
         if isinstance(node, ast.Compare):
             if len(node.ops) != 1:
                 raise ExportError(f"law line {node.lineno}: one comparison at a time")
@@ -234,8 +297,10 @@ class StPrinter:
             prec = CMP_PREC[cmp]
             left = self.expr(node.left)
             right = self.expr(node.comparators[0])
-            return (f"{operand(left[0], left[1], prec, False)} {_CMP[cmp]} "
-                    f"{operand(right[0], right[1], prec, False)}"), prec
+            return (
+                f"{operand(left[0], left[1], prec, False)} {_CMP[cmp]} "
+                f"{operand(right[0], right[1], prec, False)}"
+            ), prec
         if isinstance(node, ast.BoolOp):
             prec = LAND if isinstance(node.op, ast.And) else LOR
             word = " AND " if prec == LAND else " OR "
@@ -247,8 +312,10 @@ class StPrinter:
         if isinstance(node, ast.Call):
             return self._call(node), ATOM
         if isinstance(node, ast.IfExp):
-            raise ExportError(f"law line {node.lineno}: in ST a conditional value is a whole "
-                              "assignment (x = a if c else b)")
+            raise ExportError(
+                f"law line {node.lineno}: in ST a conditional value is a whole "
+                "assignment (x = a if c else b)"
+            )
         raise ExportError(f"law line {node.lineno}: cannot print {type(node).__name__}")
 
     def _call(self, node: ast.Call) -> str:
@@ -268,8 +335,10 @@ class StPrinter:
             raise ExportError(f"law: no ST form of {name}")
         callee = self.law.function(name)
         if not callee.pure:
-            raise ExportError(f"law line {node.lineno}: {name} is written inline in ST: call "
-                              "it as a statement (x = f(...) or f(...))")
+            raise ExportError(
+                f"law line {node.lineno}: {name} is written inline in ST: call "
+                "it as a statement (x = f(...) or f(...))"
+            )
         named = ", ".join(f"{p} := {a}" for (p, _), a in zip(callee.params, args, strict=True))
         return f"{self.p}_{name}({named})"
 
@@ -297,8 +366,11 @@ class StPrinter:
             self._assign(target, value.orelse, depth + 1, out)
             out.append(f"{pad}END_IF;")
             return
-        if isinstance(value, ast.Call) and call_name(value) in self.law.functions \
-                and not self.law.functions[call_name(value)].pure:
+        if (
+            isinstance(value, ast.Call)
+            and call_name(value) in self.law.functions
+            and not self.law.functions[call_name(value)].pure
+        ):
             self.inline(value, depth, out, target)
             return
         out.append(f"{pad}{target} := {self.expr(value)[0]};")
@@ -356,9 +428,14 @@ class StPrinter:
         """A top-level local that only copies the block input of its own name (dt = cmd.dt)
         is that input in ST."""
         frame = self.frame
-        if (frame.prefix == "" and not frame.pure and isinstance(value, ast.Attribute)
-                and value.attr == name and self._attribute(value) == name
-                and _assigned_once(frame.fn, name)):
+        if (
+            frame.prefix == ""
+            and not frame.pure
+            and isinstance(value, ast.Attribute)
+            and value.attr == name
+            and self._attribute(value) == name
+            and _assigned_once(frame.fn, name)
+        ):
             frame.bindings[name] = Binding(name)
             return True
         return False
@@ -377,8 +454,10 @@ class StPrinter:
             out.append(f"{pad}RETURN;")
             return
         if not last:
-            raise ExportError(f"law line {stmt.lineno}: {frame.fn.name} is written inline in "
-                              "ST: it may return only at its end")
+            raise ExportError(
+                f"law line {stmt.lineno}: {frame.fn.name} is written inline in "
+                "ST: it may return only at its end"
+            )
         if stmt.value is not None and frame.result is not None:
             self._assign(frame.result, stmt.value, depth, out)
 
@@ -391,8 +470,7 @@ class StPrinter:
             out.append(f"{pad}ELSIF {self.expr(orelse[0].test)[0]} THEN")
             self.block(orelse[0].body, depth + 1, out)
             orelse = orelse[0].orelse
-        if orelse and any(comment_text(s) is None and not isinstance(s, ast.Pass)
-                          for s in orelse):
+        if orelse and any(comment_text(s) is None and not isinstance(s, ast.Pass) for s in orelse):
             out.append(f"{pad}ELSE")
             self.block(orelse, depth + 1, out)
         out.append(f"{pad}END_IF;")
@@ -405,8 +483,11 @@ class StPrinter:
         frame = Frame(callee, f"{callee.name}_", result=result)
         pad = INDENT * depth
         setup: list[str] = []
-        out_names = {a.id for a, (_, t) in zip(call.args, callee.params, strict=True)
-                     if t.mode == "out" and isinstance(a, ast.Name)}
+        out_names = {
+            a.id
+            for a, (_, t) in zip(call.args, callee.params, strict=True)
+            if t.mode == "out" and isinstance(a, ast.Name)
+        }
         for arg, (pname, ptype) in zip(call.args, callee.params, strict=True):
             if ptype.is_struct:
                 continue
@@ -419,9 +500,15 @@ class StPrinter:
                 else:
                     base, offset, dims = self._array(arg)
                     frame.bindings[pname] = Binding(base, offset, dims)
-            elif ptype.mode == "out" or isinstance(arg, ast.Constant) or (
-                    isinstance(arg, ast.Name) and pname not in callee.assigned
-                    and arg.id not in out_names):
+            elif (
+                ptype.mode == "out"
+                or isinstance(arg, ast.Constant)
+                or (
+                    isinstance(arg, ast.Name)
+                    and pname not in callee.assigned
+                    and arg.id not in out_names
+                )
+            ):
                 frame.bindings[pname] = Binding(self.expr(arg)[0])
             else:
                 temp = frame.prefix + pname
@@ -446,8 +533,7 @@ class StPrinter:
             lines.append("VAR_INPUT")
             lines.extend(f"{INDENT}{name} : {_STTYPE[t.scalar]};" for name, t in fn.params)
             lines.append("END_VAR")
-            locals_ = [(n, t) for n, t in fn.locals.items()
-                       if all(n != p for p, _ in fn.params)]
+            locals_ = [(n, t) for n, t in fn.locals.items() if all(n != p for p, _ in fn.params)]
             if locals_:
                 lines.append("VAR")
                 lines.extend(f"{INDENT}{n} : {_decl_type(t)};" for n, t in locals_)
@@ -554,5 +640,8 @@ def _comment(texts: list[str], pad: str) -> list[str]:
         return []
     if len(texts) == 1:
         return [f"{pad}(* {texts[0]} *)"]
-    return ([f"{pad}(* {texts[0]}"] + [f"{pad} * {t}" for t in texts[1:-1]]
-            + [f"{pad} * {texts[-1]} *)"])
+    return (
+        [f"{pad}(* {texts[0]}"]
+        + [f"{pad} * {t}" for t in texts[1:-1]]
+        + [f"{pad} * {texts[-1]} *)"]
+    )

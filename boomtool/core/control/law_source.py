@@ -25,9 +25,16 @@ GLOBALS = ("K", "cal", "F")
 
 #: Built-in functions: name -> (argument count, result type; "arg" = the first argument's).
 INTRINSICS: dict[str, tuple[int, str]] = {
-    "sqrt": (1, "f32"), "sin": (1, "f32"), "cos": (1, "f32"), "abs": (1, "f32"),
-    "floor": (1, "f32"), "min": (2, "f32"), "max": (2, "f32"), "clamp": (3, "f32"),
-    "isfinite": (1, "bool"), "bit": (1, "u8"),
+    "sqrt": (1, "f32"),
+    "sin": (1, "f32"),
+    "cos": (1, "f32"),
+    "abs": (1, "f32"),
+    "floor": (1, "f32"),
+    "min": (2, "f32"),
+    "max": (2, "f32"),
+    "clamp": (3, "f32"),
+    "isfinite": (1, "bool"),
+    "bit": (1, "u8"),
 }
 #: Built-in procedures: name -> argument count.
 BUILTIN_PROCEDURES = {"schedule_law": 3}
@@ -187,16 +194,23 @@ def name_of(node: ast.AST) -> str:
 def loop_count(node: ast.For) -> ast.expr:
     """The count of ``for v in range(count)``."""
     call = node.iter
-    if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name)
-            and call.func.id == "range" and len(call.args) == 1):
+    if not (
+        isinstance(call, ast.Call)
+        and isinstance(call.func, ast.Name)
+        and call.func.id == "range"
+        and len(call.args) == 1
+    ):
         raise _error(node, "loops run over range(count)")
     return call.args[0]
 
 
 def comment_text(node: ast.stmt) -> str | None:
     """The text of a bare string statement (a comment), else None."""
-    if (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
-            and isinstance(node.value.value, str)):
+    if (
+        isinstance(node, ast.Expr)
+        and isinstance(node.value, ast.Constant)
+        and isinstance(node.value.value, str)
+    ):
         return node.value.value
     return None
 
@@ -233,8 +247,11 @@ class _Resolver(ast.NodeTransformer):
         negate = False
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
             node, negate = node.operand, True
-        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
-                and node.value.id == "OPT"):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id == "OPT"
+        ):
             if node.attr not in self.options:
                 raise _error(node, f"unknown switch OPT.{node.attr}")
             return bool(self.options[node.attr]) != negate
@@ -262,8 +279,7 @@ class _Resolver(ast.NodeTransformer):
             if isinstance(value, ast.AST):
                 setattr(node, name, self.visit(value))
             elif isinstance(value, list):
-                setattr(node, name, [self.visit(v) if isinstance(v, ast.AST) else v
-                                     for v in value])
+                setattr(node, name, [self.visit(v) if isinstance(v, ast.AST) else v for v in value])
         return node
 
     def visit_IfExp(self, node: ast.IfExp) -> ast.AST:
@@ -312,8 +328,9 @@ def _function(node: ast.FunctionDef, resolver: _Resolver) -> Function:
             raise _error(node, f"{node.name}: parameter {arg.arg} has no type")
         params.append((arg.arg, _parse_type(arg.annotation)))
     result: str | None = None
-    if node.returns is not None and not (isinstance(node.returns, ast.Constant)
-                                         and node.returns.value is None):
+    if node.returns is not None and not (
+        isinstance(node.returns, ast.Constant) and node.returns.value is None
+    ):
         rtype = _parse_type(node.returns)
         if rtype.is_array or rtype.is_struct:
             raise _error(node, f"{node.name}: results are scalars")
@@ -354,8 +371,11 @@ def _is_pure(fn: Function, law: Law) -> bool:
     if any(t.is_array or t.is_struct or t.mode != "value" for _, t in fn.params):
         return False
     for sub in _walk_body(fn.body):
-        if isinstance(sub, ast.Attribute) and isinstance(sub.value, ast.Name) \
-                and sub.value.id in _STRUCT_READS:
+        if (
+            isinstance(sub, ast.Attribute)
+            and isinstance(sub.value, ast.Name)
+            and sub.value.id in _STRUCT_READS
+        ):
             return False
         if isinstance(sub, ast.Name) and sub.id == "has_mem":
             return False
@@ -422,13 +442,20 @@ def _check(law: Law, fn: Function) -> None:
             if len(sub.args) != len(callee.params) or sub.keywords:
                 raise _error(sub, f"{name} takes {len(callee.params)} positional arguments")
         elif isinstance(sub, (ast.Name, ast.Attribute)) and isinstance(
-                getattr(sub, "ctx", None), ast.Load):
-            if isinstance(sub, ast.Name) and (sub.id in GLOBALS or sub.id in law.functions
-                                              or sub.id in INTRINSICS
-                                              or sub.id in BUILTIN_PROCEDURES
-                                              or sub.id in ("range",)):
+            getattr(sub, "ctx", None), ast.Load
+        ):
+            if isinstance(sub, ast.Name) and (
+                sub.id in GLOBALS
+                or sub.id in law.functions
+                or sub.id in INTRINSICS
+                or sub.id in BUILTIN_PROCEDURES
+                or sub.id in ("range",)
+            ):
                 continue
-            if isinstance(sub, ast.Name) and fn.type_of_name(sub.id) is not None \
-                    and fn.type_of_name(sub.id).is_struct:  # type: ignore[union-attr]
+            if (
+                isinstance(sub, ast.Name)
+                and fn.type_of_name(sub.id) is not None
+                and fn.type_of_name(sub.id).is_struct
+            ):  # type: ignore[union-attr]
                 continue
             law.type_of(fn, sub)
