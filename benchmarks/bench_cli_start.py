@@ -1,11 +1,12 @@
 """Start-up cost of the command line: wall time of short boomtool commands, and what they import.
 
-Run: python benchmarks/bench_cli_start.py [--revision REV]
+Run: python benchmarks/bench_cli_start.py [--revision REV] [--quick]
 
 Each command runs 5 times in a fresh interpreter; printed: the median wall time, and which of
 the heavy modules (tests/test_architecture.HEAVY_ON_DEMAND) the command imported. With
 ``--revision REV`` the same commands also run on the files of REV, interleaved run by run, so
-the two columns see the same machine load.
+the two columns see the same machine load. --quick (CI, benchmarks/_quick.py): each command
+once.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT / "benchmarks"), str(ROOT)]
+import _quick  # noqa: E402
 from revision import extract  # noqa: E402
 
 from tests.test_architecture import heavy_import_probe  # noqa: E402  (the test's probe)
@@ -45,7 +47,9 @@ def run_once(tree: Path, args: list[str]) -> tuple[float, list[str]]:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--revision")
+    _quick.add_flag(parser)
     options = parser.parse_args()
+    runs = 1 if options.quick else 5
     with tempfile.TemporaryDirectory() as tmp:
         trees = {"this tree": ROOT}
         if options.revision:
@@ -53,7 +57,7 @@ def main() -> None:
         for name, args in COMMANDS.items():
             walls: dict[str, list[float]] = {t: [] for t in trees}
             heavy: dict[str, list[str]] = {}
-            for _ in range(5):
+            for _ in range(runs):
                 for label, tree in trees.items():
                     wall, heavy[label] = run_once(tree, args)
                     walls[label].append(wall)

@@ -1,6 +1,6 @@
 """Control step and paper-cycle speed, against a naive step in the same run.
 
-Run: python benchmarks/bench_control.py [--identical-to REV]
+Run: python benchmarks/bench_control.py [--identical-to REV] [--quick]
 Prints µs per control step (exact and paper saturation) and for a naive step
 (np.linalg.pinv of the 2×3 Jacobian plus clipping each joint to its limit), and the wall time of
 the whole paper cycle A→B→C→A at dt = 1 ms. Targets (issue 3): ≤ 10 µs per step, ≤ 0.3 s per
@@ -8,7 +8,7 @@ cycle on a 2-core machine; issue 11: ≤ 12 µs per step with acceleration limit
 ("accel, random": the paper boom with limits, the state carried across random states so the
 limits bind, every 5th command a release, mostly the least-squares fallback; "accel, cycle":
 that boom's paper cycle replayed step by step; issue 14: "exact, offsets" is the general P law
-of an offset geometry; "control_steps": control.control_steps, the memoryless step for many
+of an offset geometry; "control_steps": verify.batch.control_steps, the memoryless step for many
 states at once in numpy, per state, on 10^5 random states; issue 15: "control_steps, pump": the
 same with the pump, on the offset truck loader). Best of several repeats, to damp a
 shared machine's noise.
@@ -19,6 +19,9 @@ saturation modes; four booms) and 200,000 direct box_least_squares calls (zero c
 one, point boxes) with this tree's code and with REV's (``git archive``, a subprocess), and
 print whether every output is the same bit for bit: the proof for a speedup that should not
 change a number. benchmarks/sim_digest.py proves the same for whole simulations.
+
+--quick (CI, benchmarks/_quick.py): a few hundred calls per figure, one repeat, 1,000 states in
+the batches; with --identical-to, 2 sequences of 100 steps and 2,000 box_least_squares calls.
 """
 
 from __future__ import annotations
@@ -31,10 +34,13 @@ import sys
 import tempfile
 import time
 import timeit
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 import numpy as np
-from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
+from revision import extract  # benchmarks/revision.py
 
 from boomtool.adapters.io.loader import load_spec
 from boomtool.core.control import Controller, StepState, control_step
@@ -42,8 +48,12 @@ from boomtool.core.kinematics import jacobian_planar
 from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SERIES_COLUMNS, simulate
 
+if TYPE_CHECKING:  # (a name older trees lack: step_outputs imports this module there)
+    from boomtool.core.control import SaturationMode
+
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = ROOT / "booms" / "paper-forwarder.yaml"
+MODES: tuple[SaturationMode, ...] = ("exact", "paper")
 
 
 def naive_step(spec, q, r_dot, z_dot):
@@ -54,12 +64,14 @@ def naive_step(spec, q, r_dot, z_dot):
     return np.clip(qdot, -limits, limits)
 
 
-def per_call_us(fn, number=20000, repeat=5) -> float:
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+def main(quick: bool = False) -> None:
+    number, repeat = (200, 1) if quick else (20000, 5)
 
+    def per_call_us(fn: Callable[[], object]) -> float:
+        return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
 
-def main() -> None:
     spec = load_spec(SPEC)
+    assert spec.schedule is not None  # (every bundled boom has one)
     schedule = make_schedule(spec.schedule)
     rng = np.random.default_rng(1)
     states = [(0.0, rng.uniform(0.3, 2.0), rng.uniform(0.3, 2.8), rng.uniform(0, 1.4))
@@ -71,9 +83,9 @@ def main() -> None:
         i = next(idx) & 63
         return states[i], cmds[i]
 
-    print(f"control step on {spec.name} (64 random states and commands, best of 5)")
-    results = {}
-    for mode in ("exact", "paper"):
+    print(f"control step on {spec.name} (64 random states and commands, best of {repeat})")
+    results: dict[str, float] = {}
+    for mode in MODES:
         ctrl = Controller.from_spec(spec, schedule, mode)
 
         def run(ctrl=ctrl):
@@ -101,41 +113,46 @@ def main() -> None:
 
     results["exact, offsets"] = per_call_us(run_offsets)
     # many memoryless states at once (numpy; equal to control_step bit for bit)
-    from boomtool.core.control import control_steps  # (not in older trees: --identical-to)
+    # (not in older trees, where step_outputs imports this module: --identical-to)
+    from boomtool.adapters.verify.batch import control_steps
 
     exact = Controller.from_spec(spec, schedule, "exact")
-    count = 100_000
+    count = 1000 if quick else 100_000
     lo, hi = np.array(exact.lower), np.array(exact.upper)
     q_many = rng.uniform(lo, hi, (count, 4))
     heading = rng.uniform(0, 2 * math.pi, count)
     batch = (q_many, np.cos(heading), np.sin(heading), rng.uniform(-0.5, 0.5, count),
              np.arange(count) % 2 == 1)
+    batch_repeat = 1 if quick else 3
     results["control_steps"] = min(timeit.repeat(lambda: control_steps(exact, *batch), number=1,
-                                                 repeat=3)) / count * 1e6
+                                                 repeat=batch_repeat)) / count * 1e6
     # ... with the pump (issue 15): the offset truck loader, 20,000 random states, tip commands
     # up to 2.5 m/s and slew rates up to 1 rad/s, so that the pump binds on most rows
     truck = load_spec(SPEC.parent / "truck-loader-offset.yaml")
+    assert truck.schedule is not None
     pumped = Controller.from_spec(truck, make_schedule(truck.schedule), "exact")
-    count = 20_000
+    count = 1000 if quick else 20_000
     lo, hi = np.array(pumped.lower), np.array(pumped.upper)
     cmd = rng.uniform(-2.5, 2.5, (count, 3))
     pump_batch = (rng.uniform(lo, hi, (count, 4)), cmd[:, 0], cmd[:, 1], cmd[:, 2] / 2.5,
                   np.arange(count) % 2 == 1)
     results["control_steps, pump"] = min(timeit.repeat(lambda: control_steps(pumped, *pump_batch),
-                                                       number=1, repeat=3)) / count * 1e6
-    bound = np.mean([control_step(pumped, tuple(row[0].tolist()), *map(float, row[1:4]),
-                                  bool(row[4])).pump_limited
-                     for row in zip(*(a[:2000] for a in pump_batch), strict=True)])
+                                                       number=1, repeat=batch_repeat)) / count * 1e6
+    bound = np.mean([control_step(pumped, tuple(q.tolist()), float(rd), float(zd), float(sr),
+                                  bool(couple)).pump_limited
+                     for q, rd, zd, sr, couple in zip(*(a[:2000] for a in pump_batch),
+                                                      strict=True)])
     # the step with acceleration limits active (issue 11): the paper boom with limits, one
     # StepState carried from call to call across the random states, every 5th command released
     accel_spec = load_spec(SPEC.parent / "paper-forwarder-accel.yaml")
+    assert accel_spec.schedule is not None
     ctrl = Controller.from_spec(accel_spec, make_schedule(accel_spec.schedule), "exact")
     state = StepState()
-    count = iter(range(10**9))
+    calls = iter(range(10**9))
 
     def run_accel():
         q, c = pick()
-        if next(count) % 5 == 0:
+        if next(calls) % 5 == 0:
             control_step(ctrl, q, 0.0, 0.0, 0.0, False, state)
         else:
             control_step(ctrl, q, c[0], c[1], 0.0, False, state)
@@ -146,13 +163,14 @@ def main() -> None:
     from realistic import realistic_truck  # benchmarks/realistic.py
 
     valves = realistic_truck(ROOT)
+    assert valves.schedule is not None
     ctrl_valves = Controller.from_spec(valves, make_schedule(valves.schedule), "exact")
     valve_state = StepState()
     truck_states = [tuple(float(v) for v in rng.uniform(ctrl_valves.lower, ctrl_valves.upper))
                     for _ in range(64)]
 
     def run_valves():
-        k = next(count)
+        k = next(calls)
         q, c = truck_states[k & 63], cmds[k & 63]
         if k % 5 == 0:
             control_step(ctrl_valves, q, 0.0, 0.0, 0.0, False, valve_state)
@@ -162,12 +180,12 @@ def main() -> None:
     results["valves, random"] = per_call_us(run_valves)
     # ... and along the simulated paper cycle of that boom, the states and commands replayed in
     # order with one state (the limits bind at every start, stop and corner)
-    run = simulate(accel_spec).cycles[0]
+    cycle_run = simulate(accel_spec).cycles[0]
     col = SERIES_COLUMNS.index
     seq = [(tuple(float(v) for v in row[col("theta_slew_rad"):col("d3_m") + 1]),
             float(row[col("cmd_r_dot_m_per_s")]), float(row[col("cmd_z_dot_m_per_s")]))
-           for row in run.series]
-    share = float(np.mean(run.column("accel_limited")))
+           for row in cycle_run.series]
+    share = float(np.mean(cycle_run.column("accel_limited")))
     cycle_state = StepState()
     pos = iter(range(10**9))
 
@@ -190,10 +208,11 @@ def main() -> None:
         base = results["cycle, no state"] if name == "accel, cycle" else results["exact"]
         print(f"  {name:<19} {us:7.2f} us/step   ({us / results['naive pinv+clip']:.2f} x naive, "
               f"{us / base:.2f} x {'no state' if name == 'accel, cycle' else 'exact'})")
-    print("paper cycle A-B-C-A at dt = 1 ms, end to end (best of 3)")
-    for mode in ("exact", "paper"):
+    runs = 1 if quick else 3
+    print(f"paper cycle A-B-C-A at dt = 1 ms, end to end (best of {runs})")
+    for mode in MODES:
         best = math.inf
-        for _ in range(3):
+        for _ in range(runs):
             t0 = time.perf_counter()
             res = simulate(spec, mode=mode)
             best = min(best, time.perf_counter() - t0)
@@ -202,12 +221,14 @@ def main() -> None:
               f"with integration and logging)")
 
 
-def step_outputs(out: str) -> None:
+def step_outputs(out: str, quick: bool = False) -> None:
     """Save the outputs :func:`identical_to` compares to ``out`` (.npz): per boom and mode the
-    results of 8 random command sequences of 1,500 steps with memory, and box_least_squares."""
+    results of 8 random command sequences of 1,500 steps with memory, and box_least_squares
+    (``quick``: 2 sequences of 100 steps, 2,000 calls)."""
     from boomtool.core.control import box_least_squares
 
-    arrays = {}
+    sequences, steps, calls = (2, 100, 2000) if quick else (8, 1500, 200_000)
+    arrays: dict[str, np.ndarray] = {}
     # (boom, acceleration limits, deceleration limits, tip ramp (tip_accel, tip_jerk)); None:
     # the spec's
     cases = [("truck-loader.yaml", (0.8, 1.5, 2.0, 1.0), (1.6, 3.0, 1.0, 2.0), None),
@@ -218,7 +239,8 @@ def step_outputs(out: str) -> None:
              ("truck-loader.yaml", (0.8, 1.5, 2.0, 1.0), None, (2.0, math.inf))]
     for name, accel, decel, ramp in cases:
         spec = load_spec(ROOT / "booms" / name)
-        for mode in ("exact", "paper"):
+        assert spec.schedule is not None
+        for mode in MODES:
             ctrl = Controller.from_spec(spec, make_schedule(spec.schedule), mode)
             if accel is not None:
                 ctrl = dataclasses.replace(ctrl, accel=accel,
@@ -227,12 +249,12 @@ def step_outputs(out: str) -> None:
                 ctrl = dataclasses.replace(ctrl, tip_accel=ramp[0], tip_jerk=ramp[1])
             rng = np.random.default_rng(1)
             rows = []
-            for k in range(8):
+            for k in range(sequences):
                 state = StepState()
                 q = [lo + rng.uniform(0.05, 0.95) * (hi - lo)
                      for lo, hi in zip(ctrl.lower, ctrl.upper, strict=True)]
                 rd = zd = slew = 0.0
-                for _ in range(1500):
+                for _ in range(steps):
                     if rng.random() < 0.03:
                         heading, mag = rng.uniform(0, 2 * math.pi), rng.uniform(0, 2.5)
                         rd, zd = ((mag * math.cos(heading), mag * math.sin(heading))
@@ -248,7 +270,7 @@ def step_outputs(out: str) -> None:
             arrays[key] = np.array(rows, dtype=float)
     rng = np.random.default_rng(3)
     boxes = []
-    for k in range(200_000):
+    for k in range(calls):
         jac = rng.uniform(-3, 3, (2, 3))
         if k % 7 == 0:
             jac[:, rng.integers(0, 3)] = 0.0
@@ -262,19 +284,20 @@ def step_outputs(out: str) -> None:
                                        tuple(target.tolist()), tuple((centre - width).tolist()),
                                        tuple((centre + width).tolist())))
     arrays["box_least_squares"] = np.array(boxes)
-    np.savez(out, **arrays)
+    np.savez(out, allow_pickle=False, **arrays)  # (np.load's default: no pickles)
 
 
-def identical_to(rev: str) -> None:
+def identical_to(rev: str, quick: bool = False) -> None:
     """Print, per boom and mode, whether this tree's step gives REV's outputs bit for bit."""
     with tempfile.TemporaryDirectory() as tmp:
         old = extract(rev, Path(tmp) / "old")
-        files = {}
+        files: dict[str, Path] = {}
         for label, tree in (("this tree", ROOT), (rev, old)):
             files[label] = Path(tmp) / f"{len(files)}.npz"
             code = (f"import sys; sys.path.insert(0, {str(tree)!r}); "
                     f"sys.path.insert(1, {str(ROOT / 'benchmarks')!r}); "
-                    f"import bench_control; bench_control.step_outputs({str(files[label])!r})")
+                    f"import bench_control; "
+                    f"bench_control.step_outputs({str(files[label])!r}, quick={quick})")
             env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
             subprocess.run([sys.executable, "-c", code], check=True, cwd=tree, env=env)
         new, ref = np.load(files["this tree"]), np.load(files[rev])
@@ -285,7 +308,8 @@ def identical_to(rev: str) -> None:
 
 
 if __name__ == "__main__":
+    quick = _quick.take_flag(sys.argv)
     if "--identical-to" in sys.argv:
-        identical_to(sys.argv[sys.argv.index("--identical-to") + 1])
+        identical_to(sys.argv[sys.argv.index("--identical-to") + 1], quick)
     else:
-        main()
+        main(quick)

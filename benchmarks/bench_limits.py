@@ -6,11 +6,14 @@ fresh process, so the limits' "within 60 s and 2 GiB" can be checked on this mac
 - a circle fit at MAX_FIT_CELLS capacity-map cells;
 - the refusals of the issue's cases (dt 1e-6, tolerance 0.01 mm under 64 MiB, an alias bomb).
 
-Run: python benchmarks/bench_limits.py
+Run: python benchmarks/bench_limits.py [--quick]
+--quick (CI, benchmarks/_quick.py): the simulation at dt = 1 ms only, the export at a 50 mm
+tolerance and the fit on a 40 x 40 grid (far from the limits), the refusals as they are.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import subprocess
@@ -18,6 +21,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "booms" / "paper-forwarder.yaml"
@@ -50,9 +55,14 @@ def main() -> None:
     from boomtool.core import budget
     from boomtool.core.simulate import simulate
 
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _quick.add_flag(parser)
+    quick = parser.parse_args().quick
+    tolerance_mm = "50" if quick else "1.7"
+    grid = 40 if quick else math.isqrt(budget.MAX_FIT_CELLS)
     spec = load_spec(PAPER)
     print("simulation cost (paper-abc, in process):")
-    for dt in (1e-3, 1e-4):
+    for dt in (1e-3,) if quick else (1e-3, 1e-4):
         start = time.perf_counter()
         result = simulate(spec, list(spec.cycles), dt=dt)
         seconds = time.perf_counter() - start
@@ -62,11 +72,10 @@ def main() -> None:
               f"{budget.MAX_SIM_STEPS * seconds / rows:.0f} s)")
     with tempfile.TemporaryDirectory() as tmp:
         cases = {
-            "export at the node limit (--tolerance-mm 1.7, 64 MiB cap)":
+            f"export at the node limit (--tolerance-mm {tolerance_mm}, 64 MiB cap)":
                 ["export", str(PAPER), "-o", f"{tmp}/c", "--max-table-bytes", "67108864",
-                 "--tolerance-mm", "1.7"],
-            f"fit at the cell limit (--grid {math.isqrt(budget.MAX_FIT_CELLS)})":
-                ["fit", str(PAPER), "--grid", str(math.isqrt(budget.MAX_FIT_CELLS))],
+                 "--tolerance-mm", tolerance_mm],
+            f"fit at the cell limit (--grid {grid})": ["fit", str(PAPER), "--grid", str(grid)],
             "refused: simulate --dt 1e-6": ["simulate", str(PAPER), "--dt", "1e-6"],
             "refused: export --tolerance-mm 0.01 under 64 MiB":
                 ["export", str(PAPER), "-o", f"{tmp}/d", "--max-table-bytes", "67108864",

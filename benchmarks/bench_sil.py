@@ -1,7 +1,7 @@
 """The generated C step in the simulator's loop (issue 29), against the Python step, in the
 same run.
 
-Run: python benchmarks/bench_sil.py [--repeat N] [--check] [--scenarios full|quick|none]
+Run: python benchmarks/bench_sil.py [--repeat N] [--check] [--scenarios full|quick|none] [--quick]
 
 Prints, on this machine, CPU seconds (process time) of:
 - the build: the default float C package made, shimmed and compiled into the loop's shared
@@ -12,7 +12,8 @@ Prints, on this machine, CPU seconds (process time) of:
 - the realistic truck's scenario battery (benchmarks/realistic.py) with each;
 - with --check: `check booms/` (--jobs 1, --controller python / c) in this process.
 The loop around the step (plant, tip geometry, records) stays Python in both: the ratio of a
-whole cycle is bounded by the share of the step in it.
+whole cycle is bounded by the share of the step in it. --quick (CI, benchmarks/_quick.py):
+--repeat 1 and --scenarios quick unless given.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ import argparse
 import os
 import tempfile
 import time
+from collections.abc import Callable
 
-from realistic import realistic_truck  # benchmarks/realistic.py (scripts run from benchmarks/)
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
+from realistic import realistic_truck  # benchmarks/realistic.py
 from revision import ROOT
 
 from boomtool.adapters import sil
@@ -33,7 +36,7 @@ from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SERIES_COLUMNS, simulate
 
 
-def _cpu(fn, repeat: int = 1) -> float:
+def _cpu(fn: Callable[[], object], repeat: int = 1) -> float:
     best = float("inf")
     for _ in range(repeat):
         t0 = time.process_time()
@@ -44,10 +47,16 @@ def _cpu(fn, repeat: int = 1) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, help="default 3 (with --quick: 1)")
     parser.add_argument("--check", action="store_true", help="also time check booms/")
-    parser.add_argument("--scenarios", default="full", choices=("full", "quick", "none"))
+    parser.add_argument("--scenarios", choices=("full", "quick", "none"),
+                        help="default: full (with --quick: quick)")
+    _quick.add_flag(parser)
     args = parser.parse_args()
+    if args.repeat is None:
+        args.repeat = 1 if args.quick else 3
+    if args.scenarios is None:
+        args.scenarios = "quick" if args.quick else "full"
     paper = load_spec(ROOT / "booms" / "paper-forwarder.yaml")
     truck = realistic_truck(ROOT)
     backend = sil.CBackend()
@@ -73,9 +82,10 @@ def main() -> None:
     cols = {n: i for i, n in enumerate(SERIES_COLUMNS)}
     rows = [(tuple(r[2:6]), r[cols["cmd_r_dot_m_per_s"]], r[cols["cmd_z_dot_m_per_s"]])
             for r in run.series.tolist()]
+    assert paper.schedule is not None
     ctrl = Controller.from_spec(paper, make_schedule(paper.schedule))
 
-    def steps(fn) -> None:
+    def steps(fn: Callable[..., object]) -> None:
         state = StepState()
         for q, rd, zd in rows:
             fn(ctrl, q, rd, zd, 0.0, False, state)

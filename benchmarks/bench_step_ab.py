@@ -1,13 +1,15 @@
 """CPU time of the control step and the simulation loop, this tree against a revision, in one
 process and interleaved: robust to a shared machine's load, which shifts both alike.
 
-Run: python benchmarks/bench_step_ab.py REV [BOOM] [--repeats N]
-REV's boomtool/core/control.py and simulate.py are loaded beside this tree's (``git archive``;
-the rest of boomtool is this tree's), then, N times in turn (default 8): "exact", the memoryless
+Run: python benchmarks/bench_step_ab.py REV [BOOM] [--repeats N] [--quick]
+REV's boomtool/core/control (the module control.py, or since its split the package control/)
+and simulate.py are loaded beside this tree's (``git archive``; the rest of boomtool is this
+tree's), then, N times in turn (default 8): "exact", the memoryless
 exact step on 64 random states and commands (bench_control.py's); "accel cycle", the paper boom
 with acceleration limits replaying its paper cycle with one StepState; "sim exact", simulate of
 BOOM (default paper-forwarder) per step. Prints the best CPU time (time.process_time) per step
-of each and the change.
+of each and the change. --quick (CI, benchmarks/_quick.py): one repeat of 500 steps; REV may be
+left out: this tree against itself.
 """
 
 from __future__ import annotations
@@ -18,10 +20,13 @@ import math
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 import numpy as np
-from revision import extract  # benchmarks/revision.py (scripts run from benchmarks/)
+from revision import tree_at  # benchmarks/revision.py
 
 import boomtool.core.control as new_control
 import boomtool.core.simulate as new_simulate
@@ -30,10 +35,13 @@ from boomtool.core.schedule import make_schedule
 from boomtool.core.simulate import SERIES_COLUMNS
 
 ROOT = Path(__file__).resolve().parent.parent
+CONTROL = "boomtool.core.control"
 
 
-def _load(path: Path, name: str):
-    spec = importlib.util.spec_from_file_location(name, path)
+def _load(path: Path, name: str, package: Path | None = None) -> ModuleType:
+    """The module at ``path`` as ``name`` (``package``: its folder, for a package)."""
+    spec = importlib.util.spec_from_file_location(
+        name, path, submodule_search_locations=None if package is None else [str(package)])
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -41,19 +49,31 @@ def _load(path: Path, name: str):
     return module
 
 
-def _old_modules(tree: Path):
-    """REV's control and simulate modules, simulate bound to REV's control."""
-    control = _load(tree / "boomtool" / "core" / "control.py", "old_control")
-    saved = sys.modules["boomtool.core.control"]
-    sys.modules["boomtool.core.control"] = control
+def _control_modules() -> dict[str, ModuleType]:
+    return {n: m for n, m in sys.modules.items() if n == CONTROL or n.startswith(CONTROL + ".")}
+
+
+def _old_modules(tree: Path) -> tuple[ModuleType, ModuleType]:
+    """REV's control and simulate modules, simulate bound to REV's control. The control package
+    (and its submodules, which it imports by their absolute names) is loaded under this tree's
+    names, which are given back to this tree's modules afterwards."""
+    saved = _control_modules()
+    for name in saved:
+        del sys.modules[name]
     try:
+        folder = tree / "boomtool" / "core" / "control"
+        control = (_load(folder / "__init__.py", CONTROL, folder) if folder.is_dir()
+                   else _load(folder.with_suffix(".py"), CONTROL))
         simulate = _load(tree / "boomtool" / "core" / "simulate.py", "old_simulate")
     finally:
-        sys.modules["boomtool.core.control"] = saved
+        for name in _control_modules():
+            del sys.modules[name]
+        sys.modules.update(saved)
     return control, simulate
 
 
-def _cases(control, simulate, boom: str) -> dict:
+def _cases(control: ModuleType, simulate: ModuleType, boom: str
+           ) -> dict[str, Callable[[int], int]]:
     spec = load_spec(ROOT / "booms" / f"{boom}.yaml")
     paper = load_spec(ROOT / "booms" / "paper-forwarder.yaml")
     accel = load_spec(ROOT / "booms" / "paper-forwarder-accel.yaml")
@@ -66,6 +86,7 @@ def _cases(control, simulate, boom: str) -> dict:
     seq = [(tuple(float(v) for v in row[col("theta_slew_rad"):col("d3_m") + 1]),
             float(row[col("cmd_r_dot_m_per_s")]), float(row[col("cmd_z_dot_m_per_s")]))
            for row in run.series]
+    assert paper.schedule is not None and accel.schedule is not None
     exact = control.Controller.from_spec(paper, make_schedule(paper.schedule), "exact")
     limited = control.Controller.from_spec(accel, make_schedule(accel.schedule), "exact")
     state = control.StepState()
@@ -91,23 +112,29 @@ def _cases(control, simulate, boom: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("rev")
+    parser.add_argument("rev", nargs="?", help="required, except with --quick")
     parser.add_argument("boom", nargs="?", default="paper-forwarder")
-    parser.add_argument("--repeats", type=int, default=8)
+    parser.add_argument("--repeats", type=int)
+    _quick.add_flag(parser)
     opts = parser.parse_args()
-    rev, boom, repeats = opts.rev, opts.boom, opts.repeats
+    if opts.rev is None and not opts.quick:
+        parser.error("the following arguments are required: rev")
+    rev, boom = opts.rev, opts.boom
+    repeats = opts.repeats or (1 if opts.quick else 8)
+    steps_per_case = 500 if opts.quick else 5000
     with tempfile.TemporaryDirectory() as tmp:
-        old = _cases(*_old_modules(extract(rev, Path(tmp))), boom)
+        old_control, old_simulate = _old_modules(tree_at(rev, Path(tmp)))
+        old = _cases(old_control, old_simulate, boom)
     new = _cases(new_control, new_simulate, boom)
     best = {(side, name): math.inf for side in ("old", "new") for name in new}
     for _ in range(repeats):
         for name in new:
             for side, cases in (("old", old), ("new", new)):
                 t0 = time.process_time()
-                steps = cases[name](5000)
+                steps = cases[name](steps_per_case)
                 best[side, name] = min(best[side, name],
                                        (time.process_time() - t0) / steps * 1e6)
-    print(f"CPU per step, best of {repeats}, {rev} (old) against this tree (new)")
+    print(f"CPU per step, best of {repeats}, {rev or 'this tree'} (old) against this tree (new)")
     for name in new:
         before, after = best["old", name], best["new", name]
         print(f"  {name:<32} old {before:6.2f} us  new {after:6.2f} us  "

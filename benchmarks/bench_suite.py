@@ -1,6 +1,6 @@
 """Wall and CPU time of the test lanes (issue 15: fast lane <= 90 s, full suite <= 6 min, 2 cores).
 
-Run: python benchmarks/bench_suite.py [fast|slow|full ...] [--log FILE] (default: fast)
+Run: python benchmarks/bench_suite.py [fast|slow|full ...] [--log FILE] [--quick] (default: fast)
 
 Each lane runs as ``python -m pytest -q -n auto --dist loadfile -p no:randomly --cpu-durations 0``
 (plus ``-m "not slow"`` / ``-m slow``). Printed per lane: the wall time, the CPU time of pytest and
@@ -9,7 +9,7 @@ cppcheck the tests start), the CPU time the tests themselves used (the plugin's 
 result line, and the ten files that used the most CPU. ``--log FILE``: pytest's whole output
 (every test's CPU time) goes to FILE too, one lane after the other. On a shared machine the
 wall time swings with the load; compare the CPU figures, or wall times taken in the same
-conditions.
+conditions. --quick (CI, benchmarks/_quick.py): each lane on tests/test_constants.py alone.
 """
 
 from __future__ import annotations
@@ -21,13 +21,18 @@ import sys
 import time
 from pathlib import Path
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
+
 ROOT = Path(__file__).resolve().parent.parent
 LANES = {"fast": ["-m", "not slow"], "slow": ["-m", "slow"], "full": []}
+#: --quick: the lanes on this test file only (a few seconds)
+QUICK_TESTS = ["tests/test_constants.py"]
 
 
-def run_lane(name: str, log: Path | None = None) -> None:
+def run_lane(name: str, log: Path | None = None, tests: list[str] | None = None) -> None:
+    """Run lane ``name`` (on ``tests``, default: every test) and print its figures."""
     cmd = [sys.executable, "-m", "pytest", "-q", "-n", "auto", "--dist", "loadfile",
-           "-p", "no:randomly", "--cpu-durations", "0", *LANES[name]]
+           "-p", "no:randomly", "--cpu-durations", "0", *LANES[name], *(tests or [])]
     before = os.times()
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
@@ -57,6 +62,7 @@ def run_lane(name: str, log: Path | None = None) -> None:
 
 def main() -> None:
     args = sys.argv[1:]
+    tests = QUICK_TESTS if _quick.take_flag(args) else None
     log = None
     if "--log" in args:
         at = args.index("--log")
@@ -67,7 +73,7 @@ def main() -> None:
     for name in args or ["fast"]:
         if name not in LANES:
             raise SystemExit(f"unknown lane {name!r}: one of {', '.join(LANES)}")
-        run_lane(name, log)
+        run_lane(name, log, tests)
 
 
 if __name__ == "__main__":

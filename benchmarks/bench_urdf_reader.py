@@ -1,15 +1,19 @@
 """boomtool's own URDF reader against yourdfpy's URDF.load (decision D17 in docs/decisions.md):
 import time in a fresh interpreter, and what each says about a malformed URDF.
 
-    python benchmarks/bench_urdf_reader.py
+    python benchmarks/bench_urdf_reader.py [--quick]   (--quick, CI's run, benchmarks/_quick.py:
+    one import each)
 """
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 
 BAD = """<robot name="b"><link name="a"/><link name="c"/>
 <joint name="j" type="revolute"><parent link="a"/><child link="c"/><origin xyz="1 2"/>
@@ -25,8 +29,11 @@ def import_seconds(module: str, repeats: int = 3) -> float:
 
 
 def main() -> None:
-    ours = import_seconds("boomtool.adapters.io.urdf")
-    theirs = import_seconds("yourdfpy")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _quick.add_flag(parser)
+    repeats = 1 if parser.parse_args().quick else 3
+    ours = import_seconds("boomtool.adapters.io.urdf", repeats)
+    theirs = import_seconds("yourdfpy", repeats)
     print(f"import: boomtool.adapters.io.urdf {ours:.2f} s, yourdfpy {theirs:.2f} s "
           f"({theirs / ours:.1f}x)")
     with tempfile.TemporaryDirectory() as folder:

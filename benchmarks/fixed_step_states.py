@@ -2,12 +2,14 @@
 figures of tests/test_fixed_step.py::test_error_bound_on_a_million_random_states for every
 boom in booms/ with a schedule (the test runs three of them).
 
-Run: python benchmarks/fixed_step_states.py [--count N] [boom.yaml ...]
+Run: python benchmarks/fixed_step_states.py [--count N] [--quick] [boom.yaml ...]
+(--quick, CI's run, benchmarks/_quick.py: --count 20000 unless given, on the paper boom and the
+truck loader unless booms are named)
 Per boom: states, worst |integer − Python| off the step's decision boundaries and over all
 states (fraction of each joint's speed limit), states beyond the bound (2e-4) and how many of
 those are at a decision boundary, states with a speed over its limit, and the CPU seconds
 (this process and the harness) from the export to the figures. The package is the test's
-(sampled d3 nodes, 3,000 table bytes); the Python reference is control.control_steps (numpy,
+(sampled d3 nodes, 3,000 table bytes); the Python reference is verify.batch.control_steps (numpy,
 equal to control_step bit for bit), a few seconds per 10^6 states.
 """
 
@@ -18,22 +20,30 @@ import sys
 import tempfile
 from pathlib import Path
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
+
 from boomtool.adapters.export.fixed_step import STEP_BOUND
 from boomtool.adapters.export.package import export_c
-from boomtool.adapters.export.verify import STRICT_FLAGS, compile_harness, random_state_figures
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify.back_to_back import (
+    STRICT_FLAGS,
+    compile_harness,
+    random_state_figures,
+)
 
 BOOMS = Path(__file__).resolve().parent.parent / "booms"
 
 
 def main() -> None:
     args = sys.argv[1:]
-    count = 1_000_000
+    quick = _quick.take_flag(args)
+    count = 20_000 if quick else 1_000_000
     if "--count" in args:
         at = args.index("--count")
         count = int(args[at + 1])
         del args[at:at + 2]
-    paths = [BOOMS / a for a in args] or sorted(BOOMS.glob("*.yaml"))
+    every = sorted(BOOMS.glob("*.yaml"))
+    paths = [BOOMS / a for a in args] or (_quick.booms(every) if quick else every)
     print(f"integer step vs Python step on {count} random memoryless states per boom "
           f"(bound {STEP_BOUND:g} of each speed limit)")
     for path in paths:

@@ -6,14 +6,18 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Literal
 
 from boomtool.adapters.io.loader import load_spec
+from boomtool.core.spec import BoomSpec
 
 #: (acceleration, deceleration) per joint [rad/s², m/s²].
 RAMPS = {"slew": (0.35, 0.5), "boom": (0.5, 0.8), "jib": (0.6, 0.9), "extension": (0.5, 0.8)}
+#: the law's braking (boomtool.core.spec.ControlSpec.braking)
+Braking = Literal["predicted", "measured"]
 
 
-def realistic_truck(root: Path, braking: str = "predicted"):
+def realistic_truck(root: Path, braking: Braking = "predicted") -> BoomSpec:
     """The truck loader with ramps and valves; ``braking``: the law's (control.braking)."""
     spec = load_spec(root / "booms" / "truck-loader.yaml")
     joints = {n: dataclasses.replace(j, accel_max=RAMPS[n][0], decel_max=RAMPS[n][1],

@@ -16,3 +16,9 @@ def extract(rev: str, into: Path) -> Path:
                              capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
     return into
+
+
+def tree_at(rev: str | None, into: Path) -> Path:
+    """The tree of revision ``rev`` (:func:`extract` into ``into``), or this tree (ROOT, no git)
+    when ``rev`` is None: the quick mode's stand-in for a revision (benchmarks/_quick.py)."""
+    return ROOT if rev is None else extract(rev, into)

@@ -1,12 +1,14 @@
 """The spec reader at another commit against this checkout's, on mutated bundled booms.
 
-Run: python benchmarks/spec_reader_differential.py [REV]   (default REV: b943d91, the reader
-before the spec format table). For every key of every bundled YAML boom (URDF-based ones
+Run: python benchmarks/spec_reader_differential.py [REV] [--quick]   (default REV: b943d91, the
+reader before the spec format table). For every key of every bundled YAML boom (URDF-based ones
 excluded: their reader input needs the loader) it sets the key to each of a set of bad or
 edge values, deletes it, renames it, or adds an unknown key next to a broken limit, and
 compares the two readers' problem lists line by line. Prints the counts and each difference.
 First, for every bundled boom (URDF ones through the loader), whether both readers build equal
 specs and both writers write the same YAML text (key order included: exports hash it).
+--quick (CI, benchmarks/_quick.py): the mutations of the paper boom only, and REV, unless given,
+this tree's reader (read from its file as a revision's would be, no git).
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from types import ModuleType
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 import yaml
 
 from boomtool.adapters.io import mapping as current
@@ -28,16 +32,24 @@ VALUES: list[object] = [-1, 0, -0.0, 0.5, 1.0, 150, "x", True, None, [1, 2], 1e3
                         {"a": 1}, "<delete>", "<rename>", "<extra>"]
 
 
-def reader_at(rev: str):
-    """The spec reader as it was at ``rev`` (imported from a temporary file). Before the
-    layout change it was boomtool/io/mapping.py and imported the core modules by their flat
-    names, which are aliased to today's boomtool.core modules for it."""
+def _source(rev: str | None, rel: str) -> str | None:
+    """The text of the file ``rel`` at ``rev`` (None: in this tree), None if it has none."""
+    if rev is None:
+        path = ROOT / rel
+        return path.read_text(encoding="utf-8") if path.exists() else None
+    shown = subprocess.run(["git", "show", f"{rev}:{rel}"], cwd=ROOT, capture_output=True,
+                           text=True)
+    return shown.stdout if shown.returncode == 0 else None
+
+
+def reader_at(rev: str | None) -> ModuleType:
+    """The spec reader as it was at ``rev`` (None: this tree's; imported from a temporary
+    file). Before the layout change it was boomtool/io/mapping.py and imported the core modules
+    by their flat names, which are aliased to today's boomtool.core modules for it."""
     source = None
     for rel in ("boomtool/adapters/io/mapping.py", "boomtool/io/mapping.py"):
-        shown = subprocess.run(["git", "show", f"{rev}:{rel}"], cwd=ROOT, capture_output=True,
-                               text=True)
-        if shown.returncode == 0:
-            source = shown.stdout
+        source = _source(rev, rel)
+        if source is not None:
             break
     if source is None:
         raise SystemExit(f"{rev}: no spec reader (boomtool/[adapters/]io/mapping.py)")
@@ -56,7 +68,7 @@ def reader_at(rev: str):
     return module
 
 
-def problems(module, data: dict) -> list[str] | None:
+def problems(module: ModuleType, data: dict) -> list[str] | None:
     try:
         module.spec_from_mapping(copy.deepcopy(data), "f.yaml")
     except SpecError as exc:
@@ -98,7 +110,7 @@ def mutate(base: dict, path: tuple, value: object) -> dict | None:
     return data
 
 
-def same_specs(before) -> int:
+def same_specs(before: ModuleType) -> int:
     """Bundled booms: equal specs from both readers (a .urdf file alone has no YAML reader
     input: writers only), equal mappings from both writers. Returns the number that differ."""
     from boomtool.adapters.io import urdf
@@ -124,11 +136,12 @@ def same_specs(before) -> int:
     return bad
 
 
-def main(rev: str) -> int:
+def main(rev: str | None, quick: bool = False) -> int:
     before = reader_at(rev)
     same_specs(before)
     total = differ = 0
-    for path in sorted((ROOT / "booms").glob("*.yaml")):
+    paths = sorted((ROOT / "booms").glob("*.yaml"))
+    for path in _quick.booms(paths) if quick else paths:
         base = yaml.safe_load(path.read_text(encoding="utf-8"))
         if "urdf" in base.get("geometry", {}):
             continue
@@ -141,10 +154,13 @@ def main(rev: str) -> int:
                 old, new = problems(before, data), problems(current, data)
                 if old != new:
                     differ += 1
-                    print(f"{path.name} {key} {value!r}\n  {rev}: {old}\n  now: {new}")
+                    print(f"{path.name} {key} {value!r}\n  {rev or 'this tree'}: {old}\n"
+                          f"  now: {new}")
     print(f"{total} mutated specs: {total - differ} identical problem lists, {differ} differ")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "b943d91"))
+    argv = sys.argv[1:]
+    quick = _quick.take_flag(argv)
+    sys.exit(main(argv[0] if argv else (None if quick else "b943d91"), quick))

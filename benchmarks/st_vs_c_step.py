@@ -1,7 +1,8 @@
 """The Structured Text step and the float C step against the same Python reference (issue 13).
 
-Run: python benchmarks/st_vs_c_step.py [--decel] [BOOM ...]   (BOOM: a name in booms/; default
-truck-loader and truck-loader-offset; needs blark and a C compiler; 2-3 minutes per boom)
+Run: python benchmarks/st_vs_c_step.py [--decel] [--quick] [BOOM ...]   (BOOM: a name in booms/;
+default truck-loader and truck-loader-offset; needs blark and a C compiler; 2-3 minutes per boom;
+--quick, CI's run, benchmarks/_quick.py: truck-loader only, unless booms are named)
 
 For each boom (with ``--decel``: the accel and decel limits of
 ``tests/test_export_st_offsets.DECEL_LIMITS`` on every joint), export the float C and the ST
@@ -19,6 +20,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
+
 from boomtool.adapters.export.package import export_c, export_st
 from boomtool.adapters.io.loader import load_spec
 
@@ -29,8 +32,10 @@ DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
 
 
 def main(argv: list[str]) -> None:
+    quick = _quick.take_flag(argv)
     decel = "--decel" in argv
-    names = [a for a in argv if not a.startswith("--")] or ["truck-loader", "truck-loader-offset"]
+    names = [a for a in argv if not a.startswith("--")] or (
+        ["truck-loader"] if quick else ["truck-loader", "truck-loader-offset"])
     for name in names:
         spec = load_spec(BOOMS / f"{name}.yaml")
         if decel:

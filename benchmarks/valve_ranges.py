@@ -1,6 +1,7 @@
 """Valve command ranges along each boom's work cycles (issue 13's valve layer).
 
-Run: python benchmarks/valve_ranges.py
+Run: python benchmarks/valve_ranges.py [--quick]   (--quick, CI's run, benchmarks/_quick.py: the
+paper boom and the truck loader only)
 For every spec in booms/ with hydraulics and a schedule: simulate each cycle (exact
 saturation, the simulator's ideal actuators: joint speeds as commanded), put every step's joint
 positions and speeds through :func:`boomtool.core.valves.valve_commands` with the generic flow
@@ -11,8 +12,10 @@ of the cycle time the valve is open. The paper boom has no hydraulics section, s
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 import numpy as np
 
 from boomtool.adapters.io.loader import load_spec
@@ -25,13 +28,17 @@ BOOMS = Path(__file__).resolve().parent.parent / "booms"
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _quick.add_flag(parser)
+    quick = parser.parse_args().quick
+    paths = sorted(BOOMS.glob("*.yaml"))
     cols = {n: SERIES_COLUMNS.index(n) for n in SERIES_COLUMNS}
     print(f"valve layer: generic curves, dead band {DEAD_BAND_MA:.0f} mA, rated flow at "
           f"{FULL_FLOW_MA:.0f} mA")
-    for path in sorted(BOOMS.glob("*.yaml")):
+    for path in _quick.booms(paths) if quick else paths:
         spec = load_spec(path)
         model = ValveModel.from_spec(spec)
-        if model is None or spec.schedule is None:
+        if model is None or spec.hydraulics is None or spec.schedule is None:
             print(f"{path.name}: no hydraulics section, no valve layer")
             continue
         rated = ", ".join(f"{n} {p * 6e4:.1f}/{m * 6e4:.1f}" for n, p, m in

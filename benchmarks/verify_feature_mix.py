@@ -2,7 +2,8 @@
 acceleration limits (decel != accel), or both: the worst speed difference from the Python step
 (share of the joint's speed limit; tolerance verify.STEP_TOL) and where it is.
 
-Run: python benchmarks/verify_feature_mix.py
+Run: python benchmarks/verify_feature_mix.py [--quick]   (--quick, CI's run, benchmarks/_quick.py:
+the offset truck loader with both features only)
 
 Found in session 8: the offset truck loader with both a tip ramp and decel limits fails the
 check at one step (0.00311 of the extension's limit against 0.002): the C (and the ST, the same
@@ -18,17 +19,21 @@ names how many rows needed it: its worst is printed last.
 
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 from pathlib import Path
+from typing import cast
 
+import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 import numpy as np
 
-from boomtool.adapters.export import verify
 from boomtool.adapters.export.package import export_c
 from boomtool.adapters.io.loader import load_spec
+from boomtool.adapters.verify import back_to_back as verify
 from boomtool.core.control import Controller
-from boomtool.core.spec import JOINT_NAMES
+from boomtool.core.schedule import Schedule
+from boomtool.core.spec import JOINT_NAMES, BoomSpec
 from boomtool.core.tables import TableTwinSchedule
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,7 +41,7 @@ sys.path.insert(0, str(ROOT))
 from tests.conftest import with_decel, with_tip_ramp  # noqa: E402  (the tests' feature mixes)
 
 
-def worst_memory_row(spec) -> tuple[float, int, str, verify.Check]:
+def worst_memory_row(spec: BoomSpec) -> tuple[float, int, str, verify.Check]:
     """(worst share of the limit, row, joint) of the random command sequences with memory,
     without the cell-edge comparison, and the verification's own check of the step with
     memory (cycles and the same sequences)."""
@@ -44,7 +49,8 @@ def worst_memory_row(spec) -> tuple[float, int, str, verify.Check]:
         out_dir = Path(tmp)
         pkg = export_c(spec, out_dir, verify=False, node_values="sampled").package
         exe = verify.compile_harness(out_dir, pkg, out_dir, verify.STRICT_FLAGS, "harness")
-        ctrl = Controller.from_spec(spec, TableTwinSchedule(pkg.tables), "exact")
+        twin = cast(Schedule, TableTwinSchedule(pkg.tables))  # a Schedule by its methods
+        ctrl = Controller.from_spec(spec, twin, "exact")
         lines: list[str] = []
         expected: list[tuple] = []
         kinds: list[int] = []
@@ -61,12 +67,16 @@ def worst_memory_row(spec) -> tuple[float, int, str, verify.Check]:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    _quick.add_flag(parser)
+    quick = parser.parse_args().quick
     print(f"step with memory, 6 random sequences: worst share of the limit "
           f"(tolerance {verify.STEP_TOL:g})")
-    for boom in ("truck-loader", "truck-loader-offset"):
+    for boom in ("truck-loader-offset",) if quick else ("truck-loader", "truck-loader-offset"):
         base = load_spec(ROOT / "booms" / f"{boom}.yaml")
-        for label, spec in (("tip ramp", with_tip_ramp(base)), ("decel", with_decel(base)),
-                            ("tip ramp + decel", with_decel(with_tip_ramp(base)))):
+        mixes = [("tip ramp", with_tip_ramp(base)), ("decel", with_decel(base)),
+                 ("tip ramp + decel", with_decel(with_tip_ramp(base)))]
+        for label, spec in mixes[-1:] if quick else mixes:
             worst, row, joint, check = worst_memory_row(spec)
             flag = "ok" if worst <= verify.STEP_TOL else "OVER"
             edge = check.name.split("Python", 1)[1].strip() or "(no cell edge)"
