@@ -452,10 +452,7 @@ def _check(law: Law, fn: Function) -> None:
                 or sub.id in ("range",)
             ):
                 continue
-            if (
-                isinstance(sub, ast.Name)
-                and fn.type_of_name(sub.id) is not None
-                and fn.type_of_name(sub.id).is_struct
-            ):  # type: ignore[union-attr]
+            holder = fn.type_of_name(sub.id) if isinstance(sub, ast.Name) else None
+            if holder is not None and holder.is_struct:
                 continue
             law.type_of(fn, sub)
