@@ -447,8 +447,12 @@ def test_shape_deflection_dead_band_and_expo():
     assert np.all(np.diff(values) >= 0.0)
 
 
-def test_tip_ramp_limits_acceleration_and_jerk(ctrls):
-    ctrl = dataclasses.replace(ctrls[("accel", "exact")], tip_accel=0.8, tip_jerk=4.0)
+@pytest.mark.parametrize("tip_decel", [0.8, math.inf], ids=["stop-limit", "no-stop-limit"])
+def test_tip_ramp_limits_acceleration_and_jerk(ctrls, tip_decel):
+    """The start at tip_accel, the stop at tip_decel (none: the release is limited by the jerk
+    alone; the joints' own deceleration limits stop the crane), jerk-limited throughout."""
+    ctrl = dataclasses.replace(ctrls[("accel", "exact")], tip_accel=0.8, tip_jerk=4.0,
+                               tip_decel=tip_decel)
     state = StepState()
     q = (0.0, 1.0, 1.6, 0.5)
     tips, rates = [], []
@@ -460,7 +464,8 @@ def test_tip_ramp_limits_acceleration_and_jerk(ctrls):
     tips, rates = np.array(tips), np.array(rates)
     acc = np.linalg.norm(np.diff(tips, axis=0), axis=1) / DT
     jerk = np.linalg.norm(np.diff(rates, axis=0), axis=1) / DT
-    assert acc.max() <= 0.8 * (1 + 1e-9)
+    assert acc[:1499].max() <= 0.8 * (1 + 1e-9)  # the start
+    assert acc.max() <= min(tip_decel, math.sqrt(2.0 * 4.0 * 1.0)) * (1 + 1e-9)  # sqrt(2 j dv)
     assert jerk.max() <= 4.0 * (1 + 1e-6)
     assert tips[1499, 0] == pytest.approx(1.0, abs=1e-6)  # reached the goal, no overshoot
     assert tips[:, 0].max() <= 1.0 + 1e-9

@@ -251,7 +251,7 @@ def simulate_cycle(spec: BoomSpec, cycle: Cycle, mode: SaturationMode = "exact",
     approach = ctrl.tip_accel if ctrl.tip_accel < math.inf else APPROACH_ACCEL
     # the cycle's own profile is the smooth command; the step's tip ramp (for operator input)
     # would only lag the cross-track feedback
-    ctrl = dataclasses.replace(ctrl, tip_accel=math.inf, tip_jerk=math.inf)
+    ctrl = dataclasses.replace(ctrl, tip_accel=math.inf, tip_jerk=math.inf, tip_decel=math.inf)
     chooser = (strategy or ScheduleStrategy)(ctrl) if impl is PYTHON_STEP else ScheduleStrategy(
         ctrl, impl.step)
     slews = cycle.slew or (0.0,) * len(cycle.waypoints)
@@ -295,10 +295,11 @@ def simulate(spec: BoomSpec, cycles: list[Cycle] | None = None, mode: Saturation
 def _without_tip_ramp(spec: BoomSpec) -> BoomSpec:
     """The spec whose controller drives the cycles: the cycle's own profile is the smooth
     command, so the step's tip ramp (for operator input) is left out."""
-    if spec.control.tip_accel is None and spec.control.tip_jerk is None:
+    control = spec.control
+    if control.tip_accel is None and control.tip_jerk is None and control.tip_decel is None:
         return spec
     return dataclasses.replace(spec, control=dataclasses.replace(
-        spec.control, tip_accel=None, tip_jerk=None))
+        control, tip_accel=None, tip_jerk=None, tip_decel=None))
 
 
 def _series(rows: list[tuple[float, ...]]) -> np.ndarray:

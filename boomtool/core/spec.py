@@ -252,6 +252,9 @@ class ControlSpec:
         band (0 = linear, 1 = cubic).
     tip_accel, tip_jerk: limits of the ramp that the commanded tip velocity follows [m/s², m/s³];
         None = no ramp.
+    tip_decel: the ramp's limit while the commanded tip speed falls (slowing down, stopping)
+        [m/s²]; None = none: the tip command drops at once and the joints stop at their own
+        deceleration limits (the start ramp does not lengthen the stop).
     braking: ``predicted`` (default): the controller carries the joints' valve model (lag,
         delay, dead band): it brakes ahead of the limits on the predicted position (measured +
         what the valves still deliver) and compensates the valve dead band; ``measured``: it
@@ -265,6 +268,7 @@ class ControlSpec:
     expo: float = 0.0
     tip_accel: float | None = None
     tip_jerk: float | None = None
+    tip_decel: float | None = None
     braking: Literal["predicted", "measured"] = "predicted"
 
 

@@ -350,6 +350,9 @@ CONTROL = Section("control", "Controller settings.", (
     _q("tip_accel", "accel", "ramp of the commanded tip velocity: acceleration limit",
        sign="positive"),
     _q("tip_jerk", "jerk", "ramp of the commanded tip velocity: jerk limit", sign="positive"),
+    _q("tip_decel", "accel", "ramp of the commanded tip velocity: deceleration limit while the "
+       "commanded speed falls (none: the command drops at once and the joints stop at their "
+       "own deceleration limits)", sign="positive"),
     _plain("braking", {"enum": list(BRAKING)}, "`predicted`: brake ahead of the limits on the "
            "position the valve model (the joints' valve_* fields) predicts, and compensate the "
            "valve dead band; `measured`: brake on the measured position, speeds sent as they "

@@ -161,10 +161,16 @@ def _shaping_params(spec: BoomSpec) -> list[CalParam]:
                     scalar=True),
            CalParam("expo", (float(ctl.expo),), ("1",), ((0.0, 1.0),), ("",),
                     "joystick response curve: (1 - expo) x + expo x^3 [1]", scalar=True)]
-    if ctl.tip_accel is not None or ctl.tip_jerk is not None:
+    if ctl.tip_accel is not None or ctl.tip_jerk is not None or ctl.tip_decel is not None:
         accel = RAMP_NONE if ctl.tip_accel is None else float(ctl.tip_accel)
         out.append(CalParam("tip_accel", (accel,), ("m/s^2",), ((0.0, 3.0 * accel),), ("",),
                             "tip command ramp: largest tip acceleration", scalar=True))
+        decel = 0.0 if ctl.tip_decel is None else float(ctl.tip_decel)
+        out.append(CalParam("tip_decel", (decel,), ("m/s^2",),
+                            ((0.0, 3.0 * max(decel, accel if accel < RAMP_NONE else 1.0)),),
+                            ("",), "tip command ramp: largest tip deceleration while the "
+                            "commanded speed falls (0: none, the joints stop at their own "
+                            "deceleration limits)", scalar=True))
     if ctl.tip_jerk is not None:
         out.append(CalParam("tip_jerk", (float(ctl.tip_jerk),), ("m/s^3",),
                             ((0.0, 3.0 * float(ctl.tip_jerk)),), ("",),

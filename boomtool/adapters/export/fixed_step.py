@@ -51,9 +51,9 @@ STEP_BOUND = 2e-4
 
 def check_supported(spec: BoomSpec) -> None:
     """ExportError for what the integer step does not implement and would silently change
-    (the tip ramp, ``control.tip_accel`` / ``tip_jerk``) and for constants beyond the ranges
-    its integer arithmetic is proved for (limits, lengths, offsets)."""
-    for key in ("tip_accel", "tip_jerk"):
+    (the tip ramp, ``control.tip_accel`` / ``tip_jerk`` / ``tip_decel``) and for constants
+    beyond the ranges its integer arithmetic is proved for (limits, lengths, offsets)."""
+    for key in ("tip_accel", "tip_jerk", "tip_decel"):
         if getattr(spec.control, key) is not None:
             raise ExportError(f"{spec.name}: control.{key} is set: the fixed-point control "
                               "step (--fixed int16) has no tip ramp; ramp the command before "

@@ -194,7 +194,7 @@ def st_literal(value: Constant) -> str | bool:
 #: the valve model's only with valve data, tip_accel / tip_jerk only with a tip ramp).
 ST_CALIBRATABLES = ("lower", "upper", "speed_pos", "speed_neg", "accel", "decel", "braking",
                     "gain", "share", "pump_flow", "valve_lag", "valve_delay", "valve_dead_band",
-                    "tip_accel", "tip_jerk")
+                    "tip_accel", "tip_decel", "tip_jerk")
 
 #: SI unit (what the ST holds) of each display unit of a calibratable (the A2L's unit).
 _SI_UNITS = {"deg": "rad", "deg/s": "rad/s", "deg/s^2": "rad/s^2", "L/min": "m^3/s"}

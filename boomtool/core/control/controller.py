@@ -56,7 +56,8 @@ class ControllerConstants:
     speed_pos, speed_neg: speed limits (> 0) [rad/s | m/s]; braking_zone [rad | m]; accel:
     acceleration limits [rad/s² | m/s²] (inf: none); decel: deceleration limits (inf: the
     same as accel); tracking_gain k [1/s]; tracking_share [1];
-    tip_accel [m/s²], tip_jerk [m/s³] of the tip ramp (inf: none); dead_band, expo: joystick
+    tip_accel [m/s²], tip_jerk [m/s³], tip_decel [m/s²] (while the commanded speed falls) of
+    the tip ramp (inf: none); dead_band, expo: joystick
     shaping [1]; pump: the shared pump (None without hydraulics); offsets: the geometry's
     offsets [m] in ``spec.GEOMETRY_OFFSETS`` order (all 0: the paper's boom).
     valve_lag [s], valve_delay [s], valve_dead_band [share of the speed limit]: the
@@ -78,6 +79,7 @@ class ControllerConstants:
     tracking_share: float
     tip_accel: float
     tip_jerk: float
+    tip_decel: float
     dead_band: float
     expo: float
     pump: PumpModel | None
@@ -126,6 +128,7 @@ class ControllerConstants:
             tracking_share=control.tracking_share,
             tip_accel=math.inf if control.tip_accel is None else control.tip_accel,
             tip_jerk=math.inf if control.tip_jerk is None else control.tip_jerk,
+            tip_decel=math.inf if control.tip_decel is None else control.tip_decel,
             dead_band=control.dead_band,
             expo=control.expo,
             pump=PumpModel.from_spec(spec),
@@ -135,8 +138,10 @@ class ControllerConstants:
 
     @property
     def ramp(self) -> bool:
-        """True when the tip command is ramped (a tip acceleration or jerk limit)."""
-        return math.isfinite(self.tip_accel) or math.isfinite(self.tip_jerk)
+        """True when the tip command is ramped (a tip acceleration, jerk or deceleration
+        limit)."""
+        return (math.isfinite(self.tip_accel) or math.isfinite(self.tip_jerk)
+                or math.isfinite(self.tip_decel))
 
 
 @dataclass(frozen=True)
@@ -169,7 +174,7 @@ class Controller(ControllerConstants):
     def ramped(self) -> bool:
         """True when the step with memory ramps the tip command (a tip acceleration or jerk
         limit below inf), read once."""
-        return self.tip_accel < math.inf or self.tip_jerk < math.inf
+        return self.tip_accel < math.inf or self.tip_jerk < math.inf or self.tip_decel < math.inf
 
     @cached_property
     def accel_limited(self) -> bool:

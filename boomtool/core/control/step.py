@@ -93,7 +93,9 @@ def control_step(ctrl: Controller, q: tuple[float, ...], r_dot: float,
 def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float, z_dot: float,
                  slew_rate: float) -> tuple[float, float, float]:
     """The tip command after the ramp: the vector (ṙ, ż, r·θ̇0) [m/s] moves towards the new
-    command with an acceleration of at most ``ctrl.tip_accel`` whose change per step is at most
+    command with an acceleration of at most ``ctrl.tip_accel`` (``ctrl.tip_decel`` while the
+    commanded speed falls: the new command is slower than the ramped one; inf lets it drop at
+    once, and the joints' own deceleration limits stop the tip) whose change per step is at most
     ``ctrl.tip_jerk``·dt, braking its acceleration in time (|a| ≤ √(2 j |Δv|)) so it does not
     overshoot (:func:`braking_speed` applied to the velocity gap). Updates ``state.tip`` and
     ``state.tip_rate``; returns (ṙ, ż, θ̇0)."""
@@ -103,7 +105,10 @@ def ramp_command(ctrl: Controller, state: StepState, radius: float, r_dot: float
     tip, rate = state.tip, state.tip_rate
     d = [goal[i] - tip[i] for i in range(3)]
     gap = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    want = min(ctrl.tip_accel, gap / dt)
+    goal_size = math.sqrt(goal[0] * goal[0] + goal[1] * goal[1] + goal[2] * goal[2])
+    tip_size = math.sqrt(tip[0] * tip[0] + tip[1] * tip[1] + tip[2] * tip[2])
+    limit = ctrl.tip_decel if goal_size < tip_size else ctrl.tip_accel
+    want = min(limit, gap / dt)
     if ctrl.tip_jerk < math.inf:  # brake the acceleration in time: the braking speed of gap
         want = min(want, braking_speed(gap, ctrl.tip_jerk, ctrl.tip_jerk * dt))
     desired = [d[i] / gap * want if gap > 0.0 else 0.0 for i in range(3)]
