@@ -19,7 +19,8 @@ from pathlib import Path
 
 import _quick  # benchmarks/_quick.py (scripts run from benchmarks/)
 
-from boomtool.adapters.report import ReportOptions, write_report
+from boomtool.adapters.report import ReportOptions
+from boomtool.app.report import write_report
 
 SPEC = Path(__file__).resolve().parent.parent / "booms" / "paper-forwarder.yaml"
 TARGET_S = 5.0

@@ -117,6 +117,36 @@ def test_core_module_source_has_no_file_io(module):
         assert word not in source, f"{module} uses {word}"
 
 
+#: What computing a report takes (issue 30: the application computes it, the report adapter
+#: renders what it is given): the fit, the capacity map, the simulations, the bounds, the
+#: gates, the strategy comparison, the scenario runs.
+REPORT_COMPUTATIONS = {
+    "boomtool.core.fit": {"fit", "capacity_map", "schedule_capacity_ratio"},
+    "boomtool.core.simulate": {"simulate_cycle", "simulate"},
+    "boomtool.core.gates": {"evaluate_spec"},
+    "boomtool.core.bounds": {"schedule_free_bound", "cycle_schedule_free_bound"},
+    "boomtool.core.compare": {"compare_cycle"},
+    "boomtool.core.scenarios": {"scenario_series", "run_battery"},
+}
+
+
+def test_the_report_adapter_renders_what_it_is_given():
+    """No module of adapters/report imports what computes a report's results; the application
+    (boomtool.app.report) does, and tune and report call it."""
+    import ast
+
+    folder = module_graph.PACKAGE_DIR / "adapters" / "report"
+    found = []
+    for path in sorted(folder.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module in REPORT_COMPUTATIONS:
+                names = {a.name for a in node.names} & REPORT_COMPUTATIONS[node.module]
+                found += [f"{path.name}: {node.module}.{n}" for n in sorted(names)]
+    assert found == []
+    service = (module_graph.PACKAGE_DIR / "app" / "report.py").read_text(encoding="utf-8")
+    assert "evaluate_spec" in service and "simulate_cycle" in service  # the control: it is there
+
+
 def test_installed_entry_point_reports_the_version():
     out = subprocess.run(
         [console_script("boomtool"), "--version"], capture_output=True, text=True, check=True

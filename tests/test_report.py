@@ -35,13 +35,13 @@ from boomtool.adapters.io.mapping import spec_from_mapping
 from boomtool.adapters.report import (
     ReportError,
     ReportOptions,
-    build_report,
     format_for_path,
     render,
 )
 from boomtool.adapters.report.html import render_html, template_dir
 from boomtool.adapters.report.pdf import page_plan, render_pdf
 from boomtool.app.cli import cli
+from boomtool.app.report import build_report
 from boomtool.core.errors import SimulationError
 
 from .conftest import BOOMS, PAPER, require_tool
@@ -709,7 +709,7 @@ def test_variant_against_variant(runner, tmp_path):
                                 r'</script>', html, flags=re.S).group(1))
     assert data["ghost_name"] == "paper-b" and data["runs"][0]["ghost"]["name"] == "paper-b"
     from boomtool.adapters.report.comparison import build_comparison
-    from boomtool.adapters.report.make import report_data
+    from boomtool.app.report import report_data
 
     options = ReportOptions(now=NOW, scenarios="none", grid=40)
     cmp = build_comparison(report_data(PAPER, options), report_data(b, options))
@@ -732,7 +732,7 @@ def test_cycle_figure_shows_accelerations_with_their_limits():
 
     from boomtool.adapters.io.loader import load_spec
     from boomtool.adapters.report import ReportOptions
-    from boomtool.adapters.report.build import build_report
+    from boomtool.app.report import build_report
 
     spec = load_spec(BOOMS / "paper-forwarder-accel.yaml")
     data = build_report(spec, ReportOptions(now=NOW, scenarios="none"))

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from boomtool.adapters.io.loader import load_spec
-from boomtool.adapters.report import ReportOptions, build_report
+from boomtool.adapters.report import ReportOptions
 from boomtool.adapters.report.datasheet import (
     build_datasheet,
     chart_curves,
@@ -27,6 +27,7 @@ from boomtool.adapters.report.datasheet import (
 from boomtool.adapters.report.html import render_html
 from boomtool.adapters.report.model import DATASHEET_FIGURES
 from boomtool.adapters.report.pdf import _TableBlock, _Text, page_plan
+from boomtool.app.report import build_report
 from boomtool.core import rating, stability, stroke
 from boomtool.core.rating_gates import RATING_GATES
 from boomtool.core.spec import ChartPoint

@@ -307,10 +307,10 @@ def test_a_cycle_on_slow_valves_arrives_at_its_stop_faster_than_commanded(truck)
 
 @pytest.mark.slow  # a whole report with the quick battery on two plants: about 25 s
 def test_report_has_a_scenarios_page_after_the_verdict(truck):
-    from boomtool.adapters.report.build import build_report
     from boomtool.adapters.report.html import render_html
     from boomtool.adapters.report.model import ReportOptions
     from boomtool.adapters.report.pdf import page_plan
+    from boomtool.app.report import build_report
 
     spec = ramped(truck, valves=True, braking="measured")  # the law before issue 27 fails
     d = build_report(spec, ReportOptions(scenarios="quick", grid=20))

@@ -209,7 +209,8 @@ def test_the_cylinders_drawn_have_the_length_of_the_cylinder_model(name):
 def test_the_worst_scenario_carries_the_worst_point_of_each_motion_gate():
     from datetime import datetime, timezone
 
-    from boomtool.adapters.report import ReportOptions, build_report
+    from boomtool.adapters.report import ReportOptions
+    from boomtool.app.report import build_report
 
     spec = load_spec(TRUCK)
     data = build_report(spec, ReportOptions(now=datetime(2026, 1, 1, tzinfo=timezone.utc),

@@ -472,8 +472,8 @@ def report(specs: tuple[Path, ...], output: Path, fmt: ReportFormat | None,
     """Write a tuning report (HTML or PDF): the verdict first, then the paper's figures; fits
     SPEC first if it has no schedule. With two specs (A B), a comparison of variant B against
     A: headline figures and gates side by side with the differences, figures overlaid."""
-    from boomtool.adapters.report import ReportOptions, format_for_path, write_report
-    from boomtool.adapters.report.make import write_comparison
+    from boomtool.adapters.report import ReportOptions, format_for_path
+    from boomtool.app.report import write_comparison, write_report
 
     if len(specs) > 2:
         raise click.BadParameter("give one spec, or two (A B) to compare", param_hint="SPECS")

@@ -159,8 +159,8 @@ def _tune_into(spec_path: Path, out_dir: Path, method: str, design_speed: float 
     """The steps of :func:`tune`, writing into ``out_dir`` (the staging folder); the report
     names the tuned spec at its final place in ``shown``."""
     from boomtool.adapters.report import ReportOptions
-    from boomtool.adapters.report.build import build_report
     from boomtool.adapters.report.make import report_date
+    from boomtool.app.report import build_report
 
     log(f"[1/5] loading {spec_path}")
     spec = load_spec(spec_path)

@@ -1,9 +1,9 @@
-"""Collect a report's data: fit if needed, capacity maps, simulations, tables, figure plans.
-
-:func:`build_report` is pure (no file or network I/O, the date comes from the options): a spec
-and options in, a :class:`ReportData` out. The renderers (:mod:`.html`, :mod:`.pdf`) only lay it
-out. Without lift data there are no capacity maps (the report says so); without a schedule the
-spec is fitted first (and the report says so); without either, nothing can be simulated.
+"""Lay out a report's data: tables, figure plans, headline and provenance from what the
+application computed (:class:`~boomtool.adapters.report.model.ReportInputs`, made by
+:func:`boomtool.app.report.build_report`: the fit, the capacity map, the simulations, the bounds,
+the gates, the worst scenario run). :func:`assemble_report` computes nothing of the crane: it
+renders what it is given into a :class:`ReportData` that the renderers (:mod:`.html`,
+:mod:`.pdf`) lay out.
 """
 
 from __future__ import annotations
@@ -12,8 +12,6 @@ import functools
 import hashlib
 import math
 import platform
-from collections.abc import Mapping
-from datetime import datetime, timezone
 
 import numpy as np
 
@@ -24,44 +22,36 @@ from boomtool.adapters.report.model import (
     Provenance,
     ReportData,
     ReportFigure,
+    ReportInputs,
     ReportOptions,
     ScheduleSource,
     SegmentRow,
     Table,
     WorkspaceView,
+    WorstScenario,
     gate_value_text,
 )
 from boomtool.adapters.report.style import FIGURE_WIDTH_IN
 from boomtool.adapters.report.viewer import ViewerRun, viewer_payload
 from boomtool.core import units
-from boomtool.core.bounds import cycle_points, schedule_free_bound
-from boomtool.core.cycles import resolve_cycle, standard_cycles
-from boomtool.core.errors import ReportError, SimulationError
+from boomtool.core.errors import ReportError
 from boomtool.core.fit import (
     CapacityMap,
     RatioStats,
-    capacity_map,
-    default_design_speed,
-    fit,
     lifting_moment,
     map_grid,
-    ratio_stats,
-    schedule_capacity_ratio,
 )
 from boomtool.core.gates import (
     DEFAULT_THRESHOLDS,
     PATH_STRIDE,
-    CycleRun,
     Evaluation,
-    evaluate_spec,
     path_capacity,
 )
 from boomtool.core.hydraulics import joint_displacement, joint_flows
 from boomtool.core.kinematics import reachable_mask, workspace_envelope
 from boomtool.core.lift import LIFT_JOINTS
-from boomtool.core.motion_gates import scenario_rows, worst_scenario
+from boomtool.core.motion_gates import scenario_rows
 from boomtool.core.schedule import make_schedule
-from boomtool.core.simulate import CycleResult, simulate_cycle
 from boomtool.core.spec import (
     GEOMETRY_OFFSETS,
     JOINT_NAMES,
@@ -93,15 +83,13 @@ def spec_digest(spec: BoomSpec) -> str:
     return digest(spec)
 
 
-def _comparison_tables(spec: BoomSpec, views: list[CycleView]) -> tuple[Table, ...]:
-    """Per simulated cycle, the strategies against the schedule-free bound."""
-    from boomtool.core.compare import CAPACITY_FLOOR, compare_cycle
+def _comparison_tables(comparisons: tuple) -> tuple[Table, ...]:
+    """Per simulated cycle, the strategies against the schedule-free bound
+    (:func:`boomtool.core.compare.compare_cycle` results)."""
+    from boomtool.core.compare import CAPACITY_FLOOR
 
     tables = []
-    for view in views:
-        if view.result is None:
-            continue
-        c = compare_cycle(spec, view.cycle)
+    for c in comparisons:
         rows = []
         for s in c.strategies:
             if s.failed:
@@ -121,92 +109,11 @@ def _comparison_tables(spec: BoomSpec, views: list[CycleView]) -> tuple[Table, .
     return tuple(tables)
 
 
-def _cycle_bound(spec: BoomSpec, cycle: Cycle, speed: float) -> float | None:
-    """The cycle's schedule-free lower bound [s] as compare and sweep give it (None if there
-    is none or it cannot be set up)."""
-    from boomtool.core.bounds import cycle_schedule_free_bound
-    from boomtool.core.errors import BoundsError
-
-    try:
-        bound = cycle_schedule_free_bound(spec, cycle, speed)
-    except BoundsError:
-        return None
-    return bound.time_s if bound.feasible and np.isfinite(bound.time_s) else None
-
-
-def _segment_bounds(spec: BoomSpec, cycle: Cycle, speed: float) -> list[float | None]:
-    """The schedule-free lower bound of each segment [s] (None where it has no finite value)."""
-    three_d, points, slews = cycle_points(cycle, spec.geometry)
-    out: list[float | None] = []
-    for i in range(len(points) - 1):
-        bound = schedule_free_bound(spec, points[i], points[i + 1], speed, three_d=three_d,
-                                    slew_start=slews[i])
-        out.append(bound.time_s if bound.feasible and np.isfinite(bound.time_s) else None)
-    return out
-
-
-def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_file: str = "",
-                 spec_bytes: bytes | None = None, cmap: CapacityMap | None = None,
-                 simulations: Mapping[str, CycleResult] | None = None,
-                 notes: tuple[str, ...] = ()) -> ReportData:
-    """The data of a tuning report for ``spec`` (see the module doc). ``spec_file`` (the
-    file's name) goes into the provenance with the SHA-256 of ``spec_bytes`` (the file's bytes,
-    as the C export hashes them; :func:`spec_digest` of ``spec`` when not read from a file).
-    ``cmap`` and ``simulations`` (by cycle name, made with the options' mode and dt): results
-    already computed for this spec and its schedule (``boomtool tune`` passes its own).
-    notes: sentences the report shows first (e.g. which schedule tune kept and why).
-
-    Raises ReportError for bad options and SimulationError for an unknown cycle name; a cycle
-    that fails to simulate is reported in the report, not raised."""
-    options = options or ReportOptions()
-    _check_options(options)
-    now = _utc(options.now) if options.now is not None else datetime.now(timezone.utc)
-    cycles = ([resolve_cycle(spec, n) for n in options.cycles] if options.cycles
-              else standard_cycles(spec))
-    notes_out: list[str] = list(notes)
-    used = spec
-    source: ScheduleSource = "spec" if spec.schedule is not None else "none"
-    if spec.lift is not None:
-        if spec.schedule is None:
-            result = fit(spec, options.fit_method, default_design_speed(spec),
-                         grid=options.grid)
-            used, cmap, source = result.spec, result.map, "fitted"
-            notes_out.append(
-                f"The spec has no d3 schedule: it was fitted first ({options.fit_method} "
-                f"method on a {options.grid} × {options.grid} capacity map, as `boomtool fit "
-                f"--method {options.fit_method}` does, for the fastest cycle's speed), and "
-                f"this report shows that fitted "
-                f"schedule. Save it with `boomtool fit SPEC -o tuned.yaml`.")
-        elif cmap is None:
-            cmap = capacity_map(spec, options.grid, options.grid)
-    else:
-        notes_out.append("The spec has no lift data, so the capacity maps (the capacity-optimal d3 "
-                     "of Fig. 5 and the capacity ratio) cannot be shown.")
-        if spec.schedule is None:
-            notes_out.append("The spec has neither a d3 schedule nor lift data to fit one, so no "
-                         "cycle can be simulated. Add a `lift:` section and run `boomtool fit`.")
-    schedule = make_schedule(used.schedule) if used.schedule is not None else None
+def assemble_report(inputs: ReportInputs) -> ReportData:
+    """The report's data from what the application computed (see the module doc)."""
+    used, options, cmap, views = inputs.spec, inputs.options, inputs.cmap, list(inputs.views)
+    stats, ratio, evaluation = inputs.stats, inputs.ratio, inputs.evaluation
     view = workspace_view(used, cmap, options.grid)
-    stats, ratio = None, None
-    if cmap is not None and schedule is not None and np.any(cmap.scored):
-        ratio = schedule_capacity_ratio(used, cmap, schedule)
-        stats = ratio_stats(ratio[np.isfinite(ratio)])
-    views = []
-    for cycle in cycles:
-        if schedule is None:
-            views.append(CycleView(cycle, None, "not simulated: no d3 schedule"))
-            continue
-        if simulations is not None and cycle.name in simulations:
-            given = simulations[cycle.name]
-            views.append(CycleView(cycle, given, bound_s=_cycle_bound(used, cycle, given.speed)))
-            continue
-        try:
-            res = simulate_cycle(used, cycle, options.mode, dt=options.dt, schedule=schedule)
-        except SimulationError as exc:
-            views.append(CycleView(cycle, None, str(exc)))
-            notes_out.append(f"Cycle {cycle.name} could not be simulated: {exc}")
-            continue
-        views.append(CycleView(cycle, res, bound_s=_cycle_bound(used, cycle, res.speed)))
     segments = tuple(
         SegmentRow(cycle=v.name, label=label, start=seg.start, end=seg.end, time_s=seg.time_s,
                    ideal_time_s=seg.ideal_time_s, min_scale=seg.min_scale,
@@ -214,13 +121,11 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                    pump_limited_s=seg.pump_limited_s)
         for v in views if v.result is not None
         for label, seg, bound in zip(v.segment_labels, v.result.segments,
-                                     _segment_bounds(used, v.cycle, v.result.speed),
-                                     strict=True))
+                                     inputs.segment_bounds[v.name], strict=True))
     figs = _figures(used, view, cmap, ratio, stats, views)
-    tables = summary_tables(used, source, stats, cmap, views)
-    evaluation = _verdict(used, cmap, views, options)
+    tables = summary_tables(used, inputs.source, stats, cmap, views)
     figs += _crane_figures(used, view, cmap, views)
-    scenario_figs, worst_run = _scenario_figures(used, evaluation, options)
+    scenario_figs, worst_run = _scenario_figures(used, inputs.worst)
     figs += scenario_figs
     datasheet, datasheet_figs = build_datasheet(used, views, evaluation.gates, options.grid)
     figs += datasheet_figs
@@ -228,25 +133,25 @@ def build_report(spec: BoomSpec, options: ReportOptions | None = None, *, spec_f
                    for v in views if v.result is not None]
     if worst_run is not None:
         viewer_runs.append(worst_run)
-    digest = spec_sha256(spec_bytes) if spec_bytes is not None else spec_digest(spec)
+    digest = inputs.digest
     warnings = list(evaluation.warnings)
     exported = (options.export_summary or {}).get("spec_sha256")
     if exported and exported != digest:
         warnings.append(f"The export was made from another spec (SHA-256 {exported[:12]}…) "
                         f"than this report's ({digest[:12]}…).")
     provenance = Provenance(
-        tool_version=__version__, spec_file=spec_file, spec_sha256=digest,
-        digest_of_file=spec_bytes is not None,
-        date=now, mode=options.mode, dt_s=options.dt,
+        tool_version=__version__, spec_file=inputs.spec_file, spec_sha256=digest,
+        digest_of_file=inputs.digest_of_file,
+        date=inputs.now, mode=options.mode, dt_s=options.dt,
         grid=len(cmap.r_axis) if cmap is not None else None, versions=_versions())
     return ReportData(
-        title=f"Tuning report: {spec.name}", spec=used, schedule_source=source,
-        notes=tuple(notes_out), summary_tables=tables, capacity_stats=stats, figures=figs,
+        title=f"Tuning report: {inputs.title_name}", spec=used, schedule_source=inputs.source,
+        notes=inputs.notes, summary_tables=tables, capacity_stats=stats, figures=figs,
         cycles=tuple(views), segments=segments,
         export_summary=dict(options.export_summary) if options.export_summary is not None
         else None,
         provenance=provenance,
-        comparison_tables=_comparison_tables(used, views) if options.compare else (),
+        comparison_tables=_comparison_tables(inputs.comparisons),
         gates=evaluation.gates, warnings=tuple(warnings),
         crane_tables=tuple(utilisation_table(used, v) for v in views if v.result is not None),
         headline=_headline(used, cmap, stats, views, segments, evaluation),
@@ -302,23 +207,14 @@ def scenario_table(evaluation: Evaluation) -> Table | None:
                                       "accel.", "chatter", *sway, *plants), tuple(rows), note)
 
 
-def _scenario_figures(spec: BoomSpec, evaluation: Evaluation, options: ReportOptions
+def _scenario_figures(spec: BoomSpec, found: WorstScenario | None
                       ) -> tuple[tuple[ReportFigure, ...], ViewerRun | None]:
     """The worst scenario run (furthest beyond a motion gate): commanded against achieved tip
-    path and joint speeds, rerun for its series; and that run for the viewer."""
-    from boomtool.core.scenarios import scenario_series
-
-    battery = evaluation.battery
-    found = worst_scenario(battery, {}) if battery is not None else None
-    if found is None or battery is None:
+    path and joint speeds; and that run for the viewer."""
+    if found is None:
         return (), None
-    worst, gate = found
-    sc = next(s for s in battery.scenarios if s.name == worst.scenario)
-    variant = next(p for p in battery.plants if p.name == worst.plant)
-    try:
-        series = scenario_series(spec, sc, variant, dt=options.dt)
-    except SimulationError:
-        return (), None
+    worst, gate, sc, variant, series = found.row, found.gate, found.scenario, found.plant, \
+        found.series
     extremes = {"end_stop_speed": worst.end_stop, "off_line": worst.off_line_m,
                 "accel_limits": worst.accel, "chatter": worst.chatter_per_s}
     marks = tuple({"label": name, "t": e.t, "joint": e.joint}
@@ -406,15 +302,6 @@ def utilisation_table(spec: BoomSpec, view: CycleView) -> Table:
                   "share of the pump flow"), tuple(rows), note)
 
 
-def _verdict(spec: BoomSpec, cmap: CapacityMap | None, views: list[CycleView],
-             options: ReportOptions) -> Evaluation:
-    """The gates of ``boomtool check`` (default thresholds) on this report's map and cycles;
-    the export gates only when the options carry an export summary."""
-    runs = [CycleRun(v.cycle, v.result, v.error or "") for v in views]
-    return evaluate_spec(spec, cmap=cmap, runs=runs, export_summary=options.export_summary,
-                         scenarios=options.scenarios)
-
-
 def headline_values(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None,
                     views: list[CycleView], evaluation: Evaluation
                     ) -> tuple[tuple[str, float, str], ...]:
@@ -472,7 +359,8 @@ def _headline(spec: BoomSpec, cmap: CapacityMap | None, stats: RatioStats | None
     return tuple(rows)
 
 
-def _check_options(options: ReportOptions) -> None:
+def check_options(options: ReportOptions) -> None:
+    """ReportError for options outside their ranges."""
     if options.mode not in ("exact", "paper"):
         raise ReportError(f"saturation mode {options.mode!r} is unknown; use exact or paper")
     if options.fit_method not in ("circles", "table"):
@@ -481,12 +369,6 @@ def _check_options(options: ReportOptions) -> None:
         raise ReportError(f"capacity map grid {options.grid} must be 20..1000 cells per axis")
     if not (options.dt > 0 and math.isfinite(options.dt)):
         raise ReportError(f"time step {options.dt!r} must be a positive number of seconds")
-
-
-def _utc(moment: datetime) -> datetime:
-    if moment.tzinfo is None:
-        return moment.replace(tzinfo=timezone.utc)
-    return moment.astimezone(timezone.utc)
 
 
 def _versions() -> tuple[tuple[str, str], ...]:

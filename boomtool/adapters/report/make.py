@@ -1,4 +1,6 @@
-"""Make a report file from a spec file: load, hash, build, render, write atomically."""
+"""A report's bytes: the format a file name implies, the rendering (HTML, PDF) and the
+report's date (reproducible with SOURCE_DATE_EPOCH). The application builds the data
+(:mod:`boomtool.app.report`)."""
 
 from __future__ import annotations
 
@@ -6,10 +8,7 @@ import os
 from datetime import datetime, timezone
 from pathlib import Path
 
-from boomtool.adapters.io.files import write_atomic
-from boomtool.adapters.io.loader import load_spec
-from boomtool.adapters.report.build import build_report
-from boomtool.adapters.report.model import FORMATS, ReportData, ReportFormat, ReportOptions
+from boomtool.adapters.report.model import FORMATS, ReportData, ReportFormat
 from boomtool.core.errors import ReportError
 
 SUFFIXES: dict[str, ReportFormat] = {".html": "html", ".htm": "html", ".pdf": "pdf"}
@@ -45,52 +44,3 @@ def report_date(now: datetime | None = None) -> datetime:
             raise ReportError(f"SOURCE_DATE_EPOCH={epoch!r} is not a Unix time in seconds"
                               ) from None
     return datetime.now(timezone.utc)
-
-
-def write_report(spec_path: str | Path, output: str | Path, fmt: ReportFormat | None = None,
-                 options: ReportOptions | None = None,
-                 spec_name: str | None = None) -> ReportData:
-    """Report on the spec at ``spec_path`` into ``output`` (format from ``fmt`` or the
-    extension); returns the report's data. ``spec_name``: the spec file as the report names it
-    (default ``spec_path``; tune reads it from its staging folder but names its final path)."""
-    output = Path(output)
-    fmt = fmt or format_for_path(output)
-    if fmt is None:
-        raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
-    data = report_data(spec_path, options, spec_name)
-    write_atomic(output, render(data, fmt))
-    return data
-
-
-def report_data(spec_path: str | Path, options: ReportOptions | None = None,
-                spec_name: str | None = None) -> ReportData:
-    """Load the spec at ``spec_path`` and build its report's data (the date resolved);
-    ``spec_name``: the spec file as the report names it (default ``spec_path``)."""
-    spec_path = Path(spec_path)
-    spec = load_spec(spec_path)
-    try:
-        spec_bytes = spec_path.read_bytes()
-    except OSError as exc:
-        raise ReportError(f"{spec_path}: cannot read: {exc.strerror}") from None
-    options = options or ReportOptions()
-    options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
-    return build_report(spec, options, spec_file=spec_name or str(spec_path),
-                        spec_bytes=spec_bytes)
-
-
-def write_comparison(a_path: str | Path, b_path: str | Path, output: str | Path,
-                     fmt: ReportFormat | None = None,
-                     options: ReportOptions | None = None) -> tuple[ReportData, ReportData]:
-    """Variant B (``b_path``) beside variant A (``a_path``) into ``output``
-    (:mod:`boomtool.adapters.report.comparison`); returns both reports' data."""
-    from boomtool.adapters.report.comparison import build_comparison, render_comparison
-
-    output = Path(output)
-    fmt = fmt or format_for_path(output)
-    if fmt is None:
-        raise ReportError(f"{output}: unknown report format; use .html or .pdf, or --format")
-    options = options or ReportOptions()
-    options = ReportOptions(**{**options.__dict__, "now": report_date(options.now)})
-    a, b = report_data(a_path, options), report_data(b_path, options)
-    write_atomic(output, render_comparison(build_comparison(a, b), fmt))
-    return a, b

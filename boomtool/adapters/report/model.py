@@ -391,7 +391,7 @@ class ReportFigure:
 
 @dataclass(frozen=True)
 class ReportData:
-    """Everything a report shows (see :func:`boomtool.adapters.report.build.build_report`)."""
+    """Everything a report shows (computed by :func:`boomtool.app.report.build_report`)."""
 
     title: str
     spec: BoomSpec
@@ -539,3 +539,45 @@ class ReportData:
         if isinstance(nested, Mapping) and "passed" in nested:
             return bool(nested["passed"])
         return None
+
+
+@dataclass(frozen=True)
+class WorstScenario:
+    """The battery run furthest beyond a motion gate, re-run for its series (the report's
+    worst-scenario figure and the viewer): the scenario and plant (their battery objects),
+    the gate it is worst on, its row of figures and its series (simulate's columns)."""
+
+    scenario: Any
+    plant: Any
+    gate: str
+    row: Any
+    series: np.ndarray
+
+
+@dataclass(frozen=True)
+class ReportInputs:
+    """Everything a report shows, computed by the application (:mod:`boomtool.app.report`):
+    the report adapter only lays it out. spec: the spec reported on (fitted first when it had
+    no schedule; ``title_name`` is the given spec's name); cmap: its capacity map (None without
+    lift data); ratio, stats: the schedule's capacity ratio over the map and its statistics;
+    views: the cycles with their simulations and schedule-free bounds, ``segment_bounds`` per
+    cycle name; evaluation: the gates; worst: the worst scenario run; comparisons: the
+    strategy comparison per simulated cycle (``options.compare``)."""
+
+    spec: BoomSpec
+    title_name: str
+    options: ReportOptions
+    source: ScheduleSource
+    notes: tuple[str, ...]
+    cmap: CapacityMap | None
+    ratio: np.ndarray | None
+    stats: RatioStats | None
+    views: tuple[CycleView, ...]
+    segment_bounds: Mapping[str, tuple[float | None, ...]]
+    evaluation: Any
+    worst: WorstScenario | None
+    comparisons: tuple[Any, ...]
+    spec_file: str
+    digest: str
+    digest_of_file: bool
+    now: datetime
