@@ -44,7 +44,7 @@ homes = {"capacity_map": "boomtool.core.fit", "simulate_cycle": "boomtool.core.s
          "schedule_free_bound": "boomtool.core.bounds"}
 users = ["boomtool.core.fit", "boomtool.core.simulate", "boomtool.core.bounds",
          "boomtool.core.gates", "boomtool.app.check", "boomtool.app.pipeline",
-         "boomtool.adapters.report.build", "boomtool.core.compare",
+         "boomtool.adapters.report.build", "boomtool.app.report", "boomtool.core.compare",
          "boomtool.adapters.verify.back_to_back", "boomtool.adapters.export.verify",
          "boomtool.adapters.export.package",
          "boomtool.core.strategies"]
@@ -62,7 +62,10 @@ for name, home in homes.items():
             setattr(m, name, wrapped)
 tune = importlib.import_module(mod("boomtool.app.pipeline")).tune
 reporting = importlib.import_module(mod("boomtool.adapters.report"))
-write_report = reporting.write_report
+try:  # the report service moved to the application layer (issue 30)
+    write_report = importlib.import_module("boomtool.app.report").write_report
+except ImportError:
+    write_report = reporting.write_report
 options = {"options": reporting.ReportOptions(grid=GRID, scenarios="none")} if QUICK else {}
 spec = Path("booms/paper-forwarder.yaml")
 with tempfile.TemporaryDirectory() as tmp:

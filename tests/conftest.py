@@ -20,9 +20,10 @@ DECEL_LIMITS = {"slew": (0.35, 0.7), "boom": (1.2, 2.5), "jib": (1.5, 0.9),
 
 
 def with_tip_ramp(spec):
-    """``spec`` with a tip ramp: 1 m/s² and 8 m/s³."""
+    """``spec`` with a tip ramp: 1 m/s², 8 m/s³ and the stop at 1 m/s² too (every switch of
+    the ramp in the step; tests/test_stop_ramp.py covers the stop without its own limit)."""
     return dataclasses.replace(spec, control=dataclasses.replace(
-        spec.control, tip_accel=1.0, tip_jerk=8.0))
+        spec.control, tip_accel=1.0, tip_jerk=8.0, tip_decel=1.0))
 
 
 def with_decel(spec):
