@@ -19,10 +19,13 @@ from boomtool.adapters.export.law_print import (
     CMP_PREC,
     COND,
     EQ,
-    LAND,
-    LOR,
+    INDENT,
     UNARY,
+    BlockPrinter,
     comment_lines,
+    comparison,
+    infix,
+    logical,
     operand,
     wrap_all,
 )
@@ -31,7 +34,6 @@ from boomtool.core.control.law_source import (
     Law,
     Type,
     call_name,
-    comment_text,
     loop_count,
     name_of,
 )
@@ -58,7 +60,6 @@ _BIN = {
 _CMP = {ast.Lt: "<", ast.Gt: ">", ast.LtE: "<=", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
 _MATH = {"sqrt": "sqrtf", "sin": "sinf", "cos": "cosf", "abs": "fabsf", "floor": "floorf"}
 _HELPERS = {"min": "minf", "max": "maxf", "clamp": "clampf", "bit": "bit"}
-INDENT = "    "
 #: Where a long line may break (before these).
 C_BREAKS = (" && ", " || ", " ? ", " : ", " + ", " - ", " * ", " / ")
 
@@ -71,7 +72,7 @@ def c_float_literal(value: float) -> str:
     return text + "f"
 
 
-class CPrinter:
+class CPrinter(BlockPrinter):
     """Prints the law's functions as C for prefix ``prefix``."""
 
     def __init__(self, law: Law, prefix: str):
@@ -107,23 +108,11 @@ class CPrinter:
     def cond(self, node: ast.expr) -> tuple[str, int]:
         """``node`` as a C controlling expression (essentially boolean)."""
         if isinstance(node, ast.Compare):
-            if len(node.ops) != 1:
-                raise ExportError(f"law line {node.lineno}: one comparison at a time")
-            op = type(node.ops[0])
+            op, left, right = comparison(node)
             prec = CMP_PREC[op]
-            left, lp = self._expr(node.left)
-            right, rp = self._expr(node.comparators[0])
-            return (
-                f"{operand(left, lp, prec, False)} {_CMP[op]} {operand(right, rp, prec, False)}"
-            ), prec
+            return infix(self._expr(left), _CMP[op], self._expr(right), prec, chain=False)
         if isinstance(node, ast.BoolOp):
-            prec = LAND if isinstance(node.op, ast.And) else LOR
-            sep = " && " if prec == LAND else " || "
-            parts = []
-            for v in node.values:
-                text, vp = self.cond(v)
-                parts.append(text if vp == ATOM else f"({text})")
-            return sep.join(parts), prec
+            return logical(node, [self.cond(v) for v in node.values], (" && ", " || "))
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
             inner = node.operand
             if isinstance(inner, ast.Call) and call_name(inner) == "isfinite":
@@ -161,12 +150,7 @@ class CPrinter:
             op = type(node.op)
             if op not in BIN_PREC:
                 raise ExportError(f"law line {node.lineno}: operator {op.__name__}")
-            prec = BIN_PREC[op]
-            left, lp = self._expr(node.left)
-            right, rp = self._expr(node.right)
-            return (
-                f"{operand(left, lp, prec, True)} {_BIN[op]} {operand(right, rp, prec, False)}"
-            ), prec
+            return infix(self._expr(node.left), _BIN[op], self._expr(node.right), BIN_PREC[op])
         if isinstance(node, ast.IfExp):
             test, _ = self.cond(node.test)
             body, bp = self.value(node.body)
@@ -294,21 +278,6 @@ class CPrinter:
             return f"{ctype} *{name}"
         return f"{ctype} {name}"
 
-    def block(self, body: list[ast.stmt], depth: int, out: list[str]) -> None:
-        pad = INDENT * depth
-        pending: list[str] = []
-        for stmt in body:
-            text = comment_text(stmt)
-            if text is not None:
-                pending.append(text)
-                continue
-            if pending:
-                out.extend(_comment(pending, pad))
-                pending = []
-            self.statement(stmt, depth, out)
-        if pending:
-            out.extend(_comment(pending, pad))
-
     def statement(self, stmt: ast.stmt, depth: int, out: list[str]) -> None:
         pad = INDENT * depth
         fn = self._fn()
@@ -401,16 +370,6 @@ class CPrinter:
 def _index(text: str) -> str:
     """A constant index without its U (``q[0]``, as C programmers write it)."""
     return text[:-1] if text.endswith("U") and text[:-1].isdigit() else text
-
-
-def _comment(texts: list[str], pad: str) -> list[str]:
-    if len(texts) == 1:
-        return [f"{pad}/* {texts[0]} */"]
-    return (
-        [f"{pad}/* {texts[0]}"]
-        + [f"{pad} * {t}" for t in texts[1:-1]]
-        + [f"{pad} * {texts[-1]} */"]
-    )
 
 
 def print_c(law: Law, prefix: str) -> str:

@@ -12,6 +12,9 @@ import ast
 from functools import cache
 from importlib import resources
 
+from boomtool.core.control.law_source import comment_text
+from boomtool.core.errors import ExportError
+
 #: Binding strength: higher binds tighter.
 ATOM, UNARY, MUL, ADD, SHIFT, REL, EQ, BAND, BOR, LAND, LOR, COND = (
     100,
@@ -109,3 +112,72 @@ def wrap(
 def wrap_all(lines: list[str], operators: tuple[str, ...]) -> list[str]:
     """:func:`wrap` of every line."""
     return [part for line in lines for part in wrap(line, operators)]
+
+
+#: A printed expression: its text and how tightly it binds.
+Printed = tuple[str, int]
+
+
+def infix(left: Printed, symbol: str, right: Printed, prec: int, chain: bool = True) -> Printed:
+    """``left symbol right`` with the parenthesis rule; chain: the left operand may continue
+    a chain of the same operator (arithmetic), not for a comparison."""
+    return f"{operand(*left, prec, chain)} {symbol} {operand(*right, prec, False)}", prec
+
+
+def comparison(node: ast.Compare) -> tuple[type[ast.cmpop], ast.expr, ast.expr]:
+    """(operator, left, right) of a single comparison; ExportError for a chain (a < b < c)."""
+    if len(node.ops) != 1:
+        raise ExportError(f"law line {node.lineno}: one comparison at a time")
+    return type(node.ops[0]), node.left, node.comparators[0]
+
+
+def logical(node: ast.BoolOp, parts: list[Printed], words: tuple[str, str]) -> Printed:
+    """``and`` / ``or`` of the printed ``parts`` (words: the dialect's and, or), each operand
+    parenthesised unless atomic."""
+    prec = LAND if isinstance(node.op, ast.And) else LOR
+    word = words[0] if prec == LAND else words[1]
+    return word.join(t if p == ATOM else f"({t})" for t, p in parts), prec
+
+
+def block_comment(texts: list[str], pad: str, opener: str, closer: str) -> list[str]:
+    """Comment lines ``texts`` as one block comment of the dialect (``/*``, ``*/`` or
+    ``(*``, ``*)``), indented by ``pad``."""
+    if not texts:
+        return []
+    if len(texts) == 1:
+        return [f"{pad}{opener} {texts[0]} {closer}"]
+    return (
+        [f"{pad}{opener} {texts[0]}"]
+        + [f"{pad} * {t}" for t in texts[1:-1]]
+        + [f"{pad} * {texts[-1]} {closer}"]
+    )
+
+
+INDENT = "    "
+
+
+class BlockPrinter:
+    """What both printers do with a block of statements: runs of bare strings become one
+    block comment in the dialect's delimiters (:data:`COMMENT`), every other statement goes to
+    :meth:`statement`."""
+
+    COMMENT: tuple[str, str] = ("/*", "*/")
+
+    def statement(self, stmt: ast.stmt, depth: int, out: list[str]) -> None:
+        raise NotImplementedError
+
+    def comment(self, texts: list[str], pad: str) -> list[str]:
+        return block_comment(texts, pad, *self.COMMENT)
+
+    def block(self, body: list[ast.stmt], depth: int, out: list[str]) -> None:
+        pad = INDENT * depth
+        pending: list[str] = []
+        for stmt in body:
+            text = comment_text(stmt)
+            if text is not None:
+                pending.append(text)
+                continue
+            out.extend(self.comment(pending, pad))
+            pending = []
+            self.statement(stmt, depth, out)
+        out.extend(self.comment(pending, pad))

@@ -23,11 +23,13 @@ from boomtool.adapters.export.law_print import (
     ATOM,
     BIN_PREC,
     CMP_PREC,
-    LAND,
-    LOR,
+    INDENT,
     UNARY,
+    BlockPrinter,
     comment_lines,
-    operand,
+    comparison,
+    infix,
+    logical,
     wrap_all,
 )
 from boomtool.core.control.law_source import (
@@ -46,8 +48,15 @@ _STTYPE = {"f32": "REAL", "u32": "DINT", "u8": "BYTE", "bool": "BOOL"}
 _BIN = {ast.Mult: "*", ast.Div: "/", ast.Add: "+", ast.Sub: "-", ast.BitAnd: "AND", ast.BitOr: "OR"}
 _CMP = {ast.Lt: "<", ast.Gt: ">", ast.LtE: "<=", ast.GtE: ">=", ast.Eq: "=", ast.NotEq: "<>"}
 _CALLS = {"sqrt": "SQRT", "sin": "SIN", "cos": "COS", "abs": "ABS", "min": "MIN", "max": "MAX"}
+#: intrinsics with an ST form of their own: LIMIT takes (lo, v, hi); the finite test and floor
+#: are the template's FUNCTIONs; a joint's bit is the block's BITS constant
+_FORMS = {
+    "clamp": "LIMIT({1}, {0}, {2})",
+    "isfinite": "{p}_finite({0})",
+    "floor": "{p}_floor({0})",
+    "bit": "BITS[{0}]",
+}
 _SCHEDULE_FIELDS = {"d3_dr": "law_dr", "d3_dz": "law_dz"}
-INDENT = "    "
 ST_BREAKS = (" AND ", " OR ", " + ", " - ", " * ", " / ")
 #: IEC 61131-3 keywords a law name must not spell (compared upper-case).
 KEYWORDS = frozenset(
@@ -138,10 +147,12 @@ def st_int(value: int) -> str:
     return str(int(value))
 
 
-class StPrinter:
+class StPrinter(BlockPrinter):
     """Prints the law for the ST block of prefix ``prefix``. constants: the ST initial value
     of each K (``K.name`` -> text); reserved: the block's own names (inputs, outputs,
     memory), which no law local may take."""
+
+    COMMENT = ("(*", "*)")
 
     def __init__(
         self,
@@ -285,30 +296,12 @@ class StPrinter:
             if op in (ast.RShift, ast.LShift):
                 name = "SHR" if op is ast.RShift else "SHL"
                 return f"{name}({left[0]}, {right[0]})", ATOM
-            prec = BIN_PREC[op]
-            return (
-                f"{operand(left[0], left[1], prec, True)} {_BIN[op]} "
-                f"{operand(right[0], right[1], prec, False)}"
-            ), prec
+            return infix(left, _BIN[op], right, BIN_PREC[op])
         if isinstance(node, ast.Compare):
-            if len(node.ops) != 1:
-                raise ExportError(f"law line {node.lineno}: one comparison at a time")
-            cmp = type(node.ops[0])
-            prec = CMP_PREC[cmp]
-            left = self.expr(node.left)
-            right = self.expr(node.comparators[0])
-            return (
-                f"{operand(left[0], left[1], prec, False)} {_CMP[cmp]} "
-                f"{operand(right[0], right[1], prec, False)}"
-            ), prec
+            cmp, lhs, rhs = comparison(node)
+            return infix(self.expr(lhs), _CMP[cmp], self.expr(rhs), CMP_PREC[cmp], chain=False)
         if isinstance(node, ast.BoolOp):
-            prec = LAND if isinstance(node.op, ast.And) else LOR
-            word = " AND " if prec == LAND else " OR "
-            parts = []
-            for value in node.values:
-                text, vp = self.expr(value)
-                parts.append(text if vp == ATOM else f"({text})")
-            return word.join(parts), prec
+            return logical(node, [self.expr(v) for v in node.values], (" AND ", " OR "))
         if isinstance(node, ast.Call):
             return self._call(node), ATOM
         if isinstance(node, ast.IfExp):
@@ -323,14 +316,8 @@ class StPrinter:
         args = [self.expr(a)[0] for a in node.args]
         if name in _CALLS:
             return f"{_CALLS[name]}({', '.join(args)})"
-        if name == "clamp":
-            return f"LIMIT({args[1]}, {args[0]}, {args[2]})"
-        if name == "isfinite":
-            return f"{self.p}_finite({args[0]})"
-        if name == "floor":
-            return f"{self.p}_floor({args[0]})"
-        if name == "bit":
-            return f"BITS[{args[0]}]"
+        if name in _FORMS:
+            return _FORMS[name].format(*args, p=self.p)
         if name in INTRINSICS:
             raise ExportError(f"law: no ST form of {name}")
         callee = self.law.function(name)
@@ -343,20 +330,6 @@ class StPrinter:
         return f"{self.p}_{name}({named})"
 
     # -- statements ----------------------------------------------------------------------
-    def block(self, body: list[ast.stmt], depth: int, out: list[str]) -> None:
-        pending: list[str] = []
-        for stmt in body:
-            text = comment_text(stmt)
-            if text is not None:
-                pending.append(text)
-                continue
-            if pending:
-                out.extend(_comment(pending, INDENT * depth))
-                pending = []
-            self.statement(stmt, depth, out)
-        if pending:
-            out.extend(_comment(pending, INDENT * depth))
-
     def _assign(self, target: str, value: ast.expr, depth: int, out: list[str]) -> None:
         pad = INDENT * depth
         if isinstance(value, ast.IfExp):
@@ -529,7 +502,7 @@ class StPrinter:
         self.stack.append(Frame(fn, "", pure=True))
         try:
             lines = [f"FUNCTION {self.p}_{fn.name} : {_STTYPE[fn.result or 'f32']}"]
-            lines.extend(_comment(comment_lines(fn.doc), ""))
+            lines.extend(self.comment(comment_lines(fn.doc), ""))
             lines.append("VAR_INPUT")
             lines.extend(f"{INDENT}{name} : {_STTYPE[t.scalar]};" for name, t in fn.params)
             lines.append("END_VAR")
@@ -620,7 +593,7 @@ def _decl_type(kind: Type) -> str:
 def _mul(text: tuple[str, int], factor: int) -> tuple[str, int]:
     if text[0].isdigit():
         return st_int(int(text[0]) * factor), ATOM
-    return f"{operand(text[0], text[1], BIN_PREC[ast.Mult], True)} * {factor}", BIN_PREC[ast.Mult]
+    return infix(text, "*", (str(factor), ATOM), BIN_PREC[ast.Mult])
 
 
 def _add(left: tuple[str, int], right: tuple[str, int]) -> tuple[str, int]:
@@ -630,18 +603,4 @@ def _add(left: tuple[str, int], right: tuple[str, int]) -> tuple[str, int]:
         return left
     if left[0] == "0":
         return right
-    add = BIN_PREC[ast.Add]
-    text = f"{operand(left[0], left[1], add, True)} + {operand(right[0], right[1], add, False)}"
-    return text, add
-
-
-def _comment(texts: list[str], pad: str) -> list[str]:
-    if not texts:
-        return []
-    if len(texts) == 1:
-        return [f"{pad}(* {texts[0]} *)"]
-    return (
-        [f"{pad}(* {texts[0]}"]
-        + [f"{pad} * {t}" for t in texts[1:-1]]
-        + [f"{pad} * {texts[-1]} *)"]
-    )
+    return infix(left, "+", right, BIN_PREC[ast.Add])
